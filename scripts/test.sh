@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The project's test command: set up (idempotent), then lint, type-check and run the suite.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+source scripts/env.sh
+.venv/bin/ruff check .
+.venv/bin/ruff format --check .
+.venv/bin/mypy
+.venv/bin/python -m pytest -q "$@"

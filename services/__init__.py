@@ -1,0 +1,1 @@
+"""Zenoh processes around the toolcog library."""

@@ -1,0 +1,98 @@
+"""Group axioms of the SE2 / SE3 pose types, on seeded random poses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from toolcog.kinematics.poses import SE2, SE3, wrap_angle
+
+SEEDS = list(range(8))
+
+
+def random_se2(rng: np.random.Generator) -> SE2:
+    x, y = rng.uniform(-2.0, 2.0, 2)
+    return SE2(float(x), float(y), float(rng.uniform(-10.0, 10.0)))
+
+
+def random_se3(rng: np.random.Generator) -> SE3:
+    return SE3(pin.exp3(rng.normal(size=3) * 2.0), rng.uniform(-2.0, 2.0, 3))
+
+
+def se2_close(a: SE2, b: SE2, atol: float = 1e-9) -> bool:
+    return np.allclose(a.as_matrix(), b.as_matrix(), atol=atol)
+
+
+def se3_close(a: SE3, b: SE3, atol: float = 1e-9) -> bool:
+    return np.allclose(a.as_matrix(), b.as_matrix(), atol=atol)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_se2_axioms(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    a, b, c = random_se2(rng), random_se2(rng), random_se2(rng)
+    assert se2_close((a @ b) @ c, a @ (b @ c))
+    assert se2_close(a @ a.inverse(), SE2.identity())
+    assert se2_close(a.inverse() @ a, SE2.identity())
+    assert se2_close(a @ SE2.identity(), a) and se2_close(SE2.identity() @ a, a)
+    assert se2_close(SE2.from_matrix(a.as_matrix()), a)
+    assert np.allclose((a @ b).as_matrix(), a.as_matrix() @ b.as_matrix())
+    assert -np.pi <= a.theta < np.pi
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_se2_apply_matches_matrix(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    a = random_se2(rng)
+    points = rng.normal(size=(5, 2))
+    homogeneous = np.c_[points, np.ones(5)] @ a.as_matrix().T
+    assert np.allclose(a.apply(points), homogeneous[:, :2])
+    assert np.allclose(a.apply_direction(points), points @ a.rotation.T)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_se3_axioms(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    a, b, c = random_se3(rng), random_se3(rng), random_se3(rng)
+    assert se3_close((a @ b) @ c, a @ (b @ c))
+    assert se3_close(a @ a.inverse(), SE3.identity())
+    assert se3_close(a.inverse() @ a, SE3.identity())
+    assert se3_close(a @ SE3.identity(), a) and se3_close(SE3.identity() @ a, a)
+    assert se3_close(SE3.from_matrix(a.as_matrix()), a)
+    assert np.allclose((a @ b).as_matrix(), a.as_matrix() @ b.as_matrix())
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_se3_apply_matches_matrix(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    a = random_se3(rng)
+    points = rng.normal(size=(5, 3))
+    homogeneous = np.c_[points, np.ones(5)] @ a.as_matrix().T
+    assert np.allclose(a.apply(points), homogeneous[:, :3])
+
+
+def test_wrap_angle_range() -> None:
+    angles = np.linspace(-20.0, 20.0, 1001)
+    wrapped = wrap_angle(angles)
+    assert np.all(wrapped >= -np.pi) and np.all(wrapped < np.pi)
+    assert np.allclose(np.cos(wrapped), np.cos(angles)) and np.allclose(
+        np.sin(wrapped), np.sin(angles)
+    )
+
+
+@pytest.mark.parametrize("bad", [(np.nan, 0.0, 0.0), (0.0, np.inf, 0.0), (0.0, 0.0, np.nan)])
+def test_se2_rejects_non_finite(bad: tuple[float, float, float]) -> None:
+    with pytest.raises(ValueError, match="finite"):
+        SE2(*bad)
+
+
+def test_se3_rejects_bad_input() -> None:
+    with pytest.raises(ValueError, match="finite"):
+        SE3(np.eye(3), np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match="rotation"):
+        SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3))
+    with pytest.raises(ValueError, match="4, 4"):
+        SE3.from_matrix(np.eye(3))
+    with pytest.raises(ValueError, match="3, 3"):
+        SE2.from_matrix(np.eye(4))

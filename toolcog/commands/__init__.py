@@ -1,0 +1,1 @@
+"""Sub-commands of ``toolcog``; each module exposes ``register(subparsers)``."""

@@ -1,0 +1,94 @@
+"""Strict loading of YAML files into typed (pydantic) models.
+
+An unknown key is an error that names the closest valid key; a missing or malformed field
+is an error naming the file and the field path. Every failure raises ``ConfigError``.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from toolcog.errors import ConfigError
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Parse a YAML file; raises ConfigError for a missing file or bad syntax."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: malformed YAML ({_first_line(str(error))})") from None
+
+
+def parse_model(model: type[ModelT], data: Any, source: str) -> ModelT:
+    """Validate ``data`` (a mapping) into ``model``; ``source`` names it in messages."""
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"{source}: expected a mapping at the top level, got {type(data).__name__}"
+        )
+    try:
+        return model.model_validate(data)
+    except ValidationError as error:
+        raise ConfigError(f"{source}: {_describe(model, error)}") from None
+
+
+def load_model(model: type[ModelT], path: str | Path) -> ModelT:
+    """Read a YAML file and validate it into ``model``."""
+    return parse_model(model, read_yaml(path), str(path))
+
+
+def _describe(model: type[BaseModel], error: ValidationError) -> str:
+    first = error.errors()[0]
+    location = ".".join(str(part) for part in first["loc"]) or "(top level)"
+    if first["type"] == "extra_forbidden":
+        valid = _valid_keys(model, first["loc"][:-1])
+        close = difflib.get_close_matches(str(first["loc"][-1]), valid, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else f"; valid keys: {', '.join(valid)}"
+        return f"unknown field '{location}'{hint}"
+    if first["type"] == "missing":
+        return f"missing field '{location}'"
+    return f"field '{location}': {first['msg']}"
+
+
+def _valid_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    """Field names of the (nested) model at ``loc``; falls back to the top level."""
+    current: Any = model
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = current.model_fields.get(part) if hasattr(current, "model_fields") else None
+        if field is None:
+            break
+        annotation = field.annotation
+        inner = _first_model(annotation)
+        if inner is None:
+            break
+        current = inner
+    return sorted(current.model_fields) if hasattr(current, "model_fields") else []
+
+
+def _first_model(annotation: Any) -> type[BaseModel] | None:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()) or ():
+        found = _first_model(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _first_line(text: str) -> str:
+    return " ".join(text.split())[:200]

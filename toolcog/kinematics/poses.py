@@ -1,0 +1,149 @@
+"""Rigid transforms with the frames in their names.
+
+Convention (as in mink / Pinocchio): a variable ``T_a_b`` is the pose of frame ``b``
+expressed in frame ``a``; it maps coordinates in ``b`` to coordinates in ``a``. So
+``T_world_tool @ T_tool_grasp`` is ``T_world_grasp``. Units: metres and radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_angle(angle: ArrayLike) -> FloatArray:
+    """Wrap angles [rad] to [-pi, pi)."""
+    a = np.asarray(angle, dtype=float)
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def rot2(theta: float) -> FloatArray:
+    """2x2 rotation matrix of angle ``theta`` [rad]."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass(frozen=True)
+class SE2:
+    """A planar rigid transform: translation ``(x, y)`` [m] and rotation ``theta`` [rad].
+
+    The theta is kept wrapped to [-pi, pi).
+    """
+
+    x: float
+    y: float
+    theta: float
+
+    def __post_init__(self) -> None:
+        values = (self.x, self.y, self.theta)
+        if not all(np.isfinite(values)):
+            raise ValueError(f"SE2 needs finite values, got {values}")
+        object.__setattr__(self, "theta", float(wrap_angle(self.theta)))
+
+    @staticmethod
+    def identity() -> SE2:
+        return SE2(0.0, 0.0, 0.0)
+
+    @staticmethod
+    def from_matrix(matrix: ArrayLike) -> SE2:
+        """From a 3x3 homogeneous matrix."""
+        m = np.asarray(matrix, dtype=float)
+        if m.shape != (3, 3):
+            raise ValueError(f"SE2.from_matrix needs a (3, 3) matrix, got {m.shape}")
+        return SE2(m[0, 2], m[1, 2], float(np.arctan2(m[1, 0], m[0, 0])))
+
+    @property
+    def translation(self) -> FloatArray:
+        return np.array([self.x, self.y])
+
+    @property
+    def rotation(self) -> FloatArray:
+        return rot2(self.theta)
+
+    def as_matrix(self) -> FloatArray:
+        """3x3 homogeneous matrix."""
+        m = np.eye(3)
+        m[:2, :2] = self.rotation
+        m[:2, 2] = self.translation
+        return m
+
+    def inverse(self) -> SE2:
+        r_t = self.rotation.T
+        t = -r_t @ self.translation
+        return SE2(t[0], t[1], -self.theta)
+
+    def __matmul__(self, other: SE2) -> SE2:
+        t = self.rotation @ other.translation + self.translation
+        return SE2(t[0], t[1], self.theta + other.theta)
+
+    def apply(self, points: ArrayLike) -> FloatArray:
+        """Map points (..., 2) from this transform's child frame to its parent frame."""
+        p = np.asarray(points, dtype=float)
+        return p @ self.rotation.T + self.translation
+
+    def apply_direction(self, vectors: ArrayLike) -> FloatArray:
+        """Rotate direction vectors (..., 2) without translating them."""
+        return np.asarray(vectors, dtype=float) @ self.rotation.T
+
+
+@dataclass(frozen=True)
+class SE3:
+    """A rigid transform in 3D: rotation matrix ``rotation`` (3, 3) and ``translation`` (3,) [m]."""
+
+    rotation: FloatArray
+    translation: FloatArray
+
+    def __post_init__(self) -> None:
+        r = np.asarray(self.rotation, dtype=float).reshape(3, 3)
+        t = np.asarray(self.translation, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(t))):
+            raise ValueError("SE3 needs finite values")
+        if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+            raise ValueError("SE3 rotation is not a proper rotation matrix")
+        r.setflags(write=False)
+        t.setflags(write=False)
+        object.__setattr__(self, "rotation", r)
+        object.__setattr__(self, "translation", t)
+
+    @staticmethod
+    def identity() -> SE3:
+        return SE3(np.eye(3), np.zeros(3))
+
+    @staticmethod
+    def from_matrix(matrix: ArrayLike) -> SE3:
+        """From a 4x4 homogeneous matrix."""
+        m = np.asarray(matrix, dtype=float)
+        if m.shape != (4, 4):
+            raise ValueError(f"SE3.from_matrix needs a (4, 4) matrix, got {m.shape}")
+        return SE3(m[:3, :3], m[:3, 3])
+
+    @staticmethod
+    def from_translation(xyz: ArrayLike) -> SE3:
+        return SE3(np.eye(3), np.asarray(xyz, dtype=float))
+
+    def as_matrix(self) -> FloatArray:
+        m = np.eye(4)
+        m[:3, :3] = self.rotation
+        m[:3, 3] = self.translation
+        return m
+
+    def inverse(self) -> SE3:
+        r_t = self.rotation.T
+        return SE3(r_t, -r_t @ self.translation)
+
+    def __matmul__(self, other: SE3) -> SE3:
+        return SE3(
+            self.rotation @ other.rotation, self.rotation @ other.translation + self.translation
+        )
+
+    def apply(self, points: ArrayLike) -> FloatArray:
+        """Map points (..., 3) from this transform's child frame to its parent frame."""
+        p = np.asarray(points, dtype=float)
+        return p @ self.rotation.T + self.translation
+
+    def apply_direction(self, vectors: ArrayLike) -> FloatArray:
+        return np.asarray(vectors, dtype=float) @ self.rotation.T

@@ -1,0 +1,62 @@
+"""The MCTS decision tree of a planar problem (paper eq. 14, and eq. 25 with a via point).
+
+Layers: grasp g, orientation o, segment s, point p — or, with a via point,
+g, o, s1, p1, v, s2, p2. Only grasps with a usable push point, segments with a usable
+point and points not under the hand are offered.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from toolcog.augmentation.mcts import Action
+from toolcog.planar.problem import PlanarProblem
+
+
+class PlanarSpace:
+    """Adapter from a PlanarProblem to the layered space MCTS searches."""
+
+    def __init__(self, problem: PlanarProblem):
+        self.problem = problem
+        tool = problem.tool
+        self.depth = 7 if problem.has_via else 4
+        self._points: dict[tuple[int, int], list[int]] = {}
+        self._segments: dict[int, list[int]] = {}
+        for g in range(tool.n_grasp):
+            usable = np.nonzero(~tool.covered[g])[0]
+            segments = sorted({int(tool.push_segment[p]) for p in usable})
+            if segments:
+                self._segments[g] = segments
+            for s in segments:
+                self._points[(g, s)] = [int(p) for p in usable if tool.push_segment[p] == s]
+        self._grasps = sorted(self._segments) if problem.routes else []
+
+    @property
+    def empty(self) -> bool:
+        """No action at all (no usable grasp, or no route to the target)."""
+        return not self._grasps
+
+    def children(self, prefix: Action) -> Sequence[int]:
+        layer = len(prefix)
+        if layer == 0:
+            return self._grasps
+        g = prefix[0]
+        if layer == 1:
+            return (0, 1)
+        if layer in (2, 5):
+            return self._segments[g]
+        if layer in (3, 6):
+            return self._points[(g, prefix[layer - 1])]
+        return range(len(self.problem.routes))  # layer 4: the via point
+
+    def reward(self, action: Action) -> float:
+        return self.problem.utility(self.to_problem_action(action))
+
+    def to_problem_action(self, action: Action) -> tuple[int, ...]:
+        """Tree path -> (go, p) or (go, v, p1, p2) as PlanarProblem.utility takes it."""
+        go = 2 * action[0] + action[1]
+        if self.depth == 4:
+            return (go, action[3])
+        return (go, action[4], action[3], action[6])
