@@ -51,7 +51,9 @@ def load_model(model: type[ModelT], path: str | Path) -> ModelT:
 
 
 def _describe(model: type[BaseModel], error: ValidationError) -> str:
-    first = error.errors()[0]
+    errors = error.errors()
+    # An unknown key explains a "missing" one when it is a misspelling, so report it first.
+    first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     location = ".".join(str(part) for part in first["loc"]) or "(top level)"
     if first["type"] == "extra_forbidden":
         valid = _valid_keys(model, first["loc"][:-1])

@@ -108,7 +108,7 @@ def _new_node(space: LayeredSpace, prefix: Action, rng: np.random.Generator) -> 
         if len(prefix) < space.depth
         else np.zeros(0, dtype=int)
     )
-    untried = list(rng.permutation(len(options)))
+    untried = rng.permutation(len(options)).tolist()
     return _Node(prefix, options, untried)
 
 
@@ -142,5 +142,6 @@ def _rollout(space: LayeredSpace, prefix: Action, rng: np.random.Generator) -> A
     action = prefix
     while len(action) < space.depth:
         options = space.children(action)
-        action = (*action, int(options[int(rng.integers(len(options)))]))
+        # rng.random() is several times cheaper than rng.integers() per call
+        action = (*action, int(options[int(rng.random() * len(options))]))
     return action

@@ -42,14 +42,15 @@ def validate_outline(outline: ArrayLike, source: str) -> FloatArray:
     edge_lengths = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
     if np.any(edge_lengths < 1e-9):
         raise GeometryError(f"{source}: outline has repeated consecutive vertices")
-    ring = shapely.LinearRing(p)
-    if not ring.is_simple:
+    if np.linalg.matrix_rank(p - p.mean(axis=0), tol=1e-9) < 2:
+        raise GeometryError(f"{source}: outline has no area (its vertices are collinear)")
+    if not shapely.LinearRing(p).is_simple:
         raise GeometryError(f"{source}: outline is self-intersecting")
     area = signed_area(p)
+    if abs(area) < 1e-8:
+        raise GeometryError(f"{source}: outline has no area")
     if area < 0:
         raise GeometryError(f"{source}: outline is clockwise; list its vertices counter-clockwise")
-    if area < 1e-8:
-        raise GeometryError(f"{source}: outline has no area")
     return p
 
 
@@ -73,13 +74,22 @@ def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
-def segments_intersect(p1: FloatArray, p2: FloatArray, q1: FloatArray, q2: FloatArray) -> BoolArray:
-    """Whether segments [p1, p2] and [q1, q2] cross (proper crossings and touching)."""
+def segments_intersect(
+    p1: FloatArray, p2: FloatArray, q1: FloatArray, q2: FloatArray
+) -> BoolArray:
+    """Whether segments [p1, p2] and [q1, q2] cross or touch (collinear overlaps included)."""
     d1 = _cross(q2 - q1, p1 - q1)
     d2 = _cross(q2 - q1, p2 - q1)
     d3 = _cross(p2 - p1, q1 - p1)
     d4 = _cross(p2 - p1, q2 - p1)
-    return (d1 * d2 <= 0) & (d3 * d4 <= 0) & ~((d1 == 0) & (d2 == 0) & (d3 == 0) & (d4 == 0))
+    collinear = (d1 == 0) & (d2 == 0) & (d3 == 0) & (d4 == 0)
+    # Collinear: the two segments' projections on their common line must overlap.
+    axis = p2 - p1
+    tq1 = np.sum((q1 - p1) * axis, axis=-1)
+    tq2 = np.sum((q2 - p1) * axis, axis=-1)
+    length2 = np.sum(axis * axis, axis=-1)
+    overlap = (np.maximum(tq1, tq2) >= 0) & (np.minimum(tq1, tq2) <= length2)
+    return np.where(collinear, overlap, (d1 * d2 <= 0) & (d3 * d4 <= 0))
 
 
 def segment_segment_distance(

@@ -50,11 +50,14 @@ class _Raster:
 
 
 def _rasterise(outline: FloatArray, resolution: float) -> _Raster:
-    pad = 3 * resolution
+    # The raster is anchored to the outline's bounding box, a quarter pixel off the grid, so a
+    # translated outline gives the same pixels and edges on round coordinates never fall on
+    # pixel centres (where float noise would decide inclusion).
+    pad = 3.25 * resolution
     lo = outline.min(axis=0) - pad
     hi = outline.max(axis=0) + pad
     shape = tuple(int(v) for v in np.ceil((hi - lo) / resolution)[::-1] + 1)  # (rows=y, cols=x)
-    rc = (outline - lo)[:, ::-1] / resolution
+    rc = np.round((outline - lo)[:, ::-1] / resolution, 6)
     return _Raster(polygon2mask(shape, rc), lo, resolution)
 
 
@@ -118,7 +121,7 @@ def _prune_spurs(skeleton: NDArray[np.bool_], radius_px: FloatArray) -> NDArray[
                 path.append(current)
                 visited.add(current)
             at_junction = degree[current] >= 3
-            if at_junction and len(path) < 1.5 * radius_px[current]:
+            if at_junction and len(path) < 2.0 * radius_px[current]:
                 for r, c in path:
                     skel[r, c] = False
                 removed = True

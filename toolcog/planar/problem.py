@@ -382,8 +382,9 @@ class PlanarProblem:
 
     def utility_grid(self) -> FloatArray:
         """Utilities of every action: (GO, P) direct, or (GO, V, P, P) via (0 = infeasible)."""
-        if not self.routes:
-            return np.zeros((self.n_go, self.tool.n_push))
+        if not self.routes or self.n_go == 0:
+            shape = (self.n_go, len(self.routes), self.tool.n_push, self.tool.n_push)
+            return np.zeros(shape if self.has_via else shape[:1] + shape[2:3])
         grid = np.array(
             [[self.route_table(go, v) for v in range(len(self.routes))] for go in range(self.n_go)]
         )

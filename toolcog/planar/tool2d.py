@@ -109,7 +109,7 @@ def push_candidates(
 ) -> tuple[FloatArray, FloatArray, NDArray[np.int_]]:
     """Points every ``spacing`` [m] along each edge, centred on it, with outward normals.
 
-    An edge of length L gets round(L / spacing) points at the centres of equal sub-intervals,
+    An edge of length L gets round(L / spacing) points (half up) at the centres of equal sub-intervals,
     so corners (where the normal is undefined) never carry a candidate.
     """
     start = outline
@@ -118,7 +118,7 @@ def push_candidates(
     for index, (a, b) in enumerate(zip(start, end, strict=True)):
         edge = b - a
         length = float(np.linalg.norm(edge))
-        count = int(np.floor(length / spacing + 0.5))
+        count = int(np.floor(length / spacing + 0.5 + 1e-6))  # a tie rounds up, whatever the float noise
         if count == 0:
             continue
         direction = edge / length

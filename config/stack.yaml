@@ -1,0 +1,28 @@
+# The toolcog service stack, started by `toolcog up` and stopped by `toolcog down`.
+# Keys are below toolcog/<namespace>/ (see toolcog/messages/keys.py).
+version: 1
+namespace: default
+
+zenoh:
+  # The supervisor is the Zenoh router. Loopback by default; to let services on other
+  # machines join, listen on an address they can reach (see docs/distributed.md).
+  listen: ["tcp/127.0.0.1:17447"]
+  multicast_scouting: false
+
+supervisor:
+  stop_timeout_s: 5.0        # SIGTERM, then SIGKILL after this long [s]
+
+services:
+  augmentation:
+    command: ["python", "-m", "services.augmentation"]
+    instances: 1               # more instances split multi-tool requests between them
+    ready_timeout_s: 60.0      # wait for the liveliness token after each start [s]
+    restart:
+      policy: on-failure       # always | on-failure | never
+      max_restarts: 5          # then the service is marked failed
+      backoff_s: 0.5           # first delay, doubled per restart [s]
+      backoff_max_s: 10.0
+      reset_after_s: 60.0      # up this long, the restarts in a row start again [s]
+    keys:
+      answers: [augmentation/solve, "augmentation/part/<instance>", augmentation/health]
+      publishes: [augmentation/plan, error/augmentation]

@@ -1,0 +1,1 @@
+"""The augmentation service: planar tool-augmentation problems answered over the bus."""

@@ -1,0 +1,65 @@
+"""Asking a running stack for a plan."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from services.bus import Bus
+from toolcog.errors import ConfigError, ToolcogError
+from toolcog.messages import Keys, MessageError, decode, encode
+from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
+from toolcog.messages.common import ErrorReport
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """A YAML mapping from ``path``; ConfigError naming the file otherwise."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read: {error.strerror}") from error
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: not valid YAML: {error}") from error
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    return data
+
+
+def request_from_files(
+    task: str | Path, tools: list[str | Path], *, method: str, nsim: int, seed: int
+) -> SolveRequest:
+    """A request carrying the contents of the task and tool files (named by file stem)."""
+    names = [Path(t).stem for t in tools]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"tool file names must differ (tools are named by file): {names}")
+    try:
+        return SolveRequest(
+            task=read_yaml(task),
+            tools=[ToolSpec(name=n, data=read_yaml(t)) for n, t in zip(names, tools, strict=True)],
+            method=method,  # type: ignore[arg-type]
+            nsim=nsim,
+            seed=seed,
+        )
+    except ValueError as error:
+        raise ConfigError(f"bad request: {error}") from error
+
+
+def request_plan(bus: Bus, keys: Keys, request: SolveRequest, *, timeout_s: float) -> Plan:
+    """Send ``request`` to ``…/augmentation/solve``; the Plan, or ToolcogError with the reason."""
+    replies = bus.query(keys.augmentation_solve, encode(request), timeout_s=timeout_s)
+    if not replies:
+        raise ToolcogError(
+            f"no augmentation instance answered on {keys.augmentation_solve} within "
+            f"{timeout_s} s (is the stack up? see 'toolcog status')"
+        )
+    reply = replies[0]
+    try:
+        if not reply.ok:
+            report = decode(reply.payload, ErrorReport)
+            raise ToolcogError(f"augmentation rejected the request: {report.reason}")
+        return decode(reply.payload, Plan)
+    except MessageError as error:
+        raise ToolcogError(f"unreadable answer from augmentation: {error}") from error

@@ -1,0 +1,345 @@
+"""The augmentation service's event loop, over any bus.
+
+Inputs (all queryables):
+- ``…/augmentation/solve``: a SolveRequest; answered with a Plan, also published on
+  ``…/augmentation/plan``. The instance that receives it hands the tools one at a time to
+  the live instances as they come free (itself included) and merges the results into
+  the plan one instance would give.
+- ``…/augmentation/part/<instance>``: a SolvePart (one tool) from a coordinating instance.
+- ``…/augmentation/health``: empty or a HealthRequest; answered with Health by every instance.
+
+A bad input is answered with an ErrorReport, published on ``…/error/augmentation``, and the
+loop goes on.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import socket
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable
+
+from services.augmentation.merge import merge
+from services.augmentation.solver import METHODS, ToolCache, parse_request_task, solve_tool
+from services.bus import Bus, Closeable, Query
+from toolcog import __version__
+from toolcog.errors import ToolcogError
+from toolcog.messages import Keys, MessageError, decode, encode
+from toolcog.messages.augmentation import PartReply, SolvePart, SolveRequest, ToolResult
+from toolcog.messages.common import ErrorReport, Health, HealthRequest
+from toolcog.planar.task import PlanarTask
+
+SERVICE = "augmentation"
+
+
+class Rejected(Exception):
+    """An input that cannot be served; ``reason`` goes back to the asker."""
+
+    def __init__(self, reason: str, request_id: str | None = None) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.request_id = request_id
+
+
+class AugmentationService:
+    """One instance: declares its keys on ``bus`` and serves until ``stop``."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        keys: Keys,
+        instance: str,
+        *,
+        part_timeout_s: float = 600.0,
+        alive_timeout_s: float = 1.0,
+        log: Callable[[str], None] | None = None,
+    ) -> None:
+        self.bus = bus
+        self.keys = keys
+        self.instance = instance
+        self.part_timeout_s = part_timeout_s
+        self.alive_timeout_s = alive_timeout_s
+        self._log = log or (lambda text: print(text, file=sys.stderr, flush=True))
+        self._started = time.monotonic()
+        self._handled = 0
+        self._rejected = 0
+        self._counter_lock = threading.Lock()
+        self._solve_queue: queue.Queue[Query | None] = queue.Queue()
+        self._part_queue: queue.Queue[Query | None] = queue.Queue()
+        self._declared: list[Closeable] = []
+        self._threads: list[threading.Thread] = []
+        self._tools = ToolCache()
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Declare the queryables, then the liveliness token (so 'alive' means 'serving')."""
+        for target, name in ((self._solve_loop, "solve"), (self._part_loop, "part")):
+            thread = threading.Thread(target=target, name=f"augmentation-{name}", daemon=True)
+            thread.start()
+            self._threads.append(thread)
+        self._declared += [
+            self.bus.answer(self.keys.augmentation_solve, self._solve_queue.put, complete=True),
+            self.bus.answer(
+                self.keys.augmentation_part(self.instance), self._part_queue.put, complete=True
+            ),
+            self.bus.answer(self.keys.augmentation_health, self._on_health),
+        ]
+        self._declared.append(self.bus.declare_alive(self.keys.alive(SERVICE, self.instance)))
+
+    def stop(self) -> None:
+        """Withdraw the token and queryables, and end the worker threads."""
+        for declared in reversed(self._declared):
+            declared.close()
+        self._declared.clear()
+        self._solve_queue.put(None)
+        self._part_queue.put(None)
+        for thread in self._threads:
+            thread.join(timeout=5.0)
+        self._threads.clear()
+
+    # -- answers ---------------------------------------------------------------------------
+
+    def health(self) -> Health:
+        with self._counter_lock:
+            handled, rejected = self._handled, self._rejected
+        return Health(
+            service=SERVICE,
+            instance=self.instance,
+            pid=os.getpid(),
+            host=socket.gethostname(),
+            version=__version__,
+            uptime_s=time.monotonic() - self._started,
+            handled=handled,
+            rejected=rejected,
+            answers=[
+                self.keys.augmentation_solve,
+                self.keys.augmentation_part(self.instance),
+                self.keys.augmentation_health,
+            ],
+            publishes=[self.keys.augmentation_plan, self.keys.error(SERVICE)],
+            methods=list(METHODS),
+        )
+
+    def _on_health(self, query: Query) -> None:
+        try:
+            if query.payload:
+                decode(query.payload, HealthRequest)
+        except MessageError as error:
+            self._reject(query, str(error))
+            return
+        query.reply(encode(self.health()))
+
+    def _reject(self, query: Query, reason: str, request_id: str | None = None) -> None:
+        report = ErrorReport(
+            service=SERVICE,
+            instance=self.instance,
+            key=query.key,
+            reason=reason,
+            request_id=request_id,
+            stamp_s=time.time(),
+        )
+        payload = encode(report)
+        with self._counter_lock:
+            self._rejected += 1
+        self._log(f"augmentation[{self.instance}]: rejected input on {query.key}: {reason}")
+        query.reply_error(payload)
+        self.bus.publish(self.keys.error(SERVICE), payload)
+
+    def _serve(self, query: Query, work: Callable[[Query], bytes]) -> None:
+        """Answer ``query`` with ``work``'s bytes, or with the reason it was rejected."""
+        try:
+            answer = work(query)
+        except Rejected as error:
+            self._reject(query, error.reason, error.request_id)
+            return
+        except Exception as error:  # a bug must not kill the service: answer and log it
+            self._log(traceback.format_exc())
+            self._reject(query, f"internal error: {type(error).__name__}: {error}")
+            return
+        with self._counter_lock:
+            self._handled += 1
+        query.reply(answer)
+
+    def _solve_loop(self) -> None:
+        while (query := self._solve_queue.get()) is not None:
+            self._serve(query, self._solve)
+
+    def _part_loop(self) -> None:
+        while (query := self._part_queue.get()) is not None:
+            self._serve(query, self._part)
+
+    # -- work ------------------------------------------------------------------------------
+
+    def _part(self, query: Query) -> bytes:
+        start = time.perf_counter()
+        try:
+            part = decode(query.payload, SolvePart)
+        except MessageError as error:
+            raise Rejected(str(error)) from error
+        try:
+            task = parse_request_task(part.task)
+            tools = [self._tools.parse(spec) for spec in part.tools]
+        except ToolcogError as error:
+            raise Rejected(str(error), part.request_id) from error
+        results = [
+            solve_tool(
+                task,
+                index,
+                spec.name,
+                tool,
+                method=part.method,
+                nsim=part.nsim,
+                seed=part.seed,
+                instance=self.instance,
+            )
+            for index, spec, tool in zip(part.indices, part.tools, tools, strict=True)
+        ]
+        reply = PartReply(
+            request_id=part.request_id,
+            instance=self.instance,
+            results=results,
+            elapsed_s=time.perf_counter() - start,
+        )
+        return encode(reply)
+
+    def live_instances(self) -> list[str]:
+        """This instance first, then the other live instances in name order."""
+        found = self.bus.alive(self.keys.alive_pattern(SERVICE), timeout_s=self.alive_timeout_s)
+        others = sorted(
+            parsed[1]
+            for key in found
+            if (parsed := self.keys.parse_alive(key)) is not None and parsed[1] != self.instance
+        )
+        return [self.instance, *others]
+
+    def _solve(self, query: Query) -> bytes:
+        """Answer a SolveRequest; its tools go one at a time to whichever instance is free.
+
+        Every tool is solved with the same method, nsim and seed wherever it runs, so the
+        plan does not depend on who solved what; a peer that fails (or rejects a tool) hands
+        the tool back, and it is solved, or rejected with its reason, here.
+        """
+        start = time.perf_counter()
+        try:
+            request = decode(query.payload, SolveRequest)
+        except MessageError as error:
+            raise Rejected(str(error)) from error
+        try:
+            task = parse_request_task(request.task)
+        except ToolcogError as error:
+            raise Rejected(str(error), request.request_id) from error
+        n_tools = len(request.tools)
+        peers = self.live_instances()[1:] if request.split and n_tools > 1 else []
+        work = _Work(n_tools)
+        threads = [
+            threading.Thread(target=self._feed_peer, args=(request, peer, work))
+            for peer in peers[: n_tools - 1]
+        ]
+        for thread in threads:
+            thread.start()
+        self._solve_here(request, task, work)
+        for thread in threads:
+            thread.join()
+        self._solve_here(request, task, work)  # tools a failed peer handed back
+        if work.error is not None:
+            raise Rejected(work.error, request.request_id)
+        results = [work.solved[i] for i in range(n_tools)]
+        took_part = {r.instance for r in results}
+        plan = merge(
+            request.request_id,
+            results,
+            n_tools=n_tools,
+            instances=[i for i in [self.instance, *peers] if i in took_part],
+            coordinator=self.instance,
+            elapsed_s=time.perf_counter() - start,
+        )
+        payload = encode(plan)
+        self.bus.publish(self.keys.augmentation_plan, payload)
+        return payload
+
+    def _solve_here(self, request: SolveRequest, task: PlanarTask, work: _Work) -> None:
+        while (index := work.next()) is not None:
+            spec = request.tools[index]
+            try:
+                tool = self._tools.parse(spec)
+            except ToolcogError as error:
+                work.fail(str(error))
+                return
+            work.solved[index] = solve_tool(
+                task,
+                index,
+                spec.name,
+                tool,
+                method=request.method,
+                nsim=request.nsim,
+                seed=request.seed,
+                instance=self.instance,
+            )
+
+    def _feed_peer(self, request: SolveRequest, peer: str, work: _Work) -> None:
+        while (index := work.next()) is not None:
+            result = self._ask_part(request, peer, index)
+            if result is None:  # hand the tool back and stop using this peer
+                work.give_back(index)
+                return
+            work.solved[index] = result
+
+    def _ask_part(self, request: SolveRequest, peer: str, index: int) -> ToolResult | None:
+        """Tool ``index`` of ``request`` solved by ``peer``, or None if that failed."""
+        part = SolvePart(
+            request_id=request.request_id,
+            task=request.task,
+            tools=[request.tools[index]],
+            indices=[index],
+            method=request.method,
+            nsim=request.nsim,
+            seed=request.seed,
+        )
+        try:
+            replies = self.bus.query(
+                self.keys.augmentation_part(peer), encode(part), timeout_s=self.part_timeout_s
+            )
+            ok = [r for r in replies if r.ok]
+            if not ok:
+                reasons = [r.payload[:200] for r in replies] or "no answer"
+                self._log(f"augmentation[{self.instance}]: part on {peer} failed: {reasons}")
+                return None
+            reply = decode(ok[0].payload, PartReply)
+        except Exception as error:  # any failure falls back to solving here
+            self._log(f"augmentation[{self.instance}]: part on {peer} failed: {error}")
+            return None
+        if [r.index for r in reply.results] != [index]:
+            self._log(f"augmentation[{self.instance}]: {peer} answered other tools")
+            return None
+        return reply.results[0]
+
+
+class _Work:
+    """The tools of one request still to solve, shared by the coordinator and its feeders."""
+
+    def __init__(self, n_tools: int) -> None:
+        self._pending: queue.SimpleQueue[int] = queue.SimpleQueue()
+        for index in range(n_tools):
+            self._pending.put(index)
+        self.solved: dict[int, ToolResult] = {}
+        self.error: str | None = None
+
+    def next(self) -> int | None:
+        """The next tool to solve, or None when none is left or the request failed."""
+        if self.error is not None:
+            return None
+        try:
+            return self._pending.get_nowait()
+        except queue.Empty:
+            return None
+
+    def give_back(self, index: int) -> None:
+        self._pending.put(index)
+
+    def fail(self, reason: str) -> None:
+        self.error = reason

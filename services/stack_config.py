@@ -1,0 +1,153 @@
+"""``config/stack.yaml``: the router's endpoints and the services the supervisor runs.
+
+Loaded strictly: an unknown key is an error that names the closest valid key.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any, Literal
+
+import pydantic
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from toolcog.errors import ConfigError
+from toolcog.messages.keys import DEFAULT_NAMESPACE, check_chunk
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class ZenohConfig(_Strict):
+    """The embedded router."""
+
+    listen: list[str] = Field(
+        default=["tcp/127.0.0.1:17447"],
+        min_length=1,
+        description="Endpoints the router listens on; services connect to the first.",
+    )
+    multicast_scouting: bool = Field(
+        default=False, description="Let peers find the router by UDP multicast."
+    )
+
+
+class RestartPolicy(_Strict):
+    """When and how often a service that died is started again."""
+
+    policy: Literal["always", "on-failure", "never"] = "on-failure"
+    max_restarts: int = Field(default=5, ge=0, description="Restarts before giving up.")
+    backoff_s: float = Field(default=0.5, gt=0, description="First delay before a restart [s].")
+    backoff_max_s: float = Field(default=10.0, gt=0, description="Longest delay [s].")
+    reset_after_s: float = Field(
+        default=60.0,
+        gt=0,
+        description="Up this long, the restarts in a row (and the backoff) start again [s].",
+    )
+
+
+class ServiceKeys(_Strict):
+    """Key expressions below ``toolcog/<namespace>/`` a service uses (for status and docs)."""
+
+    answers: list[str] = Field(default_factory=list)
+    subscribes: list[str] = Field(default_factory=list)
+    publishes: list[str] = Field(default_factory=list)
+
+
+class ServiceConfig(_Strict):
+    """One service: how to start it and how many instances."""
+
+    command: list[str] = Field(
+        min_length=1, description="Program and arguments; 'python' means this interpreter."
+    )
+    instances: int = Field(default=1, ge=1, le=64)
+    env: dict[str, str] = Field(default_factory=dict, description="Extra environment.")
+    restart: RestartPolicy = Field(default_factory=RestartPolicy)
+    keys: ServiceKeys = Field(default_factory=ServiceKeys)
+    ready_timeout_s: float = Field(
+        default=60.0, gt=0, description="Wait for its liveliness token after a start [s]."
+    )
+
+
+class SupervisorConfig(_Strict):
+    stop_timeout_s: float = Field(
+        default=5.0, gt=0, description="Wait after SIGTERM before SIGKILL [s]."
+    )
+
+
+class StackConfig(_Strict):
+    """The whole stack."""
+
+    version: Literal[1] = 1
+    namespace: str = DEFAULT_NAMESPACE
+    zenoh: ZenohConfig = Field(default_factory=ZenohConfig)
+    supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
+    services: dict[str, ServiceConfig] = Field(default_factory=dict)
+
+    @field_validator("namespace")
+    @classmethod
+    def _namespace_chunk(cls, value: str) -> str:
+        try:
+            return check_chunk(value, "namespace")
+        except ConfigError as error:
+            raise ValueError(str(error)) from error
+
+    @field_validator("services")
+    @classmethod
+    def _service_names(cls, value: dict[str, ServiceConfig]) -> dict[str, ServiceConfig]:
+        for name in value:
+            try:
+                check_chunk(name, "service name")
+            except ConfigError as error:
+                raise ValueError(str(error)) from error
+        return value
+
+
+def _valid_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    """The field names valid at ``loc`` (the parent of an unknown key)."""
+    current: Any = model
+    for part in loc:
+        if isinstance(current, type) and issubclass(current, BaseModel):
+            field = current.model_fields.get(str(part))
+            if field is None:
+                return []
+            current = field.annotation
+        else:
+            args = getattr(current, "__args__", ())
+            current = args[-1] if args else None
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def parse_stack(data: Any, source: str) -> StackConfig:
+    """A StackConfig from parsed YAML; ConfigError names the file, the field and the fix."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping at the top level")
+    try:
+        return StackConfig.model_validate(data)
+    except pydantic.ValidationError as error:
+        item = error.errors()[0]
+        where = ".".join(str(p) for p in item["loc"])
+        if item["type"] == "extra_forbidden":
+            valid = _valid_keys(StackConfig, item["loc"][:-1])
+            close = difflib.get_close_matches(str(item["loc"][-1]), valid, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else f"; valid keys: {valid}"
+            raise ConfigError(f"{source}: unknown key {where!r}{hint}") from error
+        raise ConfigError(f"{source}: {where}: {item['msg']}") from error
+
+
+def load_stack(path: str | Path) -> StackConfig:
+    """Read and validate a stack file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read: {error.strerror}") from error
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: not valid YAML: {error}") from error
+    return parse_stack(data, str(path))

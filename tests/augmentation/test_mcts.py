@@ -1,0 +1,158 @@
+"""UCT search over a layered action space (paper Alg. 3 and 5) on small synthetic spaces."""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+
+from toolcog.augmentation.mcts import Action, mcts
+
+
+class SyntheticSpace:
+    """A layered space whose branching depends on the prefix, with a deterministic reward.
+
+    Rewards are 0 (infeasible) on about a third of the leaves; elsewhere the mean of per-layer
+    scores, in (0, 1] like the planar utilities, with one clear best leaf, ``optimum``. Every
+    call of ``reward`` is counted.
+    """
+
+    def __init__(self, branching: Sequence[int], seed: int, infeasible: float = 0.35):
+        self.depth = len(branching)
+        self.branching = list(branching)
+        gen = np.random.default_rng(seed)
+        width = max(branching) + 3
+        self.scores = gen.uniform(0.0, 1.0, (self.depth, width, width))
+        self.infeasible = infeasible
+        self.calls: Counter[Action] = Counter()
+        self.leaves = list(self._all_leaves(()))
+        values = {leaf: self._value(leaf) for leaf in self.leaves}
+        ranked = sorted(values, key=values.__getitem__, reverse=True)
+        self.optimum = ranked[0]
+        self.optimum_value = values[self.optimum]
+        assert values[ranked[1]] < self.optimum_value - 1e-6  # one known optimum
+
+    def children(self, prefix: Action) -> Sequence[int]:
+        layer = len(prefix)
+        n = self.branching[layer] - (sum(prefix) % 2)  # uneven branching, as in the planar tree
+        return list(range(n))
+
+    def _all_leaves(self, prefix: Action) -> list[Action]:
+        if len(prefix) == self.depth:
+            return [prefix]
+        return [leaf for c in self.children(prefix) for leaf in self._all_leaves((*prefix, c))]
+
+    def _value(self, action: Action) -> float:
+        if (hash_of(action) % 1000) / 1000 < self.infeasible:
+            return 0.0
+        previous = 0
+        total = 0.0
+        for layer, choice in enumerate(action):
+            total += self.scores[layer, previous, choice]
+            previous = choice
+        return 0.01 + 0.99 * total / self.depth  # in (0, 1], as UCB1 assumes
+
+    def reward(self, action: Action) -> float:
+        assert len(action) == self.depth
+        self.calls[action] += 1
+        return self._value(action)
+
+
+def hash_of(action: Action) -> int:
+    """A fixed hash (Python's hash of tuples is fine, but spelt out for clarity)."""
+    value = 17
+    for a in action:
+        value = (value * 1000003 + a * 7919 + 1) % 2_147_483_647
+    return value
+
+
+@pytest.mark.parametrize("space_seed", [100, 103, 105])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_finds_the_known_optimum_within_the_budget(space_seed: int, seed: int) -> None:
+    space = SyntheticSpace([6, 5, 6, 4], seed=space_seed)
+    assert len(space.leaves) == 519
+    result = mcts(space, 800, np.random.default_rng(seed))
+    assert result.best_action == space.optimum
+    assert result.best_reward == pytest.approx(space.optimum_value)
+    # It found it without enumerating the space (about 300 of 519 leaves evaluated).
+    assert result.evaluations < 0.8 * len(space.leaves)
+
+
+def test_depth_three_space() -> None:
+    space = SyntheticSpace([8, 7, 6], seed=7)
+    result = mcts(space, 500, np.random.default_rng(1))
+    assert result.best_action == space.optimum
+
+
+def test_same_seed_same_result_and_different_seed_different_search() -> None:
+    space = SyntheticSpace([6, 5, 6, 4], seed=11)
+    first = mcts(space, 300, np.random.default_rng(42))
+    again = mcts(space, 300, np.random.default_rng(42))
+    other = mcts(space, 300, np.random.default_rng(43))
+    assert first.best_action == again.best_action
+    assert first.rewards == again.rewards
+    assert list(first.rewards) == list(again.rewards)  # same visiting order
+    assert first.evaluations == again.evaluations
+    assert list(other.rewards) != list(first.rewards)
+
+
+def test_revisits_are_cached_and_counted() -> None:
+    space = SyntheticSpace([3, 3, 3, 2], seed=5)  # a few dozen leaves, far fewer than simulations
+    n_leaves = len(space.leaves)
+    result = mcts(space, 400, np.random.default_rng(0))
+    assert result.simulations == 400
+    assert sum(space.calls.values()) == result.evaluations == len(result.rewards)
+    assert max(space.calls.values()) == 1  # never the same leaf twice
+    assert result.evaluations <= n_leaves
+    assert set(result.rewards) <= set(space.leaves)
+    for action, reward in result.rewards.items():
+        assert reward == space._value(action)
+    assert result.best_reward == max(result.rewards.values())
+    assert result.n_solutions == sum(1 for r in result.rewards.values() if r > 0)
+    # With far more simulations than leaves, the small space is covered and solved.
+    assert result.best_action == space.optimum
+
+
+def test_every_visited_action_is_a_leaf_of_the_space() -> None:
+    space = SyntheticSpace([4, 3, 5], seed=3)
+    result = mcts(space, 200, np.random.default_rng(9))
+    leaves = set(space.leaves)
+    assert all(action in leaves for action in result.rewards)
+
+
+def test_nothing_feasible_gives_no_best_action() -> None:
+    space = SyntheticSpace([3, 3, 3], seed=1)
+    space.infeasible = 1.0  # every leaf scores 0
+    result = mcts(space, 50, np.random.default_rng(0))
+    assert result.best_action is None
+    assert result.best_reward == 0.0
+    assert result.n_solutions == 0
+    assert result.evaluations > 0
+
+
+def test_progress_is_reported_per_simulation() -> None:
+    space = SyntheticSpace([3, 3], seed=2)
+    seen: list[int] = []
+    mcts(space, 25, np.random.default_rng(0), progress=seen.append)
+    assert seen == list(range(1, 26))
+
+
+@pytest.mark.parametrize("n", [0, -1, -100])
+def test_non_positive_simulation_count_raises(n: int) -> None:
+    space = SyntheticSpace([3, 3], seed=2)
+    with pytest.raises(ValueError, match="n_simulations"):
+        mcts(space, n, np.random.default_rng(0))
+
+
+def test_all_leaves_enumeration_matches_children() -> None:
+    # Guards the test space itself: enumerate() and children() agree.
+    space = SyntheticSpace([3, 4, 2], seed=0)
+    brute = [
+        (a, b, c)
+        for a, b, c in itertools.product(range(3), range(4), range(2))
+        if b < len(space.children((a,))) and c < len(space.children((a, b)))
+    ]
+    assert sorted(space.leaves) == sorted(brute)

@@ -1,0 +1,173 @@
+"""The augmentation service over the in-process bus, with the real planar solver."""
+
+from __future__ import annotations
+
+import pytest
+from service_helpers import NSIM, TASKS, TOOLS, comparable, load
+
+from services.augmentation.merge import choose_best, merge
+from services.augmentation.service import AugmentationService
+from services.augmentation.solver import parse_problem, solve_problem
+from services.local_bus import LocalBus, key_matches
+from toolcog.messages import Keys, decode, encode
+from toolcog.messages.augmentation import Plan, SolveRequest, ToolResult, ToolSpec
+from toolcog.messages.common import ErrorReport, Health
+
+KEYS = Keys("unit")
+
+
+def three_tool_request(task: int = 0, **extra: object) -> SolveRequest:
+    return SolveRequest(
+        task=load(TASKS[task]),
+        tools=[ToolSpec(name=p.stem, data=load(p)) for p in TOOLS],
+        nsim=NSIM,
+        seed=3,
+        **extra,  # type: ignore[arg-type]
+    )
+
+
+def result(index: int, utility: float | None) -> ToolResult:
+    return ToolResult(
+        index=index, tool=f"t{index}", instance="i", utility=utility, result={}, solve_s=0
+    )
+
+
+def test_best_tool_is_the_highest_utility_ties_to_the_earlier() -> None:
+    assert choose_best([result(0, 0.2), result(1, 0.5), result(2, 0.5)]).index == 1  # type: ignore[union-attr]
+    assert choose_best([result(1, 0.5), result(0, 0.5)]).index == 0  # type: ignore[union-attr]
+    assert choose_best([result(0, None), result(1, None)]) is None
+
+
+def test_merge_refuses_a_missing_or_repeated_tool() -> None:
+    with pytest.raises(ValueError, match="cover tools"):
+        merge(
+            "r",
+            [result(0, 0.1), result(0, 0.1)],
+            n_tools=2,
+            instances=["i"],
+            coordinator="i",
+            elapsed_s=0,
+        )
+
+
+def test_key_patterns_of_the_local_bus() -> None:
+    assert key_matches("a/*/c", "a/b/c") and not key_matches("a/*", "a/b/c")
+    assert key_matches("a/**", "a/b/c") and key_matches("a/**/c", "a/c")
+
+
+@pytest.fixture
+def bus() -> LocalBus:
+    return LocalBus()
+
+
+def start(bus: LocalBus, instance: str) -> AugmentationService:
+    service = AugmentationService(bus, KEYS, instance, part_timeout_s=60, log=lambda _: None)
+    service.start()
+    return service
+
+
+def test_plan_is_answered_published_and_equal_to_the_solver(bus: LocalBus) -> None:
+    service = start(bus, "one")
+    try:
+        request = three_tool_request()
+        replies = bus.query(KEYS.augmentation_solve, encode(request), timeout_s=60)
+        assert len(replies) == 1 and replies[0].ok
+        plan = decode(replies[0].payload, Plan)
+        published = [p for k, p in bus.published if k == KEYS.augmentation_plan]
+        assert [decode(p, Plan) for p in published] == [plan]
+        problem = parse_problem(
+            request.task, request.tools, [0, 1, 2], method="mcts", nsim=NSIM, seed=3
+        )
+        expected = solve_problem(problem, "here")
+        assert [comparable(r.result) for r in plan.results] == [
+            comparable(r.result) for r in expected
+        ]
+        best = choose_best(expected)
+        assert best is not None and plan.best_tool == best.tool and plan.best_index == best.index
+        assert plan.instances == ["one"] and plan.elapsed_s > 0
+    finally:
+        service.stop()
+
+
+def test_two_instances_split_the_tools_and_give_the_same_plan(bus: LocalBus) -> None:
+    services = [start(bus, "a"), start(bus, "b")]
+    try:
+        split = decode(
+            bus.query(KEYS.augmentation_solve, encode(three_tool_request()), timeout_s=60)[
+                0
+            ].payload,
+            Plan,
+        )
+        whole = decode(
+            bus.query(
+                KEYS.augmentation_solve, encode(three_tool_request(split=False)), timeout_s=60
+            )[0].payload,
+            Plan,
+        )
+        assert split.instances == ["a", "b"] and whole.instances == ["a"]
+        assert {r.instance for r in split.results} == {"a", "b"}
+        assert [comparable(r.result) for r in split.results] == [
+            comparable(r.result) for r in whole.results
+        ]
+        assert (split.best_tool, split.best) == (whole.best_tool, whole.best)
+    finally:
+        for service in services:
+            service.stop()
+
+
+@pytest.mark.parametrize(
+    ("payload", "reason"),
+    [
+        (b"not a message", "does not start with"),
+        (
+            encode(
+                Health(
+                    service="x",
+                    instance="y",
+                    pid=1,
+                    host="h",
+                    version="0",
+                    uptime_s=0,
+                    handled=0,
+                    rejected=0,
+                    answers=[],
+                    publishes=[],
+                )
+            ),
+            "expected a SolveRequest",
+        ),
+    ],
+)
+def test_bad_payload_is_answered_and_published_and_the_service_goes_on(
+    bus: LocalBus, payload: bytes, reason: str
+) -> None:
+    service = start(bus, "one")
+    try:
+        replies = bus.query(KEYS.augmentation_solve, payload, timeout_s=10)
+        assert len(replies) == 1 and not replies[0].ok
+        report = decode(replies[0].payload, ErrorReport)
+        assert reason in report.reason and report.key == KEYS.augmentation_solve
+        errors = [
+            decode(p, ErrorReport) for k, p in bus.published if k == KEYS.error("augmentation")
+        ]
+        assert errors == [report]
+        health = decode(bus.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
+        assert health.rejected == 1 and health.instance == "one"
+    finally:
+        service.stop()
+
+
+def test_impossible_geometry_names_the_problem(bus: LocalBus) -> None:
+    service = start(bus, "one")
+    try:
+        task = load(TASKS[1])
+        task["object"]["position"] = task["obstacles"][0]["position"]  # object inside the obstacle
+        request = SolveRequest(
+            task=task, tools=[ToolSpec(name="t", data=load(TOOLS[0]))], nsim=NSIM
+        )
+        reply = bus.query(KEYS.augmentation_solve, encode(request), timeout_s=10)[0]
+        assert not reply.ok
+        report = decode(reply.payload, ErrorReport)
+        assert report.request_id == request.request_id and "obstacle" in report.reason
+    finally:
+        service.stop()

@@ -1,0 +1,290 @@
+"""The stack across processes: a real router, real service processes, on 127.0.0.1.
+
+Each stack gets a free port and its own run directory, so these tests can run beside
+another stack; every process is killed in teardown, and no PID may survive.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+from service_helpers import NSIM, ROOT, TASKS, TOOLS, Stack, comparable, load, pid_alive, toolcog
+
+from services.augmentation.client import request_plan
+from services.augmentation.solver import parse_problem, solve_problem
+from services.zenoh_bus import ZenohBus
+from toolcog.messages import Keys, decode, encode
+from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolSpec
+from toolcog.messages.common import ErrorReport, Health, HealthRequest
+
+pytestmark = pytest.mark.slow
+KEYS = Keys("default")
+
+
+def request(task: int, tools: list[int], **extra: Any) -> SolveRequest:
+    return SolveRequest(
+        task=load(TASKS[task]),
+        tools=[ToolSpec(name=TOOLS[t].stem, data=load(TOOLS[t])) for t in tools],
+        nsim=NSIM,
+        seed=1,
+        **extra,
+    )
+
+
+def in_process(req: SolveRequest) -> list[dict[str, Any]]:
+    problem = parse_problem(
+        req.task,
+        req.tools,
+        list(range(len(req.tools))),
+        method=req.method,
+        nsim=req.nsim,
+        seed=req.seed,
+    )
+    return [comparable(r.result) for r in solve_problem(problem, "test")]
+
+
+class Recorder:
+    """Every sample on a key, decoded later."""
+
+    def __init__(self, bus: ZenohBus, key: str) -> None:
+        self.samples: list[bytes] = []
+        self._lock = threading.Lock()
+        bus.subscribe(key, self._on_sample)
+
+    def _on_sample(self, key: str, payload: bytes) -> None:
+        with self._lock:
+            self.samples.append(payload)
+
+    def wait(self, n: int, timeout: float = 30.0) -> list[bytes]:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                if len(self.samples) >= n:
+                    return list(self.samples)
+            time.sleep(0.02)
+        raise AssertionError(f"{len(self.samples)} samples arrived, expected {n}")
+
+
+@pytest.fixture(scope="module")
+def stack(module_stack_factory: Any) -> Stack:
+    stack = module_stack_factory()
+    done = stack.up()
+    assert done.returncode == 0, done.stderr + done.stdout
+    return stack
+
+
+@pytest.fixture
+def client(stack: Stack) -> Iterator[ZenohBus]:
+    bus = ZenohBus.connect([stack.endpoint])
+    yield bus
+    bus.close()
+
+
+def test_subscriber_receives_the_plan_of_each_task_equal_to_in_process(
+    stack: Stack, client: ZenohBus
+) -> None:
+    plans = Recorder(client, KEYS.augmentation_plan)
+    time.sleep(0.5)  # let the subscription reach the router
+    answers = []
+    for task in range(3):
+        req = request(task, [0, 1, 2])
+        answers.append(request_plan(client, KEYS, req, timeout_s=60))
+        expected = in_process(req)
+        assert [comparable(r.result) for r in answers[-1].results] == expected
+    received = [decode(p, Plan) for p in plans.wait(3)]
+    assert received == answers
+    assert any(p.feasible for p in received)
+
+
+def test_toolcog_plan_prints_the_same_plan(stack: Stack) -> None:
+    done = toolcog(
+        "plan", "--run-dir", str(stack.run_dir), "--task", str(TASKS[2]),
+        "--tool", str(TOOLS[0]), "--tool", str(TOOLS[1]), "--nsim", str(NSIM), "--seed", "1", "--json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    plan = json.loads(done.stdout)
+    assert [comparable(r["result"]) for r in plan["results"]] == in_process(request(2, [0, 1]))
+    text = toolcog(
+        "plan", "--connect", stack.endpoint, "--task", str(TASKS[2]), "--tool", str(TOOLS[0]),
+        "--nsim", str(NSIM),
+    )  # fmt: skip
+    assert text.returncode == 0 and "best tool: tool1" in text.stdout
+
+
+def test_bad_request_through_the_cli_exits_2_with_the_reason(stack: Stack) -> None:
+    done = toolcog(
+        "plan", "--run-dir", str(stack.run_dir), "--task", str(TASKS[0]), "--tool", str(TASKS[1]),
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert "outline" in done.stderr and "Traceback" not in done.stderr
+
+
+def malformed_payloads() -> dict[str, bytes]:
+    good = encode(request(0, [0]))
+    (length,) = struct.unpack_from("<I", good, 4)
+    header = json.loads(good[8 : 8 + length])
+    header["version"] = 99
+    text = json.dumps(header).encode()
+    return {
+        "garbage": b"\x00\x01garbage",
+        "unknown version": b"TCM1" + struct.pack("<I", len(text)) + text,
+        "NaN": good.replace(b"0.8", b"NaN"),
+        "inf": good.replace(b"0.8", b"1e999"),
+        "truncated": good[:-10],
+        "wrong type": encode(HealthRequest()),
+    }
+
+
+def test_malformed_payload_on_every_input_key_is_answered_and_the_service_lives(
+    stack: Stack, client: ZenohBus
+) -> None:
+    errors = Recorder(client, KEYS.error("augmentation"))
+    time.sleep(0.5)
+    pid = stack.service_pids()[0]
+    before = decode(client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
+    instance = stack.state()["services"][0]["instance"]
+    inputs = {
+        KEYS.augmentation_solve: malformed_payloads(),
+        KEYS.augmentation_part(instance): malformed_payloads(),
+        KEYS.augmentation_health: {
+            "garbage": b"\x00garbage",
+            "wrong type": encode(request(0, [0])),
+        },
+    }
+    impossible = load(TASKS[1])
+    impossible["object"]["position"] = impossible["obstacles"][0]["position"]
+    inputs[KEYS.augmentation_solve]["impossible geometry"] = encode(
+        SolveRequest(task=impossible, tools=[ToolSpec(name="t", data=load(TOOLS[0]))])
+    )
+    inputs[KEYS.augmentation_part(instance)]["bad outline"] = encode(
+        SolvePart(request_id="r", task=load(TASKS[0]), tools=[ToolSpec(name="t", data={"outline": [[0, 0], [1, 1]]})],
+                  indices=[0])
+    )  # fmt: skip
+    sent = 0
+    for key, payloads in inputs.items():
+        for what, payload in payloads.items():
+            replies = client.query(key, payload, timeout_s=20)
+            assert len(replies) == 1 and not replies[0].ok, f"{what} on {key}"
+            report = decode(replies[0].payload, ErrorReport)
+            assert report.key == key and report.reason, f"{what} on {key}"
+            sent += 1
+    reasons = [decode(p, ErrorReport).reason for p in errors.wait(sent)]
+    assert any("version 99" in r for r in reasons) and any("non-finite" in r for r in reasons)
+    assert any("obstacle" in r for r in reasons)
+    health = [
+        decode(r.payload, Health) for r in client.query(KEYS.augmentation_health, b"", timeout_s=10)
+    ]
+    assert [(h.pid, h.rejected) for h in health] == [(pid, before.rejected + sent)]
+    assert request_plan(client, KEYS, request(0, [1]), timeout_s=60).feasible
+
+
+def test_status_lists_services_and_a_second_up_refuses(stack: Stack) -> None:
+    status = toolcog("status", "--run-dir", str(stack.run_dir), "--json")
+    assert status.returncode == 0
+    state = json.loads(status.stdout)
+    assert [(s["instance"], s["state"], s["alive"]) for s in state["services"]] == [
+        ("augmentation", "running", True)
+    ]
+    assert state["bus_alive"] == [["augmentation", "augmentation"]]
+    text = toolcog("status", "--run-dir", str(stack.run_dir))
+    assert str(state["services"][0]["pid"]) in text.stdout
+    again = stack.up()
+    assert again.returncode == 1 and "already running" in again.stderr
+    assert stack.state()["pid"] == state["pid"]  # no twin
+
+
+def test_killed_service_is_restarted_and_serves_the_next_request(
+    stack: Stack, client: ZenohBus
+) -> None:
+    old = stack.service_pids()[0]
+    restarts = stack.state()["services"][0]["restarts"]
+    os.kill(old, signal.SIGKILL)
+    state = stack.wait_for(
+        lambda s: (
+            s["services"][0]["pid"] not in (None, old)
+            and s["services"][0]["alive"]
+            and s["services"][0]["restarts"] == restarts + 1
+        )
+    )
+    assert not pid_alive(old)
+    plan = request_plan(client, KEYS, request(2, [2]), timeout_s=60)
+    assert [comparable(r.result) for r in plan.results] == in_process(request(2, [2]))
+    health = decode(client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
+    assert health.pid == state["services"][0]["pid"]
+
+
+def test_down_leaves_no_process(stack_factory: Any) -> None:
+    stack = stack_factory()
+    assert stack.up().returncode == 0
+    pids = [stack.state()["pid"], *stack.service_pids()]
+    assert all(pid_alive(p) for p in pids)
+    done = toolcog("down", "--run-dir", str(stack.run_dir))
+    assert done.returncode == 0, done.stderr
+    assert not [p for p in pids if pid_alive(p)]
+    assert toolcog("status", "--run-dir", str(stack.run_dir)).returncode == 1
+
+
+def test_killed_supervisor_takes_its_services_along(stack_factory: Any) -> None:
+    stack = stack_factory()
+    assert stack.up().returncode == 0
+    supervisor, services = stack.state()["pid"], stack.service_pids()
+    os.kill(supervisor, signal.SIGKILL)
+    deadline = time.monotonic() + 20
+    while any(pid_alive(p) for p in services) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [p for p in services if pid_alive(p)]
+    done = toolcog("down", "--run-dir", str(stack.run_dir))
+    assert done.returncode == 0 and "no stack is running" in done.stdout
+
+
+def test_two_instances_give_the_plan_one_instance_gives(stack_factory: Any) -> None:
+    stack = stack_factory(instances=2)
+    assert stack.up().returncode == 0
+    bus = ZenohBus.connect([stack.endpoint])
+    try:
+        split = request_plan(bus, KEYS, request(0, [0, 1, 2]), timeout_s=60)
+        whole = request_plan(bus, KEYS, request(0, [0, 1, 2], split=False), timeout_s=60)
+    finally:
+        bus.close()
+    assert sorted(split.instances) == ["augmentation-0", "augmentation-1"]
+    assert len({r.instance for r in split.results}) == 2 and len(whole.instances) == 1
+    assert [comparable(r.result) for r in split.results] == [
+        comparable(r.result) for r in whole.results
+    ]
+    assert (split.best_tool, split.best) == (whole.best_tool, whole.best)
+
+
+def test_an_instance_started_elsewhere_joins_by_connecting(stack: Stack, client: ZenohBus) -> None:
+    """What docs/distributed.md tells another machine to do, done on this one."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    env.pop("TOOLCOG_SUPERVISOR_PID", None)
+    outside = subprocess.Popen(
+        [sys.executable, "-m", "services.augmentation", "--connect", stack.endpoint,
+         "--namespace", "default", "--instance", "elsewhere-1"],
+        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 30
+        while "toolcog/default/alive/augmentation/elsewhere-1" not in client.alive(
+            KEYS.alive_pattern("augmentation")
+        ):
+            assert time.monotonic() < deadline and outside.poll() is None
+            time.sleep(0.05)
+        status = toolcog("status", "--run-dir", str(stack.run_dir))
+        assert "augmentation/elsewhere-1  (not started by this supervisor)" in status.stdout
+        split = request_plan(client, KEYS, request(1, [0, 1, 2]), timeout_s=60)
+        assert sorted(split.instances) == ["augmentation", "elsewhere-1"]
+        assert [comparable(r.result) for r in split.results] == in_process(request(1, [0, 1, 2]))
+    finally:
+        outside.terminate()
+        outside.wait(timeout=20)

@@ -1,0 +1,145 @@
+"""Messages of the augmentation service: planar problems in, plans out.
+
+A request carries the *contents* of the task and tool files (not paths), so an instance on
+another machine can serve it. Utilities are the planar solver's (dimensionless, eq. 10);
+times are wall-clock seconds.
+"""
+
+from __future__ import annotations
+
+import uuid
+from typing import Any, ClassVar, Literal
+
+from pydantic import Field, model_validator
+
+from toolcog.messages.codec import Message, register
+
+Method = Literal["mcts", "exhaustive", "template"]
+MAX_NSIM = 1_000_000
+
+
+def new_request_id() -> str:
+    """A fresh random request id (random, not seeded: it names a request, not a result)."""
+    return uuid.uuid4().hex
+
+
+@register
+class ToolSpec(Message):
+    """One candidate tool: its name and the contents of its tool file (DESIGN.md formats)."""
+
+    MESSAGE_TYPE: ClassVar[str] = "ToolSpec"
+    MESSAGE_VERSION: ClassVar[int] = 1
+
+    name: str = Field(min_length=1, description="Tool name, unique within a request.")
+    data: dict[str, Any] = Field(
+        description="Planar tool file contents: outline [[x, y], …] in the tool frame [m], "
+        "optional push_spacing and grasp_spacing [m]."
+    )
+
+
+class _Problem(Message):
+    task: dict[str, Any] = Field(
+        description="Planar task file contents: object {position [m], radius [m]}, target [m], "
+        "optional obstacles and channel, in the robot base frame."
+    )
+    tools: list[ToolSpec] = Field(min_length=1, description="Candidate tools, in order.")
+    method: Method = Field(default="mcts", description="Solver: mcts, exhaustive or template.")
+    nsim: int = Field(default=3200, ge=1, le=MAX_NSIM, description="MCTS simulations per tool.")
+    seed: int = Field(default=0, ge=0, description="Seed of each tool's solver generator.")
+
+    @model_validator(mode="after")
+    def _unique_tool_names(self) -> _Problem:
+        names = [tool.name for tool in self.tools]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ValueError(f"tool names must be unique, repeated: {repeated}")
+        return self
+
+
+@register
+class SolveRequest(_Problem):
+    """Query on ``…/augmentation/solve``: one task, one or more tools.
+
+    Each tool is solved on its own with the request's method, nsim and seed, so the answer
+    does not depend on how the tools are split across instances.
+    """
+
+    MESSAGE_TYPE: ClassVar[str] = "SolveRequest"
+    MESSAGE_VERSION: ClassVar[int] = 1
+
+    request_id: str = Field(default_factory=new_request_id, min_length=1, description="Request id.")
+    split: bool = Field(
+        default=True, description="Whether the tools may be split across live instances."
+    )
+
+
+@register
+class SolvePart(_Problem):
+    """Query on ``…/augmentation/part/<instance>``: a share of a split request."""
+
+    MESSAGE_TYPE: ClassVar[str] = "SolvePart"
+    MESSAGE_VERSION: ClassVar[int] = 1
+
+    request_id: str = Field(min_length=1, description="Id of the request this part belongs to.")
+    indices: list[int] = Field(description="Position of each tool in the original request.")
+
+    @model_validator(mode="after")
+    def _indices_match_tools(self) -> SolvePart:
+        if len(self.indices) != len(self.tools) or any(i < 0 for i in self.indices):
+            raise ValueError("indices must give one position >= 0 per tool")
+        return self
+
+
+@register
+class ToolResult(Message):
+    """The planar solver's result for one tool of a request."""
+
+    MESSAGE_TYPE: ClassVar[str] = "ToolResult"
+    MESSAGE_VERSION: ClassVar[int] = 1
+
+    index: int = Field(ge=0, description="Position of the tool in the request.")
+    tool: str = Field(description="Tool name.")
+    instance: str = Field(description="Instance that solved it.")
+    utility: float | None = Field(
+        description="Best utility found (dimensionless); None when infeasible."
+    )
+    result: dict[str, Any] = Field(
+        description="PlanarResult.to_dict(): feasible, best (grasp, orientation, segment, "
+        "point, utility) or None, n_solutions, evaluations, elapsed_s [s], method, nsim, seed."
+    )
+    solve_s: float = Field(ge=0, description="Wall time of the solve on that instance [s].")
+
+
+@register
+class PartReply(Message):
+    """Answer to a SolvePart: the results of its tools."""
+
+    MESSAGE_TYPE: ClassVar[str] = "PartReply"
+    MESSAGE_VERSION: ClassVar[int] = 1
+
+    request_id: str = Field(description="Id of the request the part belongs to.")
+    instance: str = Field(description="Instance that solved the part.")
+    results: list[ToolResult] = Field(description="One result per tool of the part.")
+    elapsed_s: float = Field(ge=0, description="Wall time of the part on that instance [s].")
+
+
+@register
+class Plan(Message):
+    """Answer to a SolveRequest, also published on ``…/augmentation/plan``."""
+
+    MESSAGE_TYPE: ClassVar[str] = "Plan"
+    MESSAGE_VERSION: ClassVar[int] = 1
+
+    request_id: str = Field(description="Id of the request answered.")
+    feasible: bool = Field(description="Whether any tool has a feasible solution.")
+    best_index: int | None = Field(
+        description="Position of the chosen tool: highest utility, ties to the earlier tool."
+    )
+    best_tool: str | None = Field(description="Name of the chosen tool, None when infeasible.")
+    best: dict[str, Any] | None = Field(
+        description="Best solution of the chosen tool (grasp, orientation, segment, point, utility)."
+    )
+    results: list[ToolResult] = Field(description="Per-tool results, in request order.")
+    instances: list[str] = Field(description="Instances that took part, in split order.")
+    coordinator: str = Field(description="Instance that received the request and merged it.")
+    elapsed_s: float = Field(ge=0, description="Wall time from receipt to answer [s].")
