@@ -28,13 +28,14 @@ WITHIN = 0.99  # "reaches the optimum": best utility >= 99% of the exhaustive op
 class ExperimentSettings:
     """nsim: MCTS budget of the main runs; seeds: runs per convergence level; levels: the
     Nsim of Fig. S6; extra_levels: tried on via tasks until 95% of seeds reach the optimum;
-    s6_pair: (task, tool) drawn in Fig. S6 with ``s6_run_sets`` runs per level."""
+    s6_pairs: (task, tool) pairs drawn like Fig. S6 (the paper's, then the hardest), with
+    ``s6_run_sets`` runs per level."""
 
     nsim: int = 3200
     seeds: int = 20
     levels: tuple[int, ...] = (400, 800, 1600, 3200)
     extra_levels: tuple[int, ...] = (6400, 12800, 25600, 51200)
-    s6_pair: tuple[str, str] = ("task1", "tool3")
+    s6_pairs: tuple[tuple[str, str], ...] = (("task1", "tool3"), ("task2", "tool2"))
     s6_run_sets: int = 3
 
 
@@ -74,7 +75,7 @@ class ExperimentReport:
     settings: ExperimentSettings
     pairs: list[PairReport]
     chosen: dict[str, str]
-    s6_runs: dict[tuple[int, int], PlanarResult]
+    s6_runs: dict[tuple[str, str], dict[tuple[int, int], PlanarResult]]
 
 
 def run_experiment(
@@ -88,7 +89,7 @@ def run_experiment(
     settings = settings or ExperimentSettings()
     tick = progress or (lambda _label: None)
     pairs: list[PairReport] = []
-    s6_runs: dict[tuple[int, int], PlanarResult] = {}
+    s6_runs: dict[tuple[str, str], dict[tuple[int, int], PlanarResult]] = {}
     for task in tasks:
         for tool in tools:
             ex = solve(task, tool, "exhaustive", params=params)
@@ -96,7 +97,7 @@ def run_experiment(
             main = solve(task, tool, "mcts", settings.nsim, 0, params)
             tick(f"{task.name}/{tool.name}")
             pair = PairReport(task.name, tool.name, main, ex, tp)
-            is_s6 = (task.name, tool.name) == settings.s6_pair
+            is_s6 = (task.name, tool.name) in settings.s6_pairs
             levels = list(settings.levels) + (list(settings.extra_levels) if ex.has_via else [])
             for nsim in levels:
                 if nsim > max(settings.levels) and pair.nsim_95 is not None:
@@ -106,7 +107,7 @@ def run_experiment(
                     run = solve(task, tool, "mcts", nsim, seed, params)
                     runs.append(run)
                     if is_s6 and seed < settings.s6_run_sets:
-                        s6_runs[(seed, nsim)] = run
+                        s6_runs.setdefault((task.name, tool.name), {})[(seed, nsim)] = run
                     tick(f"{task.name}/{tool.name} Nsim={nsim}")
                 pair.convergence.append(_level_stats(nsim, runs, ex))
             pairs.append(pair)
@@ -172,16 +173,12 @@ def write_report(
     results = {(p.task, p.tool): p.mcts for p in report.pairs}
     figures.fig4(out / "fig4.png", tasks, tools, results, report.chosen)
     written.append(out / "fig4.png")
-    if report.s6_runs:
-        tool_name = report.settings.s6_pair[1]
+    for (task_name, tool_name), runs in report.s6_runs.items():
+        path = out / f"fig_s6_{task_name}_{tool_name}.png"
         figures.fig_s6(
-            out / "fig_s6.png",
-            report.s6_runs,
-            tool_by[tool_name],
-            report.settings.levels,
-            report.settings.s6_run_sets,
+            path, runs, tool_by[tool_name], report.settings.levels, report.settings.s6_run_sets
         )
-        written.append(out / "fig_s6.png")
+        written.append(path)
     data = report_data(report)
     (out / "results.json").write_text(json.dumps(data, indent=2))
     (out / "summary.md").write_text(report_markdown(report))

@@ -214,13 +214,16 @@ def fig_s6(
     nsims: Sequence[int],
     run_sets: int,
 ) -> None:
-    """Fig. S6: heat maps of independent runs (rows) at increasing Nsim (columns)."""
+    """Fig. S6: heat maps of independent runs (rows) at increasing Nsim (columns); for a via
+    task, those of the first push."""
     fig = Figure(figsize=(4 * len(nsims), 3.3 * run_sets))
     axes = fig.subplots(run_sets, len(nsims), squeeze=False)
     for i in range(run_sets):
         for j, nsim in enumerate(nsims):
             result = runs[(i, nsim)]
             mat = heat_matrices(result, tool)[0]
-            draw_heat_map(axes[i, j], mat, best_cell(result, 0), f"run set {i + 1}, Nsim = {nsim}")
+            leg = ", leg 1" if result.has_via else ""
+            title = f"{result.task}/{result.tool}{leg}: run set {i + 1}, Nsim = {nsim}"
+            draw_heat_map(axes[i, j], mat, best_cell(result, 0), title)
     fig.tight_layout()
     fig.savefig(path, dpi=90)

@@ -74,9 +74,7 @@ def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
-def segments_intersect(
-    p1: FloatArray, p2: FloatArray, q1: FloatArray, q2: FloatArray
-) -> BoolArray:
+def segments_intersect(p1: FloatArray, p2: FloatArray, q1: FloatArray, q2: FloatArray) -> BoolArray:
     """Whether segments [p1, p2] and [q1, q2] cross or touch (collinear overlaps included)."""
     d1 = _cross(q2 - q1, p1 - q1)
     d2 = _cross(q2 - q1, p2 - q1)

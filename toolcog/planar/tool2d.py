@@ -118,7 +118,8 @@ def push_candidates(
     for index, (a, b) in enumerate(zip(start, end, strict=True)):
         edge = b - a
         length = float(np.linalg.norm(edge))
-        count = int(np.floor(length / spacing + 0.5 + 1e-6))  # a tie rounds up, whatever the float noise
+        # A tie (e.g. 4.5 spacings) rounds up, whatever the float noise.
+        count = int(np.floor(length / spacing + 0.5 + 1e-6))
         if count == 0:
             continue
         direction = edge / length
