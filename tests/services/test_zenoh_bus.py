@@ -68,7 +68,8 @@ def test_liveliness_appears_and_vanishes(buses: tuple[ZenohBus, ZenohBus]) -> No
     a.watch_alive("t/alive/*", lambda key, alive: events.append((key, alive)))
     token = b.declare_alive("t/alive/b")
     assert wait_until(lambda: ("t/alive/b", True) in events)
-    assert a.alive("t/alive/*") == ["t/alive/b"]
+    # A liveliness query can trail the subscriber's event by a moment across the router.
+    assert wait_until(lambda: a.alive("t/alive/*") == ["t/alive/b"])
     token.close()
     assert wait_until(lambda: ("t/alive/b", False) in events)
     assert a.alive("t/alive/*", timeout_s=0.5) == []
