@@ -37,7 +37,7 @@ class LayeredSpace(Protocol):
 @dataclass
 class _Node:
     prefix: Action
-    options: NDArray[np.int_]
+    options: tuple[int, ...]
     untried: list[int]
     visits: NDArray[np.float64] = field(init=False)
     value: NDArray[np.float64] = field(init=False)
@@ -103,11 +103,7 @@ def mcts(
 
 
 def _new_node(space: LayeredSpace, prefix: Action, rng: np.random.Generator) -> _Node:
-    options = (
-        np.asarray(space.children(prefix), dtype=int)
-        if len(prefix) < space.depth
-        else np.zeros(0, dtype=int)
-    )
+    options = tuple(int(o) for o in space.children(prefix)) if len(prefix) < space.depth else ()
     untried = rng.permutation(len(options)).tolist()
     return _Node(prefix, options, untried)
 
@@ -129,7 +125,7 @@ def _select_and_expand(
         child = node.kids[index]
         expanded = child is None
         if child is None:
-            child = _new_node(space, (*node.prefix, int(node.options[index])), rng)
+            child = _new_node(space, (*node.prefix, node.options[index]), rng)
             node.kids[index] = child
         node = child
         if expanded:
