@@ -1,0 +1,88 @@
+"""``toolcog learn TASK``: acquire a functionality template in simulation (Sec. 4.1)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "learn",
+        help="acquire a functionality template with the robot's own hand, in simulation",
+        description="Run the task with the bare hand in SAPIEN, accumulate hand-object contacts "
+        "and save the functionality template (cached: a second run is instant).",
+    )
+    parser.add_argument("task", help="push-forward, push-sideways, pull-back or lift")
+    parser.add_argument("--force", action="store_true", help="relearn even if a template is cached")
+    parser.add_argument(
+        "--trials", type=int, default=None, help="number of trials (default: config)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the trials (default 0)")
+    parser.add_argument("--out", type=Path, default=None, help="template folder (default: cache)")
+    parser.add_argument("--config", type=Path, default=None, help="acquisition YAML")
+    parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from toolcog.errors import ToolcogError
+    from toolcog.functionality.config import load_acquisition_config
+    from toolcog.functionality.template import load_template, save_template, template_path
+    from toolcog.motion.task_controllers import check_task
+
+    task = check_task(args.task)
+    if args.trials is not None and args.trials < 1:
+        raise ToolcogError(f"--trials must be >= 1, got {args.trials}")
+    path = template_path(task, args.out)
+    if path.is_file() and not args.force:
+        template = load_template(path)
+        _report(template, path, None, args.json, cached=True)
+        return 0
+    config = load_acquisition_config(args.config)
+    n_trials = args.trials if args.trials is not None else config.trials
+
+    from tqdm import tqdm
+
+    from toolcog.functionality.figure import save_acquisition_figure
+    from toolcog.functionality.learn import acquire
+
+    with tqdm(total=n_trials, desc=f"learn {task}", unit="trial", disable=args.json) as bar:
+        successes = 0
+
+        def progress(_k: int, success: bool) -> None:
+            nonlocal successes
+            successes += int(success)
+            bar.set_postfix(success=successes)
+            bar.update(1)
+
+        acq = acquire(task, config, args.seed, n_trials, progress)
+    save_template(acq.template, path)
+    figure = save_acquisition_figure(acq, path.with_suffix(".png"))
+    _report(acq.template, path, figure, args.json, cached=False)
+    return 0
+
+
+def _report(template, path, figure, as_json: bool, cached: bool) -> None:  # type: ignore[no-untyped-def]
+    summary = {
+        "task": template.task,
+        "template": str(path),
+        "figure": str(figure) if figure else str(path.with_suffix(".png")),
+        "cached": cached,
+        "voxels": len(template.points),
+        "direction": [round(float(v), 4) for v in template.direction],
+        "trials": template.trials,
+        "history": {str(k): v for k, v in sorted(template.history.items())},
+    }
+    if as_json:
+        print(json.dumps(summary))
+        return
+    state = "cached" if cached else "learnt"
+    t = template.trials
+    print(
+        f"{template.task}: {state} template {path} ({len(template.points)} voxels; "
+        f"{t['successful']}/{t['attempted']} successful trials)"
+    )
+    for n, h in sorted(template.history.items()):
+        print(f"  after {n:>2} successful trials: {h['voxels']} voxels, r = {h['radius']:.4f} m")

@@ -1,0 +1,143 @@
+"""Parameters of functionality acquisition, loaded strictly from ``config/acquisition.yaml``."""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from toolcog.errors import ConfigError
+from toolcog.motion.task_controllers import TASKS
+
+#: The default parameter file.
+DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "config" / "acquisition.yaml"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SphereParams(_Strict):
+    """Contracting spheres (eq. 4): r_N = max(theta - gamma * n_C, r_min)."""
+
+    theta: float = Field(gt=0, description="initial radius [m]")
+    gamma: float = Field(gt=0, description="shrink per accumulated contact count [m]")
+    r_min: float = Field(gt=0, description="smallest radius [m]")
+
+
+class ObjectParams(_Strict):
+    shapes: tuple[str, ...] = ("box", "cylinder")
+    min_size: float = Field(gt=0)
+    max_size: float = Field(gt=0)
+    density: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> ObjectParams:
+        bad = [s for s in self.shapes if s not in ("box", "cylinder")]
+        if bad or not self.shapes:
+            raise ValueError(
+                f"objects.shapes must be a non-empty list of box/cylinder, got {self.shapes}"
+            )
+        if self.max_size < self.min_size:
+            raise ValueError("objects.max_size must be >= objects.min_size")
+        return self
+
+
+class PhysicsConfig(_Strict):
+    timestep: float = Field(gt=0, le=0.01)
+    contact_rate: float = Field(gt=0)
+    contact_distance: float = Field(ge=0)
+    friction: float = Field(ge=0)
+    solver_iterations: int = Field(ge=1)
+
+
+class MotionConfig(_Strict):
+    speed: float = Field(gt=0)
+    approach_clearance: float = Field(ge=0)
+    table_clearance: float = Field(ge=0)
+    settle: float = Field(ge=0)
+    lift_hold: float = Field(ge=0)
+
+
+class TaskConfig(_Strict):
+    touch_frame: str
+    distance: float = Field(gt=0)
+    tolerance: float = Field(gt=0)
+    max_tilt: float = Field(gt=0)
+    finger_opening: float = Field(ge=0, le=0.04)
+    spheres: SphereParams | None = None  # overrides the global contracting-sphere parameters
+
+
+class AcquisitionConfig(_Strict):
+    """Every parameter of functionality acquisition (see config/acquisition.yaml)."""
+
+    version: int
+    robot: str
+    limb_frame: str
+    voxel_size: float = Field(gt=0)
+    contact_margin: float = Field(ge=0)
+    spheres: SphereParams
+    trials: int = Field(ge=1)
+    snapshots: tuple[int, ...]
+    perturbation: float = Field(ge=0)
+    nominal_object: tuple[float, float]
+    lift_height: float
+    table_z: float
+    objects: ObjectParams
+    physics: PhysicsConfig
+    motion: MotionConfig
+    tasks: dict[str, TaskConfig]
+
+    def sphere_params(self, task: str) -> SphereParams:
+        """The contracting-sphere parameters of ``task`` (its own, or the global ones)."""
+        own = self.tasks[task].spheres if task in self.tasks else None
+        return own if own is not None else self.spheres
+
+    @model_validator(mode="after")
+    def _check(self) -> AcquisitionConfig:
+        if self.version != 1:
+            raise ValueError(f"version must be 1, got {self.version}")
+        unknown = [t for t in self.tasks if t not in TASKS]
+        if unknown:
+            raise ValueError(f"unknown task(s) {unknown}; tasks: {', '.join(TASKS)}")
+        if any(s < 1 for s in self.snapshots):
+            raise ValueError("snapshots must be positive trial counts")
+        return self
+
+
+def _closest(key: str, options: list[str]) -> str:
+    match = difflib.get_close_matches(key, options, n=1)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def _describe(error: ValidationError, model: type[BaseModel]) -> str:
+    first = error.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"])
+    if first["type"] == "extra_forbidden":
+        parent: Any = model
+        for part in first["loc"][:-1]:
+            field = parent.model_fields.get(str(part)) if hasattr(parent, "model_fields") else None
+            parent = field.annotation if field is not None else None
+        options = list(parent.model_fields) if hasattr(parent, "model_fields") else []
+        return f"unknown key {loc!r}{_closest(str(first['loc'][-1]), options)}"
+    return f"{loc}: {first['msg']}"
+
+
+def load_acquisition_config(path: str | Path | None = None) -> AcquisitionConfig:
+    """Read and validate an acquisition config; a ConfigError names the file and field."""
+    p = Path(path) if path is not None else DEFAULT_CONFIG
+    try:
+        raw = yaml.safe_load(p.read_text())
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{p}: not valid YAML: {exc}") from exc
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{p}: expected a mapping at the top level")
+    try:
+        return AcquisitionConfig.model_validate(raw)
+    except ValidationError as exc:
+        raise ConfigError(f"{p}: {_describe(exc, AcquisitionConfig)}") from exc

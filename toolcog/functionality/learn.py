@@ -1,0 +1,284 @@
+"""Functionality acquisition by trials of the bare hand in simulation (paper Sec. 4.1).
+
+For each trial: draw an object (cube/box or cylinder, 2-8 cm) and its start position
+(uniform within the perturbation around the nominal one), run the task controller with the
+task's touching frame, judge success, and, if it succeeded, accumulate the limb voxels the
+object touched at every 100 Hz contact sample (eq. 1). The contact feature F_c (eqs. 2-4)
+and the task feature F_t are then formed and stored as a template.
+
+The hand is aimed at the *nominal* object position across the task direction and at the
+sensed one along it: the 2 cm perturbation thus explores where on the hand the object is
+met, while the push length stays exact.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from toolcog.errors import ToolcogError
+from toolcog.functionality.acquisition import ContactAccumulator, contact_voxels, task_feature
+from toolcog.functionality.config import AcquisitionConfig
+from toolcog.functionality.limb import (
+    Limb,
+    VoxelSet,
+    frame_in_limb,
+    limb_geometry,
+    limb_voxels,
+    surface_samples,
+)
+from toolcog.functionality.objects import ObjectSpec, projected_area
+from toolcog.functionality.template import FunctionalityTemplate
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.robot_model import RobotModel, load_robot
+from toolcog.motion.task_controllers import (
+    TASK_DIRECTIONS,
+    MotionParams,
+    TaskMotion,
+    check_task,
+    plan_lift,
+    plan_push,
+)
+
+ProgressFn = Callable[[int, bool], None]
+
+
+@dataclass(frozen=True)
+class TrialSetup:
+    """One trial's draw: the object, its start pose (world) and the controller's motion."""
+
+    obj: ObjectSpec
+    T_world_object: SE3
+    motion: TaskMotion
+
+
+@dataclass
+class TrialOutcome:
+    """What a trial gave: success, the object's displacement (world, limb) and contacts."""
+
+    success: bool
+    displacement_world: FloatArray
+    displacement_limb: FloatArray
+    error: float
+    tilt: float
+    contact_masks: list[np.ndarray] = field(default_factory=list)
+    contact_points: list[FloatArray] = field(default_factory=list)
+
+
+@dataclass
+class Acquisition:
+    """A whole acquisition run: the template and what the pictures and statistics need."""
+
+    template: FunctionalityTemplate
+    limb: Limb
+    voxels: VoxelSet
+    snapshots: dict[int, np.ndarray]  # successful trials -> F_c mask over the limb voxels
+    snapshot_radius: dict[int, float]
+    outcomes: list[TrialOutcome]
+    direction_limb: FloatArray
+
+
+class TaskWorld:
+    """Everything fixed for one task: robot, limb, its voxels, the touching frame."""
+
+    def __init__(self, task: str, config: AcquisitionConfig, robot: RobotModel | None = None):
+        self.task = check_task(task)
+        if task not in config.tasks:
+            raise ToolcogError(f"no parameters for task {task!r} in the acquisition config")
+        self.config = config
+        self.task_config = config.tasks[task]
+        self.robot = robot if robot is not None else load_robot(config.robot)
+        self.limb = limb_geometry(self.robot, self.task_config.finger_opening, config.limb_frame)
+        self.voxels = limb_voxels(self.limb, config.voxel_size)
+        self.T_limb_touch = frame_in_limb(
+            self.robot, self.task_config.touch_frame, config.limb_frame
+        )
+        self.T_touch_limb = self.T_limb_touch.inverse()
+        samples, _ = surface_samples(self.limb, 0.004)
+        self.body_points_touch = self.T_touch_limb.apply(samples)
+        self.direction = np.array(TASK_DIRECTIONS[task])
+
+    def draw(self, rng: np.random.Generator) -> TrialSetup:
+        """Draw one trial's object and start position, and plan the controller's motion."""
+        c = self.config
+        shape = str(rng.choice(list(c.objects.shapes)))
+        width = float(rng.uniform(c.objects.min_size, c.objects.max_size))
+        height = float(rng.uniform(c.objects.min_size, c.objects.max_size))
+        obj = ObjectSpec(shape, (width, width, height), c.objects.density)  # type: ignore[arg-type]
+        offset = rng.uniform(-c.perturbation, c.perturbation, size=2)
+        m = c.motion
+        if self.task == "lift":
+            params = MotionParams(
+                m.speed, m.approach_clearance, m.table_clearance, m.lift_hold, m.settle
+            )
+            support = np.array([*c.nominal_object, c.lift_height])
+            motion = plan_lift(support, self.task_config.distance, params)
+            # The object rests on the flat surface, which faces straight up.
+            center = support + np.array([offset[0], offset[1], 0.5 * height + 1e-4])
+        else:
+            params = MotionParams(m.speed, m.approach_clearance, m.table_clearance, 0.0, m.settle)
+            nominal = np.array([*c.nominal_object, c.table_z + 0.5 * height])
+            center = nominal + np.array([offset[0], offset[1], 0.0])
+            d = self.direction
+            aim = nominal + ((center - nominal) @ d) * d
+            motion = plan_push(
+                d,
+                aim,
+                obj.half_extent(d),
+                height,
+                c.table_z,
+                self.body_points_touch,
+                self.task_config.distance,
+                params,
+            )
+        return TrialSetup(obj, SE3.from_translation(center), motion)
+
+    def run(self, setup: TrialSetup) -> TrialOutcome:
+        """Run one trial in SAPIEN and judge it."""
+        from toolcog.sim.contact_trial import ContactTrialScene, PhysicsParams
+
+        p = self.config.physics
+        physics = PhysicsParams(
+            p.timestep, p.contact_rate, p.contact_distance, p.friction, p.solver_iterations
+        )
+        table_z = None if self.task == "lift" else self.config.table_z
+        scene = ContactTrialScene(self.limb, physics, table_z)
+        scene.add_object(setup.obj, setup.T_world_object)
+        result = scene.run(setup.motion, self.T_touch_limb)
+        disp = result.object_end.translation - result.object_start.translation
+        goal = self.task_config.distance * self.direction
+        error = float(np.linalg.norm(disp - goal))
+        up = result.object_end.rotation[:, 2]
+        tilt = float(np.arccos(np.clip(up[2], -1.0, 1.0)))
+        success = error <= self.task_config.tolerance and tilt <= self.task_config.max_tilt
+        disp_limb = result.T_world_limb_start.inverse().apply_direction(disp)
+        outcome = TrialOutcome(success, disp, disp_limb, error, tilt)
+        for sample in result.samples:
+            outcome.contact_points.append(sample.points)
+            if sample.touching:
+                outcome.contact_masks.append(
+                    contact_voxels(
+                        self.voxels, setup.obj, sample.T_limb_object, self.config.contact_margin
+                    )
+                )
+        return outcome
+
+
+def acquire(
+    task: str,
+    config: AcquisitionConfig,
+    seed: int,
+    trials: int | None = None,
+    progress: ProgressFn | None = None,
+    robot: RobotModel | None = None,
+) -> Acquisition:
+    """Learn the functionality template of ``task`` from ``trials`` simulated trials.
+
+    Args:
+        task: task name.
+        config: acquisition parameters.
+        seed: seed of the trials' random draws.
+        trials: number of trials (default ``config.trials``).
+        progress: called after each trial with (trial index, success).
+        robot: robot model (loaded from ``config.robot`` when omitted).
+    """
+    n_trials = config.trials if trials is None else trials
+    if n_trials < 1:
+        raise ToolcogError(f"the number of trials must be >= 1, got {n_trials}")
+    world = TaskWorld(task, config, robot)
+    rng = np.random.default_rng(seed)
+    acc = ContactAccumulator(world.voxels)
+    sp = config.sphere_params(task)
+    snapshots: dict[int, np.ndarray] = {}
+    radii: dict[int, float] = {}
+    history: dict[int, dict[str, float]] = {}
+    outcomes: list[TrialOutcome] = []
+    displacements: list[FloatArray] = []
+    areas: list[float] = []
+    for k in range(n_trials):
+        setup = world.draw(rng)
+        outcome = world.run(setup)
+        outcomes.append(outcome)
+        if outcome.success and outcome.contact_masks:
+            for mask in outcome.contact_masks:
+                acc.add(mask)
+            displacements.append(outcome.displacement_limb)
+            areas.append(projected_area(setup.obj, world.direction))
+            n_success = len(displacements)
+            if n_success in config.snapshots:
+                feature, radius = acc.feature(sp.theta, sp.gamma, sp.r_min)
+                snapshots[n_success] = feature
+                radii[n_success] = radius
+                history[n_success] = {
+                    "voxels": int(feature.sum()),
+                    "radius": radius,
+                    "n_contacts": acc.n_contacts,
+                }
+        if progress is not None:
+            progress(k, outcome.success)
+    if not displacements:
+        raise ToolcogError(f"no successful {task} trial out of {n_trials}: nothing to learn")
+    feature, radius = acc.feature(sp.theta, sp.gamma, sp.r_min)
+    direction_limb = task_feature(displacements)
+    template = build_template(
+        world,
+        feature,
+        acc.counts,
+        radius,
+        direction_limb,
+        areas,
+        seed,
+        outcomes,
+        acc.n_contacts,
+        history,
+    )
+    return Acquisition(
+        template, world.limb, world.voxels, snapshots, radii, outcomes, direction_limb
+    )
+
+
+def build_template(
+    world: TaskWorld,
+    feature: np.ndarray,
+    counts: np.ndarray,
+    radius: float,
+    direction_limb: FloatArray,
+    areas: list[float],
+    seed: int,
+    outcomes: list[TrialOutcome],
+    n_contacts: int,
+    history: dict[int, dict[str, float]],
+) -> FunctionalityTemplate:
+    """The template of the feature: points and normals in the template frame (origin at
+    the feature's centroid F̄c, axes of the touching frame)."""
+    centers = world.voxels.surface_points[feature]
+    centroid = centers.mean(axis=0)
+    T_limb_template = SE3(world.T_limb_touch.rotation, centroid)
+    T_template_limb = T_limb_template.inverse()
+    successes = sum(o.success for o in outcomes)
+    return FunctionalityTemplate(
+        task=world.task,
+        robot=world.config.robot,
+        limb_frame=world.config.limb_frame,
+        touch_frame=world.task_config.touch_frame,
+        T_limb_template=T_limb_template,
+        voxel_size=world.config.voxel_size,
+        points=T_template_limb.apply(centers),
+        normals=T_template_limb.apply_direction(world.voxels.normals[feature]),
+        voxels=world.voxels.indices[feature],
+        counts=counts[feature],
+        direction=T_template_limb.apply_direction(direction_limb),
+        mean_projected_area=float(np.mean(areas)),
+        parameters=world.config.model_dump(mode="json"),
+        seed=int(seed),
+        trials={
+            "attempted": len(outcomes),
+            "successful": successes,
+            "success_rate": successes / len(outcomes),
+            "n_contacts": n_contacts,
+            "radius": radius,
+        },
+        history=history,
+    )

@@ -1,0 +1,118 @@
+"""The manipulated objects of Sec. 4.1 (cubes/boxes and upright cylinders), their signed
+distance (for the object voxels O of eq. 1) and their projected area (for k_s, eq. 6)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.spatial import ConvexHull
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import FloatArray
+
+Shape = Literal["box", "cylinder"]
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A manipulated object, centred on its own frame (z up).
+
+    Fields:
+        shape: ``box`` or ``cylinder`` (axis along the object's z).
+        size: box: full extents (x, y, z) [m]; cylinder: (diameter, diameter, height) [m].
+        density: [kg/m^3].
+    """
+
+    shape: Shape
+    size: tuple[float, float, float]
+    density: float = 400.0
+
+    def __post_init__(self) -> None:
+        if self.shape not in ("box", "cylinder"):
+            raise ToolcogError(f"object shape must be 'box' or 'cylinder', got {self.shape!r}")
+        if len(self.size) != 3 or not all(np.isfinite(s) and s > 0 for s in self.size):
+            raise ToolcogError(f"object size must be three positive lengths [m], got {self.size}")
+        if self.shape == "cylinder" and self.size[0] != self.size[1]:
+            raise ToolcogError(
+                f"a cylinder's size is (diameter, diameter, height), got {self.size}"
+            )
+        if not self.density > 0:
+            raise ToolcogError(f"object density must be positive, got {self.density}")
+
+    @property
+    def height(self) -> float:
+        """Extent along the object's z [m]."""
+        return float(self.size[2])
+
+    def half_extent(self, direction: ArrayLike) -> float:
+        """Half of the object's width along a horizontal unit ``direction`` of its frame [m]."""
+        d = np.asarray(direction, dtype=float)
+        if self.shape == "cylinder":
+            return 0.5 * self.size[0]
+        return float(0.5 * (abs(d[0]) * self.size[0] + abs(d[1]) * self.size[1]))
+
+    def signed_distance(self, points: ArrayLike) -> FloatArray:
+        """Signed distance (n,) of points (n, 3) in the object frame to its surface [m]."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if self.shape == "box":
+            q = np.abs(p) - 0.5 * np.asarray(self.size)
+            outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+            inside = np.minimum(np.max(q, axis=1), 0.0)
+            return outside + inside
+        radial = np.linalg.norm(p[:, :2], axis=1) - 0.5 * self.size[0]
+        axial = np.abs(p[:, 2]) - 0.5 * self.size[2]
+        q2 = np.stack([radial, axial], axis=1)
+        return np.linalg.norm(np.maximum(q2, 0.0), axis=1) + np.minimum(np.max(q2, axis=1), 0.0)
+
+    def boundary_points(self, n_around: int = 64) -> FloatArray:
+        """Points (k, 3) whose convex hull is the object (exact for a box) [m]."""
+        hx, hy, hz = 0.5 * np.asarray(self.size)
+        if self.shape == "box":
+            return np.array(
+                [[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+            )
+        a = np.linspace(0.0, 2.0 * np.pi, n_around, endpoint=False)
+        ring = np.stack([hx * np.cos(a), hx * np.sin(a)], axis=1)
+        return np.concatenate(
+            [np.column_stack([ring, np.full(n_around, z)]) for z in (-hz, hz)], axis=0
+        )
+
+
+def projected_area(
+    spec: ObjectSpec, direction: ArrayLike, rotation: ArrayLike | None = None
+) -> float:
+    """A_perp(O, F_t) of eq. 6: area of the object's projection on the plane normal to
+    ``direction`` [m^2].
+
+    Args:
+        spec: the object.
+        direction: F_t, in the world frame (need not be unit).
+        rotation: R_world_object (3, 3); identity when omitted.
+    """
+    d = np.asarray(direction, dtype=float)
+    norm = np.linalg.norm(d)
+    if not norm > 0 or not np.all(np.isfinite(d)):
+        raise ToolcogError(
+            f"projection direction must be finite and non-zero, got {np.asarray(direction).tolist()}"
+        )
+    d = d / norm
+    r = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+    pts = spec.boundary_points(256) @ r.T
+    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(d, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(d, u)
+    flat = np.stack([pts @ u, pts @ v], axis=1)
+    return float(ConvexHull(flat).volume)  # in 2-D, "volume" is the area
+
+
+def size_scale(area_new: float, mean_trained_area: float) -> float:
+    """k_s of eq. 6: projected area of the new object over the trained objects' mean."""
+    if not (area_new > 0 and mean_trained_area > 0):
+        raise ToolcogError(
+            f"k_s needs positive areas, got A={area_new} and mean trained A={mean_trained_area}"
+        )
+    return float(area_new / mean_trained_area)

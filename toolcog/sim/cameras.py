@@ -1,0 +1,120 @@
+"""RGBD cameras: specs, rendering, and depth images to world-frame point clouds.
+
+Conventions: a camera *body* frame (SAPIEN's) has x forward along the view axis, y left,
+z up. ``CameraFrame.T_world_camera`` is the *optical* frame (OpenCV: x right, y down,
+z forward), which goes with the pinhole intrinsics ``K``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sapien
+from numpy.typing import ArrayLike
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3, FloatArray
+
+# Optical axes (x right, y down, z forward) expressed in the body frame (x fwd, y left, z up).
+R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+# OpenGL camera axes (x right, y up, z backward) in the optical frame.
+R_OPTICAL_GL = np.diag([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A camera: image size [px], vertical field of view [rad], clip planes [m], and either
+    a fixed body pose ``T_world_camera`` (body convention) or a robot link to ride on."""
+
+    name: str
+    width: int = 320
+    height: int = 240
+    fovy: float = float(np.deg2rad(58.0))
+    near: float = 0.05
+    far: float = 5.0
+    pose: SE3 | None = None
+    mount_link: str | None = None
+
+    def __post_init__(self) -> None:
+        if (self.pose is None) == (self.mount_link is None):
+            raise ToolcogError(f"camera {self.name!r} needs exactly one of pose and mount_link")
+        if (
+            self.width < 1
+            or self.height < 1
+            or not 0 < self.fovy < np.pi
+            or not 0 < self.near < self.far
+        ):
+            raise ToolcogError(
+                f"camera {self.name!r}: bad image size, field of view or clip planes"
+            )
+
+
+def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> SE3:
+    """Body pose (x forward, y left, z up) of a camera at ``eye`` looking at ``target``."""
+    e, t, u = (np.asarray(v, dtype=float) for v in (eye, target, up))
+    x = t - e
+    if np.linalg.norm(x) < 1e-9:
+        raise ToolcogError("look_at: eye and target coincide")
+    x /= np.linalg.norm(x)
+    y = np.cross(u, x)
+    if np.linalg.norm(y) < 1e-9:
+        raise ToolcogError("look_at: the up vector is parallel to the view direction")
+    y /= np.linalg.norm(y)
+    return SE3(np.column_stack([x, y, np.cross(x, y)]), e)
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """One RGBD frame.
+
+    Fields:
+        name: camera name.
+        rgb: (H, W, 3) uint8 colour image.
+        depth: (H, W) float32 depth along the optical axis [m]; 0 where nothing was seen.
+        K: (3, 3) pinhole intrinsics [px].
+        T_world_camera: optical frame in the world.
+    """
+
+    name: str
+    rgb: np.ndarray
+    depth: np.ndarray
+    K: FloatArray
+    T_world_camera: SE3
+
+    def point_cloud(
+        self, rng: np.random.Generator | None = None, depth_noise: float = 0.0
+    ) -> tuple[FloatArray, np.ndarray]:
+        """Points (n, 3) in the world frame [m] and their colours (n, 3) uint8.
+
+        Args:
+            rng: generator for the depth noise (needed when ``depth_noise`` > 0).
+            depth_noise: standard deviation of Gaussian noise added to the depth [m].
+        """
+        depth = self.depth.astype(float)
+        valid = depth > 0
+        if depth_noise > 0:
+            if rng is None:
+                raise ToolcogError("depth noise needs a random generator")
+            depth = depth + rng.normal(0.0, depth_noise, size=depth.shape)
+        v, u = np.nonzero(valid)
+        z = depth[v, u]
+        fx, fy, cx, cy = self.K[0, 0], self.K[1, 1], self.K[0, 2], self.K[1, 2]
+        # Pixel centres: pixel (u, v) covers [u, u+1) x [v, v+1).
+        pts = np.stack([(u + 0.5 - cx) / fx * z, (v + 0.5 - cy) / fy * z, z], axis=1)
+        return self.T_world_camera.apply(pts), self.rgb[v, u]
+
+
+def capture(camera: sapien.render.RenderCameraComponent) -> CameraFrame:
+    """Render ``camera`` (call ``scene.update_render()`` first) into a :class:`CameraFrame`."""
+    camera.take_picture()
+    rgba = camera.get_picture("Color")
+    position = camera.get_picture("Position")  # (H, W, 4): OpenGL camera coordinates
+    rgb = (np.clip(rgba[..., :3], 0.0, 1.0) * 255).astype(np.uint8)
+    seen = position[..., 3] < 1.0
+    depth = np.where(seen, -position[..., 2], 0.0).astype(np.float32)
+    model = np.asarray(camera.get_model_matrix(), dtype=float)  # T_world_gl
+    T_world_gl = SE3(model[:3, :3], model[:3, 3])
+    T_world_optical = T_world_gl @ SE3(R_OPTICAL_GL.T, np.zeros(3))
+    K = np.asarray(camera.get_intrinsic_matrix(), dtype=float)
+    return CameraFrame(camera.name, rgb, depth, K, T_world_optical)
