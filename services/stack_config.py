@@ -5,14 +5,12 @@ Loaded strictly: an unknown key is an error that names the closest valid key.
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 from typing import Any, Literal
 
-import pydantic
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from toolcog.config import load_model, parse_model
 from toolcog.errors import ConfigError
 from toolcog.messages.keys import DEFAULT_NAMESPACE, check_chunk
 
@@ -105,49 +103,11 @@ class StackConfig(_Strict):
         return value
 
 
-def _valid_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
-    """The field names valid at ``loc`` (the parent of an unknown key)."""
-    current: Any = model
-    for part in loc:
-        if isinstance(current, type) and issubclass(current, BaseModel):
-            field = current.model_fields.get(str(part))
-            if field is None:
-                return []
-            current = field.annotation
-        else:
-            args = getattr(current, "__args__", ())
-            current = args[-1] if args else None
-    if isinstance(current, type) and issubclass(current, BaseModel):
-        return list(current.model_fields)
-    return []
-
-
 def parse_stack(data: Any, source: str) -> StackConfig:
     """A StackConfig from parsed YAML; ConfigError names the file, the field and the fix."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"{source}: expected a mapping at the top level")
-    try:
-        return StackConfig.model_validate(data)
-    except pydantic.ValidationError as error:
-        item = error.errors()[0]
-        where = ".".join(str(p) for p in item["loc"])
-        if item["type"] == "extra_forbidden":
-            valid = _valid_keys(StackConfig, item["loc"][:-1])
-            close = difflib.get_close_matches(str(item["loc"][-1]), valid, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else f"; valid keys: {valid}"
-            raise ConfigError(f"{source}: unknown key {where!r}{hint}") from error
-        raise ConfigError(f"{source}: {where}: {item['msg']}") from error
+    return parse_model(StackConfig, data, source)
 
 
 def load_stack(path: str | Path) -> StackConfig:
     """Read and validate a stack file."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read: {error.strerror}") from error
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{path}: not valid YAML: {error}") from error
-    return parse_stack(data, str(path))
+    return load_model(StackConfig, path)

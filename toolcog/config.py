@@ -18,6 +18,14 @@ from toolcog.errors import ConfigError
 ModelT = TypeVar("ModelT", bound=BaseModel)
 
 
+def read_mapping(path: str | Path) -> dict[str, Any]:
+    """Parse a YAML file that must hold a mapping at the top level."""
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
 def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file; raises ConfigError for a missing file or bad syntax."""
     path = Path(path)
@@ -66,30 +74,33 @@ def _describe(model: type[BaseModel], error: ValidationError) -> str:
 
 
 def _valid_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
-    """Field names of the (nested) model at ``loc``; falls back to the top level."""
+    """Field names of the (nested) model at ``loc``, the parent of an unknown key."""
     current: Any = model
     for part in loc:
-        if isinstance(part, int):
-            continue
-        field = current.model_fields.get(part) if hasattr(current, "model_fields") else None
-        if field is None:
-            break
-        annotation = field.annotation
-        inner = _first_model(annotation)
-        if inner is None:
-            break
-        current = inner
-    return sorted(current.model_fields) if hasattr(current, "model_fields") else []
+        current = _strip_optional(current)
+        if _is_model(current):
+            field = current.model_fields.get(str(part))
+            if field is None:
+                return []
+            current = field.annotation
+        else:  # a list index or a dict key: step into the element type
+            args = getattr(current, "__args__", ())
+            current = args[-1] if args else None
+    current = _strip_optional(current)
+    return sorted(current.model_fields) if _is_model(current) else []
 
 
-def _first_model(annotation: Any) -> type[BaseModel] | None:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _first_model(arg)
-        if found is not None:
-            return found
-    return None
+def _is_model(annotation: Any) -> bool:
+    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
+
+
+def _strip_optional(annotation: Any) -> Any:
+    """``X | None`` -> ``X``; anything else unchanged."""
+    args = getattr(annotation, "__args__", ())
+    if type(None) in args:
+        rest = [a for a in args if a is not type(None)]
+        return rest[0] if len(rest) == 1 else annotation
+    return annotation
 
 
 def _first_line(text: str) -> str:

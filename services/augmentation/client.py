@@ -3,29 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
-
-import yaml
 
 from services.bus import Bus
+from toolcog.config import read_mapping
 from toolcog.errors import ConfigError, ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
 from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
 from toolcog.messages.common import ErrorReport
-
-
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    """A YAML mapping from ``path``; ConfigError naming the file otherwise."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read: {error.strerror}") from error
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{path}: not valid YAML: {error}") from error
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level")
-    return data
 
 
 def request_from_files(
@@ -37,8 +21,10 @@ def request_from_files(
         raise ConfigError(f"tool file names must differ (tools are named by file): {names}")
     try:
         return SolveRequest(
-            task=read_yaml(task),
-            tools=[ToolSpec(name=n, data=read_yaml(t)) for n, t in zip(names, tools, strict=True)],
+            task=read_mapping(task),
+            tools=[
+                ToolSpec(name=n, data=read_mapping(t)) for n, t in zip(names, tools, strict=True)
+            ],
             method=method,  # type: ignore[arg-type]
             nsim=nsim,
             seed=seed,

@@ -29,7 +29,7 @@ def test_the_shipped_stack_file_loads() -> None:
     [
         (
             {"zenoh": {"lisen": ["tcp/127.0.0.1:1"]}},
-            "unknown key 'zenoh.lisen'; did you mean 'listen'",
+            "unknown field 'zenoh.lisen'; did you mean 'listen'",
         ),
         ({"services": {"a": {"command": ["x"], "restrat": {}}}}, "did you mean 'restart'"),
         ({"services": {"a": {"command": ["x"], "restart": {"policy": "sometimes"}}}}, "policy"),

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
-from typing import Any
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from toolcog.errors import ConfigError
+from toolcog.config import load_model
 from toolcog.motion.task_controllers import TASKS
 
 #: The default parameter file.
@@ -108,36 +105,6 @@ class AcquisitionConfig(_Strict):
         return self
 
 
-def _closest(key: str, options: list[str]) -> str:
-    match = difflib.get_close_matches(key, options, n=1)
-    return f" (did you mean {match[0]!r}?)" if match else ""
-
-
-def _describe(error: ValidationError, model: type[BaseModel]) -> str:
-    first = error.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
-    if first["type"] == "extra_forbidden":
-        parent: Any = model
-        for part in first["loc"][:-1]:
-            field = parent.model_fields.get(str(part)) if hasattr(parent, "model_fields") else None
-            parent = field.annotation if field is not None else None
-        options = list(parent.model_fields) if hasattr(parent, "model_fields") else []
-        return f"unknown key {loc!r}{_closest(str(first['loc'][-1]), options)}"
-    return f"{loc}: {first['msg']}"
-
-
 def load_acquisition_config(path: str | Path | None = None) -> AcquisitionConfig:
     """Read and validate an acquisition config; a ConfigError names the file and field."""
-    p = Path(path) if path is not None else DEFAULT_CONFIG
-    try:
-        raw = yaml.safe_load(p.read_text())
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML: {exc}") from exc
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{p}: expected a mapping at the top level")
-    try:
-        return AcquisitionConfig.model_validate(raw)
-    except ValidationError as exc:
-        raise ConfigError(f"{p}: {_describe(exc, AcquisitionConfig)}") from exc
+    return load_model(AcquisitionConfig, path if path is not None else DEFAULT_CONFIG)
