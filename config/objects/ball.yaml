@@ -1,0 +1,3 @@
+# Distractor: a ball; metres.
+params:
+  radius: 0.045

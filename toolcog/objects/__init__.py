@@ -1,0 +1,1 @@
+"""Procedural unseen objects (tools and distractors) with their true functional regions."""

@@ -1,0 +1,144 @@
+"""The pure function behind ``toolcog detect``: functionality and grasp candidates on a tool cloud.
+
+Everything is in the cloud's frame [m]. Grasp candidates come from the 2D tool of Sec. 4.6:
+the tool's outline in a plane (the table's, or the tool's own dominant plane) is handed to
+:class:`toolcog.planar.tool2d.Tool2D`, whose medial-axis grasps (at ``grasp_spacing``) are
+lifted back to 3D at the height of the tool's points there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3
+from toolcog.perception.cloud import check_cloud
+from toolcog.perception.matching import (
+    FunctionalityCandidate,
+    MatchParams,
+    detect_functionality,
+    params_for_template,
+)
+from toolcog.perception.outline2d import tool_outline
+from toolcog.perception.template import SurfaceTemplate, check_version
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class DetectParams:
+    """Parameters of :func:`detect`.
+
+    match: PPF matching parameters (None: those tuned for the template's name, see
+    :func:`toolcog.perception.matching.params_for_template`).
+    grasp_spacing: medial-axis grasp interval [m] (0.03 as in Sec. 4.6).
+    T_cloud_plane: the plane of the 2D tool (z its normal), e.g. the table for a tool lying
+    on it; the tool's own dominant plane when None.
+    outline_resolution: raster cell of the outline [m].
+    viewpoint: the camera position (3,) [m] in the cloud's frame, for a single view without
+    normals (the origin for a cloud in its camera's frame); when None, estimated normals are
+    oriented along the surface instead.
+    """
+
+    match: MatchParams | None = None
+    grasp_spacing: float = 0.03
+    T_cloud_plane: SE3 | None = None
+    outline_resolution: float = 0.002
+    viewpoint: FloatArray | None = None
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    """A grasp on the tool's medial axis: position (3,) [m] and unit axis (3,) along the tool
+    there (the gripper closes across it), cloud frame."""
+
+    position: FloatArray
+    axis: FloatArray
+
+
+@dataclass(frozen=True)
+class DetectionResult:
+    """candidates: functionality candidates, best first; grasps: grasp candidates;
+    outline (K, 2) [m] and T_cloud_plane: the 2D tool they came from; tool2d: the planar
+    tool (toolcog.planar.tool2d.Tool2D) built from that outline."""
+
+    candidates: tuple[FunctionalityCandidate, ...]
+    grasps: tuple[GraspCandidate, ...]
+    outline: FloatArray
+    T_cloud_plane: SE3
+    tool2d: object
+
+    def to_json(self) -> dict[str, list[dict[str, object]]]:
+        """The ``toolcog detect --json`` object of DESIGN.md."""
+        return {
+            "candidates": [
+                {
+                    "position": [float(v) for v in c.position],
+                    "direction": [float(v) for v in c.direction],
+                    "score": float(c.score),
+                }
+                for c in self.candidates
+            ],
+            "grasps": [
+                {"position": [float(v) for v in g.position], "axis": [float(v) for v in g.axis]}
+                for g in self.grasps
+            ],
+        }
+
+
+def grasps_from_tool2d(
+    points: FloatArray,
+    T_cloud_plane: SE3,
+    grasp_points: FloatArray,
+    grasp_axes: FloatArray,
+    supported: bool = False,
+) -> tuple[GraspCandidate, ...]:
+    """Lift planar grasps (G, 2) back to the cloud, at the mid-height of the tool's points
+    within 1 cm of each grasp (the plane itself when none are). With ``supported`` the plane
+    is the one the tool lies on, so the tool spans from it to its highest point there."""
+    local = T_cloud_plane.inverse().apply(points)
+    out = []
+    for p2, a2 in zip(grasp_points, grasp_axes, strict=True):
+        near = np.linalg.norm(local[:, :2] - p2, axis=1) < 0.01
+        z = 0.0
+        if np.any(near):
+            low = 0.0 if supported else local[near, 2].min()
+            z = 0.5 * (low + local[near, 2].max())
+        position = T_cloud_plane.apply(np.array([p2[0], p2[1], z]))
+        axis = T_cloud_plane.apply_direction(np.array([a2[0], a2[1], 0.0]))
+        out.append(GraspCandidate(position, axis / np.linalg.norm(axis)))
+    return tuple(out)
+
+
+def detect(
+    points: FloatArray,
+    normals: FloatArray | None,
+    template: SurfaceTemplate,
+    params: DetectParams | None = None,
+    name: str = "tool",
+) -> DetectionResult:
+    """Functionality candidates of ``template`` and grasp candidates on a segmented tool cloud.
+
+    points (N, 3) [m] in any frame; normals (N, 3) or None (then estimated). Raises
+    ToolcogError for an empty cloud, NaN/inf values, a template of another version, or a
+    cloud whose outline gives no valid 2D tool.
+    """
+    from toolcog.planar.tool2d import Tool2D
+
+    params = params or DetectParams()
+    check_version(template)
+    p = check_cloud(points, "point cloud", min_points=3)
+    match_params = params.match or params_for_template(template.name)
+    candidates = detect_functionality(p, normals, template, match_params, params.viewpoint)
+    outline, frame = tool_outline(p, params.T_cloud_plane, resolution=params.outline_resolution)
+    try:
+        tool = Tool2D.from_outline(outline, name, grasp_spacing=params.grasp_spacing)
+    except ToolcogError as exc:
+        raise ToolcogError(f"{name}: its outline gives no 2D tool ({exc})") from exc
+    grasps = grasps_from_tool2d(
+        p, frame, tool.grasp_points, tool.grasp_axes, supported=params.T_cloud_plane is not None
+    )
+    return DetectionResult(tuple(candidates), grasps, outline, frame, tool)

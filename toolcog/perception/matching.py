@@ -1,0 +1,359 @@
+"""Functionality detection by PPF voting (paper Alg. 2, Drost et al. 2010).
+
+For each scene reference surfel s_r and each scene surfel s_i within the template's
+diameter, the pair's key looks up template pairs (m_r, m_i) in the hash table of Alg. 1;
+each match votes for the local coordinate (m_r, α = α_s − α_m) of s_r. The peak of s_r
+gives a hypothesis T_cloud_template = T_g(s_r)⁻¹ R_x(α) T_g(m_r), which is checked by the
+fraction of template surfels that land on a scene surfel with an agreeing normal
+(N*/N of Alg. 2, line 18). Accepted hypotheses go through non-maximum suppression.
+All positions in the cloud's frame [m].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3
+from toolcog.perception.ppf import (
+    PairTable,
+    Quantisation,
+    build_pair_table,
+    local_alpha,
+    point_pair_features,
+    quantise,
+    rotations_to_x,
+)
+from toolcog.perception.surfels import (
+    INITIAL_VOXEL_SIZE,
+    Surfels,
+    compute_surfels,
+    surfels_in_count_range,
+)
+from toolcog.perception.template import SurfaceTemplate, check_version, scale_template
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class MatchParams:
+    """Parameters of detection (lengths [m], angles [rad]).
+
+    initial_voxel_size: first voxel edge; shrunk (x0.75) until the template has at least
+        ``min_template_surfels`` surfels, or grown while it has more than
+        ``max_template_surfels``; the cloud is cut with the same size.
+    angle_step: PPF angle cell; distance_step_ratio: PPF distance cell / voxel size.
+    alpha_bins: cells of the α accumulator over [−π, π).
+    reference_stride: every k-th scene surfel is a reference (1 = all).
+    min_votes: a reference's peak must hold at least this many votes to be checked.
+    inlier_distance_ratio: a template surfel is matched when a scene surfel lies within
+        this many voxel sizes; inlier_angle: and their normals agree within this angle.
+    acceptance: minimum fraction of matched template surfels (the Alg. 2 threshold).
+    nms_radius, nms_angle: a candidate suppresses weaker ones this close in position and
+        direction. max_candidates: at most this many are returned, best first.
+    max_votes: vote budget; beyond it, scene references are thinned evenly (bounds the time
+        on large flat objects, whose every coplanar pair matches a flat template).
+    k_s: template scale of eq. 5-6 (an area ratio; 1 = as learnt).
+    """
+
+    initial_voxel_size: float = INITIAL_VOXEL_SIZE
+    min_template_surfels: int = 12
+    max_template_surfels: int = 30
+    angle_step: float = float(np.deg2rad(12.0))
+    distance_step_ratio: float = 1.0
+    alpha_bins: int = 30
+    reference_stride: int = 2
+    min_votes: int = 5
+    inlier_distance_ratio: float = 1.0
+    inlier_angle: float = float(np.deg2rad(15.0))
+    acceptance: float = 0.75
+    nms_radius: float = 0.01
+    nms_angle: float = float(np.deg2rad(30.0))
+    max_candidates: int = 400
+    max_votes: int = 2_000_000
+    k_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive = {
+            "initial_voxel_size": self.initial_voxel_size,
+            "angle_step": self.angle_step,
+            "distance_step_ratio": self.distance_step_ratio,
+            "inlier_distance_ratio": self.inlier_distance_ratio,
+            "inlier_angle": self.inlier_angle,
+            "nms_radius": self.nms_radius,
+            "k_s": self.k_s,
+        }
+        for key, value in positive.items():
+            if not (np.isfinite(value) and value > 0):
+                raise ToolcogError(f"detection parameter {key} must be positive, got {value}")
+        if not 0.0 < self.acceptance <= 1.0:
+            raise ToolcogError(
+                f"detection parameter acceptance must be in (0, 1], got {self.acceptance}"
+            )
+        for key, ivalue in {
+            "min_template_surfels": self.min_template_surfels,
+            "max_template_surfels": self.max_template_surfels,
+            "alpha_bins": self.alpha_bins,
+            "reference_stride": self.reference_stride,
+            "max_candidates": self.max_candidates,
+            "max_votes": self.max_votes,
+        }.items():
+            if ivalue < 1:
+                raise ToolcogError(f"detection parameter {key} must be at least 1, got {ivalue}")
+
+
+@dataclass(frozen=True)
+class FunctionalityCandidate:
+    """A place on the cloud where the template fits, in the cloud's frame.
+
+    position (3,) [m]: the template origin placed on the cloud; direction (3,): the task
+    direction there (unit); score: fraction of template surfels matched, in [0, 1];
+    T_cloud_template: the template's pose in the cloud.
+    """
+
+    position: FloatArray
+    direction: FloatArray
+    score: float
+    T_cloud_template: SE3
+
+
+@dataclass(frozen=True)
+class PreparedTemplate:
+    """A template's global descriptors (Alg. 1) at the voxel size chosen for it."""
+
+    template: SurfaceTemplate
+    table: PairTable
+    diameter: float
+
+    @property
+    def surfels(self) -> Surfels:
+        return self.table.surfels
+
+
+def prepare_template(template: SurfaceTemplate, params: MatchParams) -> PreparedTemplate:
+    """Scale the template by k_s, cut it into surfels (dynamic voxel size) and hash its PPFs."""
+    check_version(template)
+    scaled = scale_template(template, params.k_s) if params.k_s != 1.0 else template
+    surfels = surfels_in_count_range(
+        scaled.points,
+        scaled.normals,
+        params.min_template_surfels,
+        params.max_template_surfels,
+        params.initial_voxel_size,
+    )
+    diameter = float(
+        np.max(np.linalg.norm(surfels.centroids[:, None] - surfels.centroids[None], axis=-1))
+    )
+    q = Quantisation(
+        distance_step=params.distance_step_ratio * surfels.voxel_size,
+        angle_step=params.angle_step,
+    )
+    return PreparedTemplate(scaled, build_pair_table(surfels, q), diameter)
+
+
+def _scene_pairs(
+    scene: Surfels, radius: float, stride: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Ordered scene pairs (reference, other) closer than ``radius``, references every ``stride``-th."""
+    pairs = cKDTree(scene.centroids).query_pairs(radius, output_type="ndarray")
+    both = np.vstack([pairs, pairs[:, ::-1]])
+    if stride > 1:
+        both = both[both[:, 0] % stride == 0]
+    return both[:, 0], both[:, 1]
+
+
+def _rx(alpha: FloatArray) -> FloatArray:
+    c, s = np.cos(alpha), np.sin(alpha)
+    r = np.zeros((len(alpha), 3, 3))
+    r[:, 0, 0] = 1.0
+    r[:, 1, 1], r[:, 1, 2], r[:, 2, 1], r[:, 2, 2] = c, -s, s, c
+    return r
+
+
+def vote(
+    scene: Surfels, prepared: PreparedTemplate, params: MatchParams
+) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, NDArray[np.int64]]:
+    """Vote over (template reference surfel, α) for each scene reference surfel.
+
+    Returns, per scene reference with enough votes: its index, the winning template
+    reference, the winning α [rad] (cell centre) and the vote count.
+    """
+    table = prepared.table
+    q = table.quantisation
+    ref, other = _scene_pairs(scene, prepared.diameter + q.distance_step, params.reference_stride)
+    empty = np.zeros(0, dtype=np.int64)
+    if len(ref) == 0:
+        return empty, empty, np.zeros(0), empty
+    # single precision is ample for 12° / voxel-sized cells and halves the memory traffic
+    c, n = scene.centroids.astype(np.float32), scene.normals.astype(np.float32)
+    keys = quantise(point_pair_features(c[ref], n[ref], c[other], n[other]), q)
+    start, stop = table.lookup(keys)
+    count = stop - start
+    hit = count > 0
+    total = int(count.sum())
+    if total > params.max_votes:
+        hit &= (ref // params.reference_stride) % int(np.ceil(total / params.max_votes)) == 0
+    ref, other, start, count = ref[hit], other[hit], start[hit], count[hit]
+    if len(ref) == 0:
+        return empty, empty, np.zeros(0), empty
+    # α only for the pairs that matched something
+    alpha_s = local_alpha(rotations_to_x(scene.normals)[ref], c[ref], c[other])
+    n_alpha = params.alpha_bins
+    n_model = len(table.surfels)
+    cells = n_model * n_alpha
+    uref, ref_local = np.unique(ref, return_inverse=True)
+    # expand each scene pair into its matching table entries; α in units of α cells
+    first = np.cumsum(count) - count
+    entry = np.arange(int(count.sum()), dtype=np.int64) + np.repeat(start - first, count)
+    to_cells = np.float32(n_alpha / (2 * np.pi))
+    a_scene = np.repeat(((alpha_s + np.pi) * to_cells).astype(np.float32), count)
+    a_model = (table.alpha * to_cells).astype(np.float32)
+    a_bin = np.floor(a_scene - a_model[entry]).astype(np.int64) % n_alpha
+    code = np.repeat(ref_local.astype(np.int64) * cells, count)
+    code += (table.ref * n_alpha)[entry] + a_bin
+    acc = np.bincount(code, minlength=len(uref) * cells)
+    acc = acc.reshape(len(uref), cells)
+    # ties (a flat template fits a plane from any of its surfels) go to the template surfel
+    # nearest the template origin, so the candidate lands where the scene reference is
+    radius = np.linalg.norm(table.surfels.centroids, axis=1)
+    tie_break = 0.5 * (1.0 - radius / max(float(radius.max()), 1e-12))
+    best = np.argmax(acc + np.repeat(tie_break, n_alpha)[None, :], axis=1)
+    votes = acc[np.arange(len(uref)), best]
+    ok = votes >= params.min_votes
+    best = best[ok]
+    alpha_best = (best % n_alpha + 0.5) / n_alpha * 2 * np.pi - np.pi
+    return uref[ok], best // n_alpha, alpha_best, votes[ok]
+
+
+def hypotheses(
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    scene_ref: NDArray[np.int64],
+    model_ref: NDArray[np.int64],
+    alpha: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """Rotations (H, 3, 3) and translations (H, 3) of T_cloud_template (eq. 9)."""
+    m = prepared.surfels
+    r_s = rotations_to_x(scene.normals[scene_ref])
+    r_m = rotations_to_x(m.normals[model_ref])
+    rot = np.transpose(r_s, (0, 2, 1)) @ _rx(alpha) @ r_m
+    trans = scene.centroids[scene_ref] - np.einsum("hab,hb->ha", rot, m.centroids[model_ref])
+    return rot, trans
+
+
+def verify(
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    rot: FloatArray,
+    trans: FloatArray,
+    params: MatchParams,
+    tree: cKDTree | None = None,
+) -> FloatArray:
+    """Fraction (H,) of template surfels landing on a scene surfel under each hypothesis."""
+    m = prepared.surfels
+    if len(rot) == 0:
+        return np.zeros(0)
+    tree = tree or cKDTree(scene.centroids)
+    placed = np.einsum("hab,nb->hna", rot, m.centroids) + trans[:, None, :]
+    normals = np.einsum("hab,nb->hna", rot, m.normals)
+    dist, idx = tree.query(
+        placed.reshape(-1, 3), distance_upper_bound=params.inlier_distance_ratio * scene.voxel_size
+    )
+    found = np.isfinite(dist)
+    agree = np.zeros_like(found)
+    agree[found] = np.einsum(
+        "ij,ij->i", normals.reshape(-1, 3)[found], scene.normals[idx[found]]
+    ) > np.cos(params.inlier_angle)
+    return agree.reshape(len(rot), len(m)).mean(axis=1)
+
+
+def non_maximum_suppression(
+    positions: FloatArray,
+    directions: FloatArray,
+    scores: FloatArray,
+    radius: float,
+    angle: float,
+    limit: int,
+) -> list[int]:
+    """Indices kept, best score first: each suppresses weaker ones within ``radius`` and ``angle``."""
+    order = np.argsort(-scores, kind="stable")
+    kept: list[int] = []
+    cos_angle = np.cos(angle)
+    for i in order:
+        if kept:
+            k = np.asarray(kept)
+            near = np.linalg.norm(positions[k] - positions[i], axis=1) < radius
+            same = directions[k] @ directions[i] > cos_angle
+            if np.any(near & same):
+                continue
+        kept.append(int(i))
+        if len(kept) >= limit:
+            break
+    return kept
+
+
+def match(
+    scene: Surfels, prepared: PreparedTemplate, params: MatchParams
+) -> list[FunctionalityCandidate]:
+    """Alg. 2 on scene surfels cut at the template's voxel size: candidates, best first."""
+    if not np.isclose(scene.voxel_size, prepared.surfels.voxel_size):
+        raise ToolcogError(
+            f"scene surfels ({scene.voxel_size} m) and template surfels "
+            f"({prepared.surfels.voxel_size} m) must share one voxel size"
+        )
+    scene_ref, model_ref, alpha, votes = vote(scene, prepared, params)
+    rot, trans = hypotheses(scene, prepared, scene_ref, model_ref, alpha)
+    score = verify(scene, prepared, rot, trans, params)
+    ok = score >= params.acceptance
+    rot, trans, score, votes = rot[ok], trans[ok], score[ok], votes[ok]
+    direction = rot @ prepared.template.direction
+    # ties in the matched fraction are broken by the votes
+    rank = score + 1e-6 * votes / max(1, int(votes.max(initial=1)))
+    keep = non_maximum_suppression(
+        trans, direction, rank, params.nms_radius, params.nms_angle, params.max_candidates
+    )
+    return [
+        FunctionalityCandidate(
+            trans[i].copy(), direction[i].copy(), float(score[i]), SE3(rot[i], trans[i])
+        )
+        for i in keep
+    ]
+
+
+def detect_functionality(
+    points: FloatArray,
+    normals: FloatArray | None,
+    template: SurfaceTemplate,
+    params: MatchParams,
+    viewpoint: FloatArray | None = None,
+) -> list[FunctionalityCandidate]:
+    """Functionality candidates of ``template`` on a cloud (N, 3) [m], normals optional
+    (estimated ones face ``viewpoint`` (3,) [m] when it is given)."""
+    prepared = prepare_template(template, params)
+    scene = compute_surfels(points, normals, prepared.surfels.voxel_size, viewpoint=viewpoint)
+    return match(scene, prepared, params)
+
+
+def params_for_template(name: str) -> MatchParams:
+    """Detection parameters tuned on the object library (benchmarks/perception_ppf.py) for
+    a template name: flat push patches check normals within 12°; the curved pull hook gets
+    finer voxels (≥ 20 template surfels), a 20° normal check and a 0.7 acceptance; flat lift
+    patches and hooks use every scene surfel as a reference. Unknown names get the defaults.
+    """
+    if name.startswith("push"):
+        return MatchParams(inlier_angle=float(np.deg2rad(12.0)))
+    if name.startswith("pull"):
+        return MatchParams(
+            min_template_surfels=20,
+            inlier_angle=float(np.deg2rad(20.0)),
+            acceptance=0.7,
+            reference_stride=1,
+            max_votes=1_000_000,
+        )
+    if name.startswith("lift"):
+        return MatchParams(reference_stride=1)
+    return MatchParams()
