@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from toolcog.planar.arm import PlanarArm
 from toolcog.planar.params import PlanarParams, load_params
-from toolcog.planar.problem import PlanarArm
 from toolcog.planar.task import PlanarTask, load_task
 from toolcog.planar.tool2d import Tool2D, load_tool
 

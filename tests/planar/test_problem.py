@@ -16,8 +16,9 @@ import shapely
 
 from toolcog.kinematics.kinematics import forward_kinematics, frame_jacobian
 from toolcog.kinematics.robot_model import RobotModel, load_robot
+from toolcog.planar.arm import PlanarArm
 from toolcog.planar.params import PlanarParams
-from toolcog.planar.problem import PlanarArm, PlanarProblem
+from toolcog.planar.problem import PlanarProblem
 from toolcog.planar.solve import describe_action
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.planar.tool2d import Tool2D

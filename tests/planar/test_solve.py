@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from toolcog.errors import ToolcogError
+from toolcog.planar.arm import PlanarArm
 from toolcog.planar.params import PlanarParams
-from toolcog.planar.problem import PlanarArm, via_points
+from toolcog.planar.routes import via_points
 from toolcog.planar.solve import PlanarResult, solve
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.planar.tool2d import Tool2D

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from toolcog.augmentation.mcts import Action
+from toolcog.planar.arm import PlanarArm
 from toolcog.planar.params import PlanarParams
-from toolcog.planar.problem import PlanarArm, PlanarProblem
+from toolcog.planar.problem import PlanarProblem
 from toolcog.planar.solve import solve
 from toolcog.planar.space import PlanarSpace
 from toolcog.planar.task import PlanarTask

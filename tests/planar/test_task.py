@@ -11,7 +11,7 @@ import shapely
 
 from toolcog.errors import ConfigError, GeometryError
 from toolcog.planar.params import PlanarParams
-from toolcog.planar.problem import Leg, plan_routes, via_points
+from toolcog.planar.routes import Leg, plan_routes, via_points
 from toolcog.planar.task import PlanarTask, load_task, parse_task
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "planar"

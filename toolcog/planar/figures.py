@@ -15,7 +15,7 @@ from matplotlib.patches import Circle as CirclePatch
 from matplotlib.patches import Polygon as PolygonPatch
 
 from toolcog.kinematics.poses import SE2
-from toolcog.planar.problem import joint_positions
+from toolcog.planar.arm import joint_positions
 from toolcog.planar.solve import PlanarResult
 from toolcog.planar.task import PlanarTask
 from toolcog.planar.tool2d import Tool2D

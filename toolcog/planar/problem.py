@@ -1,13 +1,13 @@
-"""The planar tool augmentation problem: desired poses, via points and the reward.
+"""The planar tool augmentation problem: candidate sets and the reward of any action.
 
-Paper Sec. 4.3 and 4.5, S4: eq. 21 (desired functionality poses), eq. 22 (via points),
-Alg. 4 and 6 (reward: IK at every desired pose, L_min = min det(JJ^T), constraints C1-C4) and
-eq. 23 (penalty on pose and joint changes at via points). World frame: the arm's base at the
-origin; metres and radians.
+Paper Sec. 4.3 and 4.5, S4: eq. 21 (desired functionality poses), Alg. 4 and 6 (reward: IK
+at every desired pose, L_min = min det(JJ^T), constraints C1-C4) and eq. 23 (penalty on pose
+and joint changes at via points). World frame: the arm's base at the origin; metres, radians.
 
-A *push* is one straight leg of the object's path. The reward of a full action is built
-from the outcomes of its legs, each computed once (vectorised over the sampled sweep of the
-push) and cached, so that MCTS revisits and shared legs cost nothing.
+A *push* is one straight leg of the object's path (see ``routes``). The pushes of one grasp
+along one route are checked together, vectorised over push points and over the sampled
+sweep of each push, and the resulting table of utilities is cached, so that an MCTS reward
+evaluation, or a revisit, is a look-up.
 """
 
 from __future__ import annotations
@@ -17,78 +17,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toolcog.errors import GeometryError
 from toolcog.kinematics.planar_ik import planar3_ik, planar3_manipulability
 from toolcog.kinematics.poses import FloatArray, wrap_angle
 from toolcog.planar import geometry2d as g2
+from toolcog.planar.arm import PlanarArm, joint_positions
 from toolcog.planar.params import PlanarParams
+from toolcog.planar.routes import plan_routes
 from toolcog.planar.task import PlanarTask
 from toolcog.planar.tool2d import Tool2D
 
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int_]
-
-
-@dataclass(frozen=True)
-class PlanarArm:
-    """The 3-DoF planar arm: link lengths (3,) [m], joint limits (3,) [rad] and the half-widths
-    (3,) [m] of the links' collision shapes (capsules of those radii in the plane)."""
-
-    lengths: FloatArray
-    lower: FloatArray
-    upper: FloatArray
-    link_radii: FloatArray
-
-    @staticmethod
-    def from_urdf(name: str = "planar3") -> PlanarArm:
-        """Read everything from ``robots/<name>/<name>.urdf`` through Pinocchio (and Coal)."""
-        from toolcog.kinematics.planar_ik import planar3_lengths
-        from toolcog.kinematics.robot_model import load_robot
-
-        robot = load_robot(name)
-        radii = np.zeros(3)
-        for geometry in robot.collision_model.geometryObjects:
-            joint = geometry.parentJoint
-            if 1 <= joint <= 3:
-                shape = geometry.geometry
-                # in-plane half-width: a cylinder's radius, a box's half side across the link
-                half = float(shape.radius) if hasattr(shape, "radius") else float(shape.halfSide[1])
-                radii[joint - 1] = max(radii[joint - 1], half)
-        return PlanarArm(
-            planar3_lengths(robot), np.array(robot.lower), np.array(robot.upper), radii
-        )
-
-    @property
-    def max_manipulability(self) -> float:
-        """max over q of det(JJ^T) [m^4], reached with the elbow at a right angle."""
-        return float(planar3_manipulability(np.array([0.0, np.pi / 2, 0.0]), self.lengths))
-
-
-@dataclass(frozen=True)
-class Leg:
-    """The object pushed in a straight line from ``start`` to ``end`` (2,) [m]."""
-
-    start: FloatArray
-    end: FloatArray
-
-    @property
-    def direction(self) -> FloatArray:
-        e = self.end - self.start
-        return e / np.linalg.norm(e)
-
-    def desired_contacts(self, object_radius: float, n: int) -> FloatArray:
-        """Eq. 21 along the leg: n contact points (n, 2) behind the object, start to end."""
-        s = np.linspace(0.0, 1.0, n)[:, None]
-        centres = self.start + s * (self.end - self.start)
-        return centres - object_radius * self.direction
-
-
-@dataclass(frozen=True)
-class Route:
-    """One way to reach the target: indices into ``PlanarProblem.legs``; ``via`` (2,) or None."""
-
-    legs: tuple[int, ...]
-    via: FloatArray | None
 
 
 @dataclass(frozen=True)
@@ -105,57 +44,6 @@ class LegOutcome:
     q_end: FloatArray
     ee_start: FloatArray
     ee_end: FloatArray
-
-
-def via_points(task: PlanarTask, obstacle: int, distance: float) -> FloatArray:
-    """Eq. 22 with N_c = 1: two via points (2, 2) flanking ``obstacle`` across the path [m]."""
-    e = task.target - task.object.centre
-    perp = np.array([-e[1], e[0]]) / np.linalg.norm(e)
-    obs = task.obstacles[obstacle]
-    offset = distance * (task.object.radius + obs.radius) * perp
-    return np.stack([obs.centre - offset, obs.centre + offset])  # sgn(j - 1.5), j = 1, 2
-
-
-def object_path_blocked(task: PlanarTask, leg: Leg) -> BoolArray:
-    """Which obstacles (O,) the object, swept along ``leg``, would hit."""
-    if not task.obstacles:
-        return np.zeros(0, dtype=bool)
-    d = g2.point_segment_distance(task.obstacle_centres, leg.start, leg.end)
-    return d < task.obstacle_radii + task.object.radius
-
-
-def object_path_clear(task: PlanarTask, leg: Leg) -> bool:
-    """Whether the object can slide along ``leg`` without touching obstacles or walls."""
-    if object_path_blocked(task, leg).any():
-        return False
-    if len(task.walls) == 0:
-        return True
-    d = g2.segment_segment_distance(leg.start, leg.end, task.walls[:, :2], task.walls[:, 2:])
-    return bool(np.all(d >= task.object.radius - 1e-9))
-
-
-def plan_routes(task: PlanarTask, via_distance: float) -> tuple[list[Leg], list[Route]]:
-    """Direct route if the path is clear, else via points round the first blocking obstacle.
-
-    Routes whose own legs are blocked are dropped (the task may then have none).
-    """
-    direct = Leg(task.object.centre, task.target)
-    blocked = np.nonzero(object_path_blocked(task, direct))[0]
-    if len(blocked) == 0:
-        return [direct], ([Route((0,), None)] if object_path_clear(task, direct) else [])
-    if len(blocked) > 1:
-        raise GeometryError(
-            f"{task.name}: {len(blocked)} obstacles block the straight path; "
-            "via points are generated around one obstacle only (N_v = 1)"
-        )
-    legs: list[Leg] = []
-    routes: list[Route] = []
-    for via in via_points(task, int(blocked[0]), via_distance):
-        first, second = Leg(task.object.centre, via), Leg(via, task.target)
-        if object_path_clear(task, first) and object_path_clear(task, second):
-            legs += [first, second]
-            routes.append(Route((len(legs) - 2, len(legs) - 1), via))
-    return legs, routes
 
 
 class PlanarProblem:
@@ -211,7 +99,7 @@ class PlanarProblem:
         p = np.asarray(p, dtype=int)
         self.pushes_checked += len(go)
         arm = self.arm
-        poses = self._push_poses(go, p, leg)
+        poses = self.push_poses(go, p, leg)
         ends = [0, poses.ee_xy.shape[1] - 1]
         q_ends, reach_ends = planar3_ik(
             poses.ee_xy[:, ends, 0], poses.ee_xy[:, ends, 1], poses.ee_phi[:, ends], arm.lengths
@@ -231,7 +119,7 @@ class PlanarProblem:
             ee_end=poses.ee_xy[:, -1],
         )
 
-    def _push_poses(self, go: IntArray, p: IntArray, leg: int) -> _PushPoses:
+    def push_poses(self, go: IntArray, p: IntArray, leg: int) -> PushPoses:
         """Tool and hand poses of M pushes at the K sampled object positions of ``leg``."""
         task, tool = self.task, self.tool
         path = self.legs[leg]
@@ -248,11 +136,11 @@ class PlanarProblem:
         grasp_xy, grasp_angle = self.grasp_pose_in_tool(go)
         ee_xy = tool_origin + np.einsum("mij,mj->mi", rot, grasp_xy)[:, None, :]
         ee_phi = np.broadcast_to((psi + grasp_angle)[:, None], ee_xy.shape[:2])
-        return _PushPoses(
-            rot, tool_origin, ee_xy, ee_phi, contacts + task.object.radius * path.direction
+        return PushPoses(
+            psi, rot, tool_origin, ee_xy, ee_phi, contacts + task.object.radius * path.direction
         )
 
-    def _sweep_ok(self, poses: _PushPoses, leg: int) -> BoolArray:
+    def _sweep_ok(self, poses: PushPoses, leg: int) -> BoolArray:
         """(M, 2): C2-C4 over the whole sweep, per elbow branch.
 
         A branch fails as soon as one sampled pose fails, so each stage only checks the
@@ -392,21 +280,24 @@ class PlanarProblem:
 
 
 @dataclass(frozen=True)
-class _PushPoses:
+class PushPoses:
     """Poses along a leg for M pushes at K object positions (world frame).
 
-    rot: (M, 2, 2) tool orientation; tool_origin: (M, K, 2) [m]; ee_xy: (M, K, 2) [m];
-    ee_phi: (M, K) [rad]; centres: (K, 2) object centres [m].
+    heading: (M,) tool orientation [rad], constant along a push; rot: (M, 2, 2) its rotation
+    matrices; tool_origin: (M, K, 2) [m]; ee_xy: (M, K, 2) [m]; ee_phi: (M, K) [rad];
+    centres: (K, 2) object centres [m].
     """
 
+    heading: FloatArray
     rot: FloatArray
     tool_origin: FloatArray
     ee_xy: FloatArray
     ee_phi: FloatArray
     centres: FloatArray
 
-    def subset(self, rows: IntArray) -> _PushPoses:
-        return _PushPoses(
+    def subset(self, rows: IntArray) -> PushPoses:
+        return PushPoses(
+            self.heading[rows],
             self.rot[rows],
             self.tool_origin[rows],
             self.ee_xy[rows],
@@ -424,12 +315,3 @@ def _rotations(angles: FloatArray) -> FloatArray:
     """Rotation matrices (M, 2, 2) of angles (M,) [rad]."""
     c, s = np.cos(angles), np.sin(angles)
     return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-
-
-def joint_positions(q: FloatArray, lengths: FloatArray) -> FloatArray:
-    """Base, elbow, wrist and tip positions (..., 4, 2) [m] of configurations q (..., 3)."""
-    angles = np.cumsum(q, axis=-1)
-    steps = np.stack([np.cos(angles), np.sin(angles)], axis=-1) * lengths[:, None]  # (..., 3, 2)
-    points = np.cumsum(steps, axis=-2)
-    base = np.zeros((*q.shape[:-1], 1, 2))
-    return np.concatenate([base, points], axis=-2)

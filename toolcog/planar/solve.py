@@ -15,8 +15,9 @@ from numpy.typing import NDArray
 from toolcog.augmentation.mcts import mcts
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import wrap_angle
+from toolcog.planar.arm import PlanarArm
 from toolcog.planar.params import PlanarParams
-from toolcog.planar.problem import PlanarArm, PlanarProblem
+from toolcog.planar.problem import PlanarProblem
 from toolcog.planar.space import PlanarSpace
 from toolcog.planar.task import PlanarTask
 from toolcog.planar.template_baseline import template_push_mask
@@ -195,21 +196,19 @@ def describe_action(
 
 
 def _describe_push(problem: PlanarProblem, go: int, p: int, leg: int) -> dict[str, Any]:
-    out = problem.evaluate_legs(np.array([go]), np.array([p]), leg)
+    """One push of the chosen action: where the object goes, the tool's world poses
+    (x [m], y [m], theta [rad]) at both ends, and the joint angles of the best feasible branch."""
+    grasp, point = np.array([go]), np.array([p])
+    out = problem.evaluate_legs(grasp, point, leg)
     branch = int(np.argmax(np.where(out.feasible[0], out.lmin[0], -1.0)))
+    poses = problem.push_poses(grasp, point, leg)
+    theta = float(wrap_angle(poses.heading[0]))
     path = problem.legs[leg]
-    heading = float(np.arctan2(path.direction[1], path.direction[0]))
-    normal = problem.tool.push_normals[p]
-    theta = float(wrap_angle(heading - np.arctan2(normal[1], normal[0])))
-    c, s = np.cos(theta), np.sin(theta)
-    push_world = np.array([[c, -s], [s, c]]) @ problem.tool.push_points[p]
-    contacts = path.desired_contacts(problem.task.object.radius, 2)
-    poses = [[float(x - push_world[0]), float(y - push_world[1]), theta] for x, y in contacts]
     return {
         "object_from": [float(v) for v in path.start],
         "object_to": [float(v) for v in path.end],
-        "T_world_tool_start": poses[0],
-        "T_world_tool_end": poses[1],
+        "T_world_tool_start": [*map(float, poses.tool_origin[0, 0]), theta],
+        "T_world_tool_end": [*map(float, poses.tool_origin[0, -1]), theta],
         "q_start": [float(v) for v in out.q_start[0, branch]],
         "q_end": [float(v) for v in out.q_end[0, branch]],
         "elbow_branch": branch,
