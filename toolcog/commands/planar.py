@@ -37,8 +37,8 @@ def run(args: argparse.Namespace) -> int:
     from toolcog.planar.task import load_task
     from toolcog.planar.tool2d import load_tool
 
-    if args.nsim < 1:
-        raise ToolcogError(f"--nsim must be a positive integer, got {args.nsim}")
+    if args.nsim < 1 or args.seed < 0:
+        raise ToolcogError(f"--nsim must be >= 1 and --seed >= 0, got {args.nsim} and {args.seed}")
     params = load_params(args.params) if args.params else None
     result = solve(
         load_task(args.task), load_tool(args.tool), args.method, args.nsim, args.seed, params

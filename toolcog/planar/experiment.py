@@ -176,7 +176,11 @@ def write_report(
     for (task_name, tool_name), runs in report.s6_runs.items():
         path = out / f"fig_s6_{task_name}_{tool_name}.png"
         figures.fig_s6(
-            path, runs, tool_by[tool_name], report.settings.levels, report.settings.s6_run_sets
+            path,
+            runs,
+            tool_by[tool_name],
+            report.settings.levels,
+            min(report.settings.s6_run_sets, report.settings.seeds),
         )
         written.append(path)
     data = report_data(report)

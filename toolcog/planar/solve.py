@@ -95,6 +95,8 @@ def solve(
         raise ToolcogError(f"unknown method '{method}'; choose one of {', '.join(METHODS)}")
     if nsim < 1:
         raise ToolcogError(f"nsim must be a positive integer, got {nsim}")
+    if seed < 0:
+        raise ToolcogError(f"seed must be a non-negative integer, got {seed}")
     started = time.perf_counter()
     problem = PlanarProblem(task, tool, arm or default_arm(), params)
     if method == "mcts":
