@@ -27,23 +27,20 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from bus_peer import frames_key, stats_key
+
+from services import control
+from services.augmentation.client import request_plan
+from services.augmentation.service import AugmentationService
+from services.local_bus import LocalBus
+from services.run_dir import RunDir
+from services.zenoh_bus import ZenohBus
+from toolcog.messages import Keys, decode, encode
+from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
+from toolcog.messages.common import Health
+from toolcog.messages.sensors import RgbdFrame
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
-
-from bus_peer import frames_key, stats_key  # noqa: E402
-
-from services import control  # noqa: E402
-from services.augmentation.client import request_plan  # noqa: E402
-from services.augmentation.service import AugmentationService  # noqa: E402
-from services.local_bus import LocalBus  # noqa: E402
-from services.run_dir import RunDir  # noqa: E402
-from services.zenoh_bus import ZenohBus  # noqa: E402
-from toolcog.messages import Keys, decode, encode  # noqa: E402
-from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec  # noqa: E402
-from toolcog.messages.common import Health  # noqa: E402
-from toolcog.messages.sensors import RgbdFrame  # noqa: E402
 
 NAMESPACE = "bench"
 KEYS = Keys(NAMESPACE)

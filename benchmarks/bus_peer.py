@@ -10,12 +10,9 @@ import json
 import sys
 import threading
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from services.bus import Query
-from services.runtime import endpoints, exit_with_supervisor, service_arguments, stop_event
+from services.runtime import endpoints, service_arguments, stop_event
 from toolcog.messages import Keys, MessageError, decode
 from toolcog.messages.sensors import RgbdFrame
 
@@ -71,7 +68,6 @@ class Counter:
 
 
 def main() -> int:
-    exit_with_supervisor()
     args = service_arguments("Benchmark peer: counts RGBD frames.").parse_args()
     stop = stop_event()
     from services.zenoh_bus import ZenohBus

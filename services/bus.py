@@ -21,11 +21,22 @@ class Closeable(ABC):
 
 @dataclass(frozen=True)
 class Reply:
-    """One answer to a query: ``ok`` False when the answerer replied with an error."""
+    """One answer to a query.
+
+    ``ok`` False and ``transport`` False: the answerer replied with an error (its payload is
+    the answerer's, e.g. an ErrorReport). ``transport`` True: no answerer's error but the
+    transport's own (e.g. Zenoh's ``Timeout``); ``payload`` is its text.
+    """
 
     ok: bool
     payload: bytes
     key: str
+    transport: bool = False
+
+    @property
+    def timed_out(self) -> bool:
+        """Whether this is the transport saying the query ran out of time."""
+        return self.transport and self.payload.strip().lower() == b"timeout"
 
 
 class Query(ABC):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -11,8 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from services.run_dir import RunDir, pid_alive, started_by
-from services.supervisor import ALREADY_RUNNING_EXIT, PROJECT_ROOT
+from services.run_dir import RunDir, leftovers, pid_alive, started_by
+from services.supervisor import ALREADY_RUNNING_EXIT, signal_group
 from toolcog.errors import ToolcogError
 
 
@@ -68,16 +69,13 @@ def up(
         command += ["--listen", endpoint]
     if namespace:
         command += ["--namespace", namespace]
-    env = dict(os.environ)
-    env["PYTHONPATH"] = ":".join(filter(None, [str(PROJECT_ROOT), env.get("PYTHONPATH", "")]))
-    run_dir.state_path.unlink(missing_ok=True)
+    stale = clean_stale(run_dir)  # before the state that names them goes
     with open(run_dir.supervisor_log, "ab") as log:
         process = subprocess.Popen(
             command,
             stdin=subprocess.DEVNULL,
             stdout=log,
             stderr=subprocess.STDOUT,
-            env=env,
             start_new_session=True,  # outlives this command, away from its terminal
         )
     deadline = time.monotonic() + timeout_s
@@ -94,7 +92,7 @@ def up(
         state = run_dir.read_state()
         if state is not None and state.get("pid") == process.pid:
             if state.get("ready"):
-                return UpResult(True, f"stack up in {run_dir.path}", state)
+                return UpResult(True, f"stack up in {run_dir.path}{stale}", state)
             failed = [
                 s["instance"] for s in state["services"] if s["state"] in ("failed", "stopped")
             ]
@@ -111,34 +109,73 @@ def service_pids(state: dict[str, Any] | None) -> list[int]:
     return [s["pid"] for s in state.get("services", []) if s.get("pid")]
 
 
-def down(run_dir: RunDir, *, timeout_s: float = 30.0) -> str:
-    """Stop the supervisor (which stops its services first); leave no process behind."""
+def kill_leftovers(run_dir: RunDir) -> int:
+    """SIGKILL what a dead supervisor's services left running; how many processes."""
     state = run_dir.read_state()
     supervisor = run_dir.supervisor_pid() or (state or {}).get("pid")
-    if not run_dir.is_locked():
-        leftovers = [p for p in service_pids(state) if supervisor and started_by(p, supervisor)]
-        for pid in leftovers:  # a supervisor killed by SIGKILL: its services got SIGTERM
+    if not supervisor:
+        return 0
+    found = leftovers(supervisor, service_pids(state))
+    for pid in found:
+        with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGKILL)
-        run_dir.clear()
-        return f"no stack is running in {run_dir.path}" + (
-            f" (killed {len(leftovers)} leftover services)" if leftovers else ""
+    return len(found)
+
+
+def clean_stale(run_dir: RunDir) -> str:
+    """With no supervisor holding ``run_dir``: kill leftovers, clear its files; a note on it."""
+    killed = kill_leftovers(run_dir)
+    run_dir.clear()
+    return f" (killed {killed} leftover processes of a dead stack)" if killed else ""
+
+
+def _wait_for_pid(run_dir: RunDir, timeout_s: float) -> int | None:
+    """The supervisor's PID; a starting one holds the lock a moment before writing it."""
+    deadline = time.monotonic() + timeout_s
+    while (pid := run_dir.supervisor_pid()) is None and run_dir.is_locked():
+        if time.monotonic() >= deadline:
+            return None
+        time.sleep(0.05)
+    return pid
+
+
+def _signal(pid: int, signum: int) -> None:
+    with contextlib.suppress(ProcessLookupError):  # it exited meanwhile: what down wants anyway
+        os.kill(pid, signum)
+
+
+def down(run_dir: RunDir, *, timeout_s: float = 30.0) -> str:
+    """Stop the supervisor (which stops its services first); leave no process behind."""
+    if not run_dir.is_locked():
+        return f"no stack is running in {run_dir.path}" + clean_stale(run_dir)
+    supervisor = _wait_for_pid(run_dir, min(timeout_s, 5.0))
+    if supervisor is None:
+        if not run_dir.is_locked():
+            return f"no stack is running in {run_dir.path}" + clean_stale(run_dir)
+        raise ToolcogError(
+            f"a supervisor holds {run_dir.lock_path} but wrote no PID to {run_dir.pid_path}: "
+            "it may be starting; run 'toolcog down' again in a moment"
         )
-    assert supervisor is not None
+    state = run_dir.read_state()
     children = [p for p in service_pids(state) if started_by(p, supervisor)]
-    os.kill(supervisor, signal.SIGTERM)
+    _signal(supervisor, signal.SIGTERM)
     deadline = time.monotonic() + timeout_s
     while run_dir.is_locked() and time.monotonic() < deadline:
         time.sleep(0.05)
     if run_dir.is_locked():
-        os.kill(supervisor, signal.SIGKILL)
+        _signal(supervisor, signal.SIGKILL)
         for pid in children:
-            if pid_alive(pid):
-                os.kill(pid, signal.SIGKILL)
+            signal_group(pid, signal.SIGKILL)
     while pid_alive(supervisor) and time.monotonic() < deadline + 5.0:
         time.sleep(0.02)
     left = [p for p in [supervisor, *children] if pid_alive(p)]
     if left:
         raise ToolcogError(f"processes still alive after down: {left}")
+    if run_dir.is_locked():
+        raise ToolcogError(
+            f"{run_dir.lock_path} is still held after supervisor {supervisor} was stopped: "
+            "another process holds it (see 'fuser' or 'lsof' on it)"
+        )
     run_dir.clear()
     return f"stack stopped ({len(children)} services and the supervisor)"
 

@@ -117,3 +117,25 @@ def started_by(pid: int, supervisor_pid: int) -> bool:
     except OSError:
         return False
     return f"TOOLCOG_SUPERVISOR_PID={supervisor_pid}".encode() in environ.split(b"\0")
+
+
+def process_group(pid: int) -> int | None:
+    """The process group of ``pid``, or None if it is gone."""
+    try:
+        return os.getpgid(pid)
+    except ProcessLookupError:
+        return None
+
+
+def leftovers(supervisor_pid: int, groups: list[int]) -> list[int]:
+    """Live processes of a dead supervisor's services: in one of their process ``groups``
+    (each service leads its own) and started by it, the services' own children included."""
+    wanted = set(groups)
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        pid = int(entry.name)
+        if process_group(pid) in wanted and pid_alive(pid) and started_by(pid, supervisor_pid):
+            found.append(pid)
+    return sorted(found)

@@ -1,14 +1,16 @@
-"""What every service process does around its loop: options, parent binding, signals."""
+"""What every service process does around its loop: options and signals.
+
+Binding a service to its supervisor's life is not the service's job: the supervisor starts
+each one through ``services.orphan_guard``, so a service need not cooperate (see there).
+"""
 
 from __future__ import annotations
 
 import argparse
-import ctypes
 import os
 import re
 import signal
 import socket
-import sys
 import threading
 
 ENV_CONNECT = "TOOLCOG_CONNECT"
@@ -16,7 +18,6 @@ ENV_NAMESPACE = "TOOLCOG_NAMESPACE"
 ENV_INSTANCE = "TOOLCOG_INSTANCE"
 ENV_SUPERVISOR_PID = "TOOLCOG_SUPERVISOR_PID"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:17447"
-_PR_SET_PDEATHSIG = 1
 
 
 def service_arguments(description: str) -> argparse.ArgumentParser:
@@ -51,17 +52,6 @@ def default_instance() -> str:
     """``<host>-<pid>``, reduced to characters a key chunk allows."""
     host = re.sub(r"[^A-Za-z0-9_.\-]", "-", socket.gethostname()) or "host"
     return f"{host}-{os.getpid()}"
-
-
-def exit_with_supervisor() -> None:
-    """If started by a supervisor, get SIGTERM when it dies, so no service outlives it."""
-    supervisor = os.environ.get(ENV_SUPERVISOR_PID)
-    if not supervisor or not sys.platform.startswith("linux"):
-        return
-    libc = ctypes.CDLL(None, use_errno=True)
-    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-    if os.getppid() != int(supervisor):  # it died before prctl took effect
-        sys.exit(0)
 
 
 def stop_event() -> threading.Event:

@@ -10,6 +10,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from services.runtime import DEFAULT_ENDPOINT
 from toolcog.config import load_model, parse_model
 from toolcog.errors import ConfigError
 from toolcog.messages.keys import DEFAULT_NAMESPACE, check_chunk
@@ -23,7 +24,7 @@ class ZenohConfig(_Strict):
     """The embedded router."""
 
     listen: list[str] = Field(
-        default=["tcp/127.0.0.1:17447"],
+        default=[DEFAULT_ENDPOINT],
         min_length=1,
         description="Endpoints the router listens on; services connect to the first.",
     )

@@ -10,6 +10,7 @@ liveliness token, restarts a process that dies (exponential backoff, a limit), k
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import subprocess
@@ -34,7 +35,22 @@ from toolcog.messages import Keys
 
 ALREADY_RUNNING_EXIT = 3
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+ORPHAN_GUARD = Path(__file__).resolve().parent / "orphan_guard.py"
 POLL_S = 0.05
+
+
+def exited(pid: int) -> bool:
+    """Whether child ``pid`` has exited, without reaping it (its PID stays taken)."""
+    try:
+        return os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None
+    except ChildProcessError:
+        return True
+
+
+def signal_group(group: int, signum: int) -> None:
+    """Send ``signum`` to process group ``group``; nothing if the group is gone."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(group, signum)
 
 
 def local_endpoint(listen: str) -> str:
@@ -98,10 +114,8 @@ class Supervisor:
     def _environment(self, child: Child) -> dict[str, str]:
         env = dict(os.environ)
         env.update(child.config.env)
-        python_path = [str(PROJECT_ROOT), *filter(None, env.get("PYTHONPATH", "").split(":"))]
         env.update(
             {
-                "PYTHONPATH": ":".join(python_path),
                 ENV_CONNECT: self.connect,
                 ENV_NAMESPACE: self.config.namespace,
                 ENV_INSTANCE: child.instance,
@@ -115,6 +129,8 @@ class Supervisor:
         command = list(child.config.command)
         if command[0] == "python":
             command[0] = sys.executable
+        # through the guard: the service dies with this process, whatever its signal handlers
+        command = [sys.executable, "-I", "-S", str(ORPHAN_GUARD), str(os.getpid()), *command]
         if child.log is None:
             child.log = open(self.run_dir.log_dir / f"{child.instance}.log", "ab")  # noqa: SIM115
         try:
@@ -124,7 +140,9 @@ class Supervisor:
                 stdin=subprocess.DEVNULL,
                 stdout=child.log,
                 stderr=subprocess.STDOUT,
-                start_new_session=True,  # terminal signals reach the supervisor only
+                # its own session and process group: terminal signals reach the supervisor
+                # only, and stopping the group stops whatever the service started too
+                start_new_session=True,
             )
         except OSError as error:
             self._log(f"cannot start {child.instance}: {error}")
@@ -164,9 +182,8 @@ class Supervisor:
             return
         if child.process is None or child.state not in ("starting", "running"):
             return
-        code = child.process.poll()
-        if code is not None:
-            child.last_exit = code
+        if child.process.returncode is not None or exited(child.process.pid):
+            child.last_exit = self._reap(child)
             child.process = None
             child.alive = False
             self._after_exit(child, now)
@@ -185,20 +202,30 @@ class Supervisor:
             child.streak = 0
 
     def _terminate(self, children: list[Child]) -> None:
-        """SIGTERM, wait, SIGKILL what is left, and reap every one."""
-        running = [c for c in children if c.process is not None and c.process.poll() is None]
+        """SIGTERM each child's process group, wait, SIGKILL what is left, reap every one."""
+        running = [c for c in children if c.process is not None and not exited(c.process.pid)]
         for child in running:
             assert child.process is not None
-            child.process.send_signal(signal.SIGTERM)
+            signal_group(child.process.pid, signal.SIGTERM)
         deadline = time.monotonic() + self.config.supervisor.stop_timeout_s
+        while time.monotonic() < deadline and not all(
+            exited(c.process.pid) for c in running if c.process is not None
+        ):
+            time.sleep(0.02)
         for child in running:
             assert child.process is not None
-            try:
-                child.process.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
+            if not exited(child.process.pid):
                 self._log(f"{child.instance} ignored SIGTERM: SIGKILL")
-                child.process.kill()
-                child.process.wait()
+            self._reap(child)
+
+    def _reap(self, child: Child) -> int:
+        """Kill what is left of ``child``'s process group, then collect its exit status."""
+        assert child.process is not None
+        if child.process.returncode is not None:  # reaped already
+            return child.process.returncode
+        # Before the wait: an unreaped leader keeps its PID, so the group id is still ours.
+        signal_group(child.process.pid, signal.SIGKILL)
+        return child.process.wait()
 
     # -- state -----------------------------------------------------------------------------
 

@@ -19,17 +19,21 @@ from services.bus import (
     Reply,
     SampleHandler,
 )
+from services.runtime import DEFAULT_ENDPOINT
 from toolcog.errors import ConfigError
+
+# Error replies of our answerers carry this encoding; Zenoh's own (a timeout) do not.
+SERVICE_ERROR_ENCODING = "application/x-toolcog-error"
 
 
 def _check_endpoints(endpoints: list[str], what: str) -> list[str]:
     if not endpoints:
-        raise ConfigError(f"{what}: at least one endpoint is needed, e.g. tcp/127.0.0.1:17447")
+        raise ConfigError(f"{what}: at least one endpoint is needed, e.g. {DEFAULT_ENDPOINT}")
     for endpoint in endpoints:
         if not isinstance(endpoint, str) or "/" not in endpoint:
             raise ConfigError(
                 f"{what}: endpoint {endpoint!r} is not of the form <proto>/<address>, "
-                "e.g. tcp/127.0.0.1:17447"
+                f"e.g. {DEFAULT_ENDPOINT}"
             )
     return endpoints
 
@@ -93,7 +97,7 @@ class _ZenohQuery(Query):
 
     def reply_error(self, payload: bytes) -> None:
         query = self._finish()
-        query.reply_err(payload)
+        query.reply_err(payload, encoding=zenoh.Encoding(SERVICE_ERROR_ENCODING))
         query.drop()
 
 
@@ -156,7 +160,9 @@ class ZenohBus(Bus):
                 sample = reply.ok
                 out.append(Reply(True, sample.payload.to_bytes(), str(sample.key_expr)))
             elif reply.err is not None:
-                out.append(Reply(False, reply.err.payload.to_bytes(), key))
+                error = reply.err
+                ours = str(error.encoding) == SERVICE_ERROR_ENCODING
+                out.append(Reply(False, error.payload.to_bytes(), key, transport=not ours))
         return out
 
     def declare_alive(self, key: str) -> Closeable:

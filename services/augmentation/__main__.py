@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import sys
 
-from services.runtime import endpoints, exit_with_supervisor, service_arguments, stop_event
+from services.runtime import endpoints, service_arguments, stop_event
 
 
 def main(argv: list[str] | None = None) -> int:
-    exit_with_supervisor()
     parser = service_arguments("Augmentation service: planar problems in, plans out.")
     parser.add_argument(
         "--part-timeout", type=float, default=600.0, help="wait for another instance's share [s]"
+    )
+    parser.add_argument(
+        "--name-wait",
+        type=float,
+        default=3.0,
+        help="wait for a live instance of the same name to vanish before refusing [s]",
     )
     args = parser.parse_args(argv)
     stop = stop_event()
@@ -27,8 +32,16 @@ def main(argv: list[str] | None = None) -> int:
     except ToolcogError as error:
         print(f"augmentation: error: {error}", file=sys.stderr)
         return 2
-    service = AugmentationService(bus, keys, args.instance, part_timeout_s=args.part_timeout)
-    service.start()
+    service = AugmentationService(
+        bus, keys, args.instance, part_timeout_s=args.part_timeout, name_free_wait_s=args.name_wait
+    )
+    try:
+        service.start()
+    except ToolcogError as error:
+        print(f"augmentation: error: {error}", file=sys.stderr)
+        service.stop()
+        bus.close()
+        return 2
     print(f"augmentation[{args.instance}]: serving {keys.augmentation_solve}", file=sys.stderr)
     try:
         while not stop.wait(0.5):

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pydantic
+
 from services.bus import Bus
 from toolcog.config import read_mapping
 from toolcog.errors import ConfigError, ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
 from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
+from toolcog.messages.codec import describe_errors
 from toolcog.messages.common import ErrorReport
 
 
@@ -29,12 +32,18 @@ def request_from_files(
             nsim=nsim,
             seed=seed,
         )
-    except ValueError as error:
-        raise ConfigError(f"bad request: {error}") from error
+    except pydantic.ValidationError as error:
+        raise ConfigError(f"bad request: {describe_errors(error)}") from error
 
 
 def request_plan(bus: Bus, keys: Keys, request: SolveRequest, *, timeout_s: float) -> Plan:
-    """Send ``request`` to ``…/augmentation/solve``; the Plan, or ToolcogError with the reason."""
+    """Send ``request`` to ``…/augmentation/solve``; the Plan, or ToolcogError with the reason.
+
+    A request without a ``timeout_s`` gets ``timeout_s``: the service drops it once this
+    asker has stopped waiting, instead of solving it for nobody.
+    """
+    if request.timeout_s is None:
+        request = request.model_copy(update={"timeout_s": timeout_s})
     replies = bus.query(keys.augmentation_solve, encode(request), timeout_s=timeout_s)
     if not replies:
         raise ToolcogError(
@@ -42,6 +51,14 @@ def request_plan(bus: Bus, keys: Keys, request: SolveRequest, *, timeout_s: floa
             f"{timeout_s} s (is the stack up? see 'toolcog status')"
         )
     reply = replies[0]
+    if reply.timed_out:
+        raise ToolcogError(
+            f"no answer on {keys.augmentation_solve} within {timeout_s} s (instance busy? "
+            "see 'toolcog status'; a larger --timeout waits longer)"
+        )
+    if reply.transport:
+        text = reply.payload.decode(errors="replace")[:200]
+        raise ToolcogError(f"the query on {keys.augmentation_solve} failed in transport: {text}")
     try:
         if not reply.ok:
             report = decode(reply.payload, ErrorReport)

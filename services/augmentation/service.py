@@ -9,11 +9,14 @@ Inputs (all queryables):
 - ``…/augmentation/health``: empty or a HealthRequest; answered with Health by every instance.
 
 A bad input is answered with an ErrorReport, published on ``…/error/augmentation``, and the
-loop goes on.
+loop goes on. Requests are solved one at a time; one whose ``timeout_s`` has passed since it
+reached this instance (its asker has given up) is rejected instead of solved, and so is a
+tool left over when it passes mid-request.
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import queue
 import socket
@@ -24,16 +27,55 @@ import traceback
 from collections.abc import Callable
 
 from services.augmentation.merge import merge
-from services.augmentation.solver import METHODS, ToolCache, parse_request_task, solve_tool
+from services.augmentation.solver import ToolCache, parse_request_task, solve_tool
 from services.bus import Bus, Closeable, Query
 from toolcog import __version__
 from toolcog.errors import ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
-from toolcog.messages.augmentation import PartReply, SolvePart, SolveRequest, ToolResult
+from toolcog.messages.augmentation import (
+    PartReply,
+    SolvePart,
+    SolveRequest,
+    ToolResult,
+    ToolSpec,
+)
 from toolcog.messages.common import ErrorReport, Health, HealthRequest
+from toolcog.planar.solve import METHODS
 from toolcog.planar.task import PlanarTask
 
 SERVICE = "augmentation"
+NAME_FREE_WAIT_S = 3.0  # a restarted instance's old token can take a moment to vanish
+
+_Queued = tuple[Query, float]  # a query and when it arrived (time.monotonic() [s])
+
+
+class DuplicateInstance(ToolcogError):
+    """Another live instance already uses this instance name."""
+
+
+class _Deadline:
+    """When a request's asker gives up: ``timeout_s`` after it reached this instance."""
+
+    def __init__(self, arrived: float, timeout_s: float | None, request_id: str) -> None:
+        self.arrived = arrived
+        self.timeout_s = timeout_s
+        self.request_id = request_id
+
+    def remaining(self) -> float | None:
+        """Seconds left [s] (<= 0 when expired), None without a deadline."""
+        if self.timeout_s is None:
+            return None
+        return self.timeout_s - (time.monotonic() - self.arrived)
+
+    def check(self) -> None:
+        """Raise Rejected if the deadline has passed."""
+        left = self.remaining()
+        if left is not None and left <= 0:
+            raise Rejected(
+                f"request expired: it reached this instance {time.monotonic() - self.arrived:.3g}"
+                f" s ago, past its timeout_s of {self.timeout_s:g} s; not solved",
+                self.request_id,
+            )
 
 
 class Rejected(Exception):
@@ -56,6 +98,7 @@ class AugmentationService:
         *,
         part_timeout_s: float = 600.0,
         alive_timeout_s: float = 1.0,
+        name_free_wait_s: float = NAME_FREE_WAIT_S,
         log: Callable[[str], None] | None = None,
     ) -> None:
         self.bus = bus
@@ -63,13 +106,14 @@ class AugmentationService:
         self.instance = instance
         self.part_timeout_s = part_timeout_s
         self.alive_timeout_s = alive_timeout_s
+        self.name_free_wait_s = name_free_wait_s
         self._log = log or (lambda text: print(text, file=sys.stderr, flush=True))
         self._started = time.monotonic()
         self._handled = 0
         self._rejected = 0
         self._counter_lock = threading.Lock()
-        self._solve_queue: queue.Queue[Query | None] = queue.Queue()
-        self._part_queue: queue.Queue[Query | None] = queue.Queue()
+        self._solve_queue: queue.Queue[_Queued | None] = queue.Queue()
+        self._part_queue: queue.Queue[_Queued | None] = queue.Queue()
         self._declared: list[Closeable] = []
         self._threads: list[threading.Thread] = []
         self._tools = ToolCache()
@@ -77,19 +121,40 @@ class AugmentationService:
     # -- lifecycle -------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Declare the queryables, then the liveliness token (so 'alive' means 'serving')."""
+        """Declare the queryables, then the liveliness token (so 'alive' means 'serving').
+
+        Raises DuplicateInstance if a live token already uses this instance name (a stale
+        process, or one on another machine): two instances of one name would share a part key.
+        """
+        self._check_name_free()
         for target, name in ((self._solve_loop, "solve"), (self._part_loop, "part")):
             thread = threading.Thread(target=target, name=f"augmentation-{name}", daemon=True)
             thread.start()
             self._threads.append(thread)
         self._declared += [
-            self.bus.answer(self.keys.augmentation_solve, self._solve_queue.put, complete=True),
             self.bus.answer(
-                self.keys.augmentation_part(self.instance), self._part_queue.put, complete=True
+                self.keys.augmentation_solve, _enqueue(self._solve_queue), complete=True
+            ),
+            self.bus.answer(
+                self.keys.augmentation_part(self.instance),
+                _enqueue(self._part_queue),
+                complete=True,
             ),
             self.bus.answer(self.keys.augmentation_health, self._on_health),
         ]
         self._declared.append(self.bus.declare_alive(self.keys.alive(SERVICE, self.instance)))
+
+    def _check_name_free(self) -> None:
+        key = self.keys.alive(SERVICE, self.instance)
+        deadline = time.monotonic() + self.name_free_wait_s
+        while key in self.bus.alive(key, timeout_s=self.alive_timeout_s):
+            if time.monotonic() >= deadline:
+                raise DuplicateInstance(
+                    f"instance name {self.instance!r} is already live on the bus ({key}): "
+                    "another process (stale, or on another machine) uses it; pick another "
+                    "--instance (augmentation and augmentation-N are the supervisor's)"
+                )
+            time.sleep(0.2)
 
     def stop(self) -> None:
         """Withdraw the token and queryables, and end the worker threads."""
@@ -126,13 +191,15 @@ class AugmentationService:
         )
 
     def _on_health(self, query: Query) -> None:
-        try:
-            if query.payload:
+        self._serve(query, self._health_answer, counted=False)
+
+    def _health_answer(self, query: Query) -> bytes:
+        if query.payload:
+            try:
                 decode(query.payload, HealthRequest)
-        except MessageError as error:
-            self._reject(query, str(error))
-            return
-        query.reply(encode(self.health()))
+            except MessageError as error:
+                raise Rejected(str(error)) from error
+        return encode(self.health())
 
     def _reject(self, query: Query, reason: str, request_id: str | None = None) -> None:
         report = ErrorReport(
@@ -150,8 +217,11 @@ class AugmentationService:
         query.reply_error(payload)
         self.bus.publish(self.keys.error(SERVICE), payload)
 
-    def _serve(self, query: Query, work: Callable[[Query], bytes]) -> None:
-        """Answer ``query`` with ``work``'s bytes, or with the reason it was rejected."""
+    def _serve(self, query: Query, work: Callable[[Query], bytes], *, counted: bool = True) -> None:
+        """Answer ``query`` with ``work``'s bytes, or with the reason it was rejected.
+
+        ``counted``: an answer counts as a handled request (health answers do not).
+        """
         try:
             answer = work(query)
         except Rejected as error:
@@ -161,44 +231,55 @@ class AugmentationService:
             self._log(traceback.format_exc())
             self._reject(query, f"internal error: {type(error).__name__}: {error}")
             return
-        with self._counter_lock:
-            self._handled += 1
+        if counted:
+            with self._counter_lock:
+                self._handled += 1
         query.reply(answer)
 
     def _solve_loop(self) -> None:
-        while (query := self._solve_queue.get()) is not None:
-            self._serve(query, self._solve)
+        while (item := self._solve_queue.get()) is not None:
+            query, arrived = item
+            self._serve(query, functools.partial(self._solve, arrived=arrived))
 
     def _part_loop(self) -> None:
-        while (query := self._part_queue.get()) is not None:
-            self._serve(query, self._part)
+        while (item := self._part_queue.get()) is not None:
+            query, arrived = item
+            self._serve(query, functools.partial(self._part, arrived=arrived))
 
     # -- work ------------------------------------------------------------------------------
 
-    def _part(self, query: Query) -> bytes:
+    def _solve_one(
+        self, problem: SolveRequest | SolvePart, task: PlanarTask, index: int, spec: ToolSpec
+    ) -> ToolResult:
+        """Tool ``spec`` (at ``index`` in the request) with the problem's method, nsim, seed."""
+        return solve_tool(
+            task,
+            index,
+            spec.name,
+            self._tools.parse(spec),
+            method=problem.method,
+            nsim=problem.nsim,
+            seed=problem.seed,
+            instance=self.instance,
+        )
+
+    def _part(self, query: Query, arrived: float) -> bytes:
         start = time.perf_counter()
         try:
             part = decode(query.payload, SolvePart)
         except MessageError as error:
             raise Rejected(str(error)) from error
+        deadline = _Deadline(arrived, part.timeout_s, part.request_id)
         try:
             task = parse_request_task(part.task)
-            tools = [self._tools.parse(spec) for spec in part.tools]
+            for spec in part.tools:  # every tool parsed before any is solved
+                self._tools.parse(spec)
         except ToolcogError as error:
             raise Rejected(str(error), part.request_id) from error
-        results = [
-            solve_tool(
-                task,
-                index,
-                spec.name,
-                tool,
-                method=part.method,
-                nsim=part.nsim,
-                seed=part.seed,
-                instance=self.instance,
-            )
-            for index, spec, tool in zip(part.indices, part.tools, tools, strict=True)
-        ]
+        results = []
+        for index, spec in zip(part.indices, part.tools, strict=True):
+            deadline.check()
+            results.append(self._solve_one(part, task, index, spec))
         reply = PartReply(
             request_id=part.request_id,
             instance=self.instance,
@@ -217,7 +298,7 @@ class AugmentationService:
         )
         return [self.instance, *others]
 
-    def _solve(self, query: Query) -> bytes:
+    def _solve(self, query: Query, arrived: float) -> bytes:
         """Answer a SolveRequest; its tools go one at a time to whichever instance is free.
 
         Every tool is solved with the same method, nsim and seed wherever it runs, so the
@@ -229,6 +310,8 @@ class AugmentationService:
             request = decode(query.payload, SolveRequest)
         except MessageError as error:
             raise Rejected(str(error)) from error
+        deadline = _Deadline(arrived, request.timeout_s, request.request_id)
+        deadline.check()
         try:
             task = parse_request_task(request.task)
         except ToolcogError as error:
@@ -237,15 +320,15 @@ class AugmentationService:
         peers = self.live_instances()[1:] if request.split and n_tools > 1 else []
         work = _Work(n_tools)
         threads = [
-            threading.Thread(target=self._feed_peer, args=(request, peer, work))
+            threading.Thread(target=self._feed_peer, args=(request, peer, work, deadline))
             for peer in peers[: n_tools - 1]
         ]
         for thread in threads:
             thread.start()
-        self._solve_here(request, task, work)
+        self._solve_here(request, task, work, deadline)
         for thread in threads:
             thread.join()
-        self._solve_here(request, task, work)  # tools a failed peer handed back
+        self._solve_here(request, task, work, deadline)  # tools a failed peer handed back
         if work.error is not None:
             raise Rejected(work.error, request.request_id)
         results = [work.solved[i] for i in range(n_tools)]
@@ -262,35 +345,37 @@ class AugmentationService:
         self.bus.publish(self.keys.augmentation_plan, payload)
         return payload
 
-    def _solve_here(self, request: SolveRequest, task: PlanarTask, work: _Work) -> None:
+    def _solve_here(
+        self, request: SolveRequest, task: PlanarTask, work: _Work, deadline: _Deadline
+    ) -> None:
         while (index := work.next()) is not None:
-            spec = request.tools[index]
             try:
-                tool = self._tools.parse(spec)
+                deadline.check()
+                work.solved[index] = self._solve_one(request, task, index, request.tools[index])
+            except Rejected as error:
+                work.fail(error.reason)
+                return
             except ToolcogError as error:
                 work.fail(str(error))
                 return
-            work.solved[index] = solve_tool(
-                task,
-                index,
-                spec.name,
-                tool,
-                method=request.method,
-                nsim=request.nsim,
-                seed=request.seed,
-                instance=self.instance,
-            )
 
-    def _feed_peer(self, request: SolveRequest, peer: str, work: _Work) -> None:
+    def _feed_peer(
+        self, request: SolveRequest, peer: str, work: _Work, deadline: _Deadline
+    ) -> None:
         while (index := work.next()) is not None:
-            result = self._ask_part(request, peer, index)
+            result = self._ask_part(request, peer, index, deadline)
             if result is None:  # hand the tool back and stop using this peer
                 work.give_back(index)
                 return
             work.solved[index] = result
 
-    def _ask_part(self, request: SolveRequest, peer: str, index: int) -> ToolResult | None:
+    def _ask_part(
+        self, request: SolveRequest, peer: str, index: int, deadline: _Deadline
+    ) -> ToolResult | None:
         """Tool ``index`` of ``request`` solved by ``peer``, or None if that failed."""
+        left = deadline.remaining()
+        if left is not None and left <= 0:
+            return None  # solved here: that rejects it as expired
         part = SolvePart(
             request_id=request.request_id,
             task=request.task,
@@ -299,10 +384,12 @@ class AugmentationService:
             method=request.method,
             nsim=request.nsim,
             seed=request.seed,
+            timeout_s=left,
         )
+        timeout_s = self.part_timeout_s if left is None else min(self.part_timeout_s, left)
         try:
             replies = self.bus.query(
-                self.keys.augmentation_part(peer), encode(part), timeout_s=self.part_timeout_s
+                self.keys.augmentation_part(peer), encode(part), timeout_s=timeout_s
             )
             ok = [r for r in replies if r.ok]
             if not ok:
@@ -317,6 +404,15 @@ class AugmentationService:
             self._log(f"augmentation[{self.instance}]: {peer} answered other tools")
             return None
         return reply.results[0]
+
+
+def _enqueue(target: queue.Queue[_Queued | None]) -> Callable[[Query], None]:
+    """A query handler that queues each query with the time it arrived."""
+
+    def put(query: Query) -> None:
+        target.put((query, time.monotonic()))
+
+    return put
 
 
 class _Work:

@@ -10,26 +10,16 @@ import json
 import threading
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
 from typing import Any
 
+from toolcog.errors import ConfigError
 from toolcog.messages.augmentation import ToolResult, ToolSpec
 from toolcog.planar.solve import solve
 from toolcog.planar.task import PlanarTask, parse_task
 from toolcog.planar.tool2d import Tool2D, parse_tool
 
-METHODS = ("mcts", "exhaustive", "template")
-
-
-@dataclass(frozen=True)
-class Problem:
-    """A parsed task and its tools, with their positions in the original request."""
-
-    task: PlanarTask
-    tools: list[tuple[int, str, Tool2D]]
-    method: str
-    nsim: int
-    seed: int
+# Finer candidate spacings make a tool's candidate sets (and the work) grow without bound.
+MIN_SPACING_M = 0.005
 
 
 def parse_request_task(task: dict[str, Any]) -> PlanarTask:
@@ -38,7 +28,17 @@ def parse_request_task(task: dict[str, Any]) -> PlanarTask:
 
 
 def parse_request_tool(spec: ToolSpec) -> Tool2D:
-    """One tool of a request; raises ToolcogError naming the tool and the bad field."""
+    """One tool of a request; raises ToolcogError naming the tool and the bad field.
+
+    Spacings below MIN_SPACING_M are refused here, before any candidate is built.
+    """
+    for field in ("push_spacing", "grasp_spacing"):
+        value = spec.data.get(field)
+        if isinstance(value, int | float) and not isinstance(value, bool) and value < MIN_SPACING_M:
+            raise ConfigError(
+                f"request tool {spec.name!r}: {field} {value:g} m is below the "
+                f"{MIN_SPACING_M * 1000:g} mm this service accepts"
+            )
     return parse_tool(spec.data, spec.name, source=f"request tool {spec.name!r}")
 
 
@@ -67,22 +67,6 @@ class ToolCache:
         return tool
 
 
-def parse_problem(
-    task: dict[str, Any],
-    tools: list[ToolSpec],
-    indices: list[int],
-    *,
-    method: str,
-    nsim: int,
-    seed: int,
-) -> Problem:
-    """Parse every part of a request before solving any; raises ToolcogError naming the part."""
-    parsed = [
-        (i, spec.name, parse_request_tool(spec)) for i, spec in zip(indices, tools, strict=True)
-    ]
-    return Problem(parse_request_task(task), parsed, method, nsim, seed)
-
-
 def solve_tool(
     task: PlanarTask,
     index: int,
@@ -106,20 +90,3 @@ def solve_tool(
         result=data,
         solve_s=time.perf_counter() - start,
     )
-
-
-def solve_problem(problem: Problem, instance: str) -> list[ToolResult]:
-    """Solve each tool of ``problem``, in order."""
-    return [
-        solve_tool(
-            problem.task,
-            index,
-            name,
-            tool,
-            method=problem.method,
-            nsim=problem.nsim,
-            seed=problem.seed,
-            instance=instance,
-        )
-        for index, name, tool in problem.tools
-    ]

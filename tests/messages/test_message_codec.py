@@ -137,14 +137,54 @@ def request() -> SolveRequest:
 def test_request_round_trip() -> None:
     original = request()
     assert decode(encode(original), SolveRequest) == original
-    assert peek_type(encode(original)) == ("SolveRequest", 1)
+    assert peek_type(encode(original)) == ("SolveRequest", 2)
+
+
+def test_version_1_requests_are_still_read_without_a_deadline() -> None:
+    header, data = split(encode(request()))
+    header["version"] = 1
+    del header["body"]["timeout_s"]
+    old = decode(join(header, data), SolveRequest)
+    assert old == request().model_copy(update={"request_id": old.request_id})
+    assert old.timeout_s is None
+
+
+def test_a_version_1_request_may_not_hold_a_later_field() -> None:
+    header, data = split(encode(request().model_copy(update={"timeout_s": 5.0})))
+    header["version"] = 1
+    with pytest.raises(MessageError, match="version 1 has no field timeout_s"):
+        decode(join(header, data), SolveRequest)
+
+
+def test_deadline_must_be_positive() -> None:
+    header, data = split(encode(request()))
+    header["body"]["timeout_s"] = 0
+    with pytest.raises(MessageError, match="timeout_s"):
+        decode(join(header, data), SolveRequest)
+
+
+def test_nsim_is_capped() -> None:
+    header, data = split(encode(request()))
+    header["body"]["nsim"] = 400_000
+    with pytest.raises(MessageError, match="nsim: Input should be less than or equal to 200000"):
+        decode(join(header, data), SolveRequest)
+
+
+@pytest.mark.parametrize(
+    ("header", "reason"),
+    [(b"[" * 100_000, "nested too deeply"), (b'{"a": ' + b"1" * 5000 + b"}", "unreadable value")],
+)
+def test_pathological_headers_are_rejected_with_a_reason(header: bytes, reason: str) -> None:
+    payload = b"TCM1" + struct.pack("<I", len(header)) + header
+    with pytest.raises(MessageError, match=reason):
+        decode(payload, SolveRequest)
 
 
 def test_unknown_version_is_rejected_with_the_versions_known() -> None:
     header, data = split(encode(request()))
     header["version"] = 7
     with pytest.raises(
-        MessageError, match=r"version 7 is not supported \(this build reads \[1\]\)"
+        MessageError, match=r"version 7 is not supported \(this build reads \[1, 2\]\)"
     ):
         decode(join(header, data), SolveRequest)
 
@@ -165,7 +205,7 @@ def test_unknown_type_is_rejected() -> None:
     ("change", "reason"),
     [
         ({"nsim": 0}, "nsim"),
-        ({"method": "greedy"}, "method"),
+        ({"method": "greedy"}, "unknown method 'greedy': use one of mcts, exhaustive, template"),
         ({"tools": []}, "tools"),
         ({"surprise": 1}, "surprise"),
     ],

@@ -31,9 +31,61 @@ def load(path: Path) -> dict[str, Any]:
     return yaml.safe_load(path.read_text())
 
 
+TIMING_FIELDS = ("elapsed_s", "pushes_checked")  # wall time, and work the solver's caches saved
+
+
 def comparable(result: dict[str, Any]) -> dict[str, Any]:
-    """A solver result without its timing, as it reads after a trip through JSON."""
-    return {k: v for k, v in json.loads(json.dumps(result)).items() if k != "elapsed_s"}
+    """A solver result without its timing fields, as it reads after a trip through JSON."""
+    return {k: v for k, v in json.loads(json.dumps(result)).items() if k not in TIMING_FIELDS}
+
+
+def reference(request: Any) -> list[dict[str, Any]]:
+    """Each tool of ``request`` solved by the planar library itself, here, comparable.
+
+    Straight from ``toolcog.planar``, not through the service's code, so a request field the
+    service fails to forward (method, nsim, seed) shows as a difference.
+    """
+    from toolcog.planar.solve import solve
+    from toolcog.planar.task import parse_task
+    from toolcog.planar.tool2d import parse_tool
+
+    task = parse_task(request.task)
+    return [
+        comparable(
+            solve(
+                task,
+                parse_tool(spec.data, spec.name),
+                method=request.method,
+                nsim=request.nsim,
+                seed=request.seed,
+            ).to_dict()
+        )
+        for spec in request.tools
+    ]
+
+
+PROBE = b"probe"
+
+
+def wait_subscribed(probed: Any, key: str, endpoint: str, timeout: float = 20.0) -> None:
+    """Wait until a subscription on ``key`` gets what the router routes to it.
+
+    Publishes PROBE on ``key`` from a session of its own (a session's own samples never
+    leave it) until ``probed()`` says the subscriber saw one; the subscriber must set
+    that on PROBE and otherwise ignore probes.
+    """
+    from services.zenoh_bus import ZenohBus
+
+    prober = ZenohBus.connect([endpoint])
+    try:
+        deadline = time.monotonic() + timeout
+        while not probed():
+            if time.monotonic() > deadline:
+                raise AssertionError(f"no sample on {key} reached the subscriber in {timeout} s")
+            prober.publish(key, PROBE)
+            time.sleep(0.05)
+    finally:
+        prober.close()
 
 
 def toolcog(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:

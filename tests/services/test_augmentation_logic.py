@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import struct
+
 import pytest
-from service_helpers import NSIM, TASKS, TOOLS, comparable, load
+from service_helpers import NSIM, TASKS, TOOLS, comparable, load, reference
 
 from services.augmentation.merge import choose_best, merge
-from services.augmentation.service import AugmentationService
-from services.augmentation.solver import parse_problem, solve_problem
+from services.augmentation.service import AugmentationService, DuplicateInstance
 from services.local_bus import LocalBus, key_matches
 from toolcog.messages import Keys, decode, encode
-from toolcog.messages.augmentation import Plan, SolveRequest, ToolResult, ToolSpec
+from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolResult, ToolSpec
 from toolcog.messages.common import ErrorReport, Health
 
 KEYS = Keys("unit")
@@ -20,9 +21,7 @@ def three_tool_request(task: int = 0, **extra: object) -> SolveRequest:
     return SolveRequest(
         task=load(TASKS[task]),
         tools=[ToolSpec(name=p.stem, data=load(p)) for p in TOOLS],
-        nsim=NSIM,
-        seed=3,
-        **extra,  # type: ignore[arg-type]
+        **{"nsim": NSIM, "seed": 3, **extra},  # type: ignore[arg-type]
     )
 
 
@@ -66,24 +65,23 @@ def start(bus: LocalBus, instance: str) -> AugmentationService:
     return service
 
 
-def test_plan_is_answered_published_and_equal_to_the_solver(bus: LocalBus) -> None:
+@pytest.mark.parametrize("method", ["mcts", "template"])
+def test_plan_is_answered_published_and_equal_to_the_solver(bus: LocalBus, method: str) -> None:
     service = start(bus, "one")
     try:
-        request = three_tool_request()
+        request = three_tool_request(method=method, seed=5)
         replies = bus.query(KEYS.augmentation_solve, encode(request), timeout_s=60)
         assert len(replies) == 1 and replies[0].ok
         plan = decode(replies[0].payload, Plan)
         published = [p for k, p in bus.published if k == KEYS.augmentation_plan]
         assert [decode(p, Plan) for p in published] == [plan]
-        problem = parse_problem(
-            request.task, request.tools, [0, 1, 2], method="mcts", nsim=NSIM, seed=3
-        )
-        expected = solve_problem(problem, "here")
-        assert [comparable(r.result) for r in plan.results] == [
-            comparable(r.result) for r in expected
-        ]
-        best = choose_best(expected)
-        assert best is not None and plan.best_tool == best.tool and plan.best_index == best.index
+        expected = reference(request)
+        assert [comparable(r.result) for r in plan.results] == expected
+        utilities = [None if e["best"] is None else e["best"]["utility"] for e in expected]
+        best = choose_best([result(i, u) for i, u in enumerate(utilities)])
+        assert plan.best_index == (None if best is None else best.index)
+        assert plan.best_tool == (None if best is None else request.tools[best.index].name)
+        assert plan.feasible == (best is not None) and (best is not None or method != "mcts")
         assert plan.instances == ["one"] and plan.elapsed_s > 0
     finally:
         service.stop()
@@ -171,3 +169,71 @@ def test_impossible_geometry_names_the_problem(bus: LocalBus) -> None:
         assert report.request_id == request.request_id and "obstacle" in report.reason
     finally:
         service.stop()
+
+
+def rejection(bus: LocalBus, key: str, payload: bytes) -> ErrorReport:
+    replies = bus.query(key, payload, timeout_s=30)
+    assert len(replies) == 1 and not replies[0].ok and not replies[0].transport
+    return decode(replies[0].payload, ErrorReport)
+
+
+def test_a_pathological_health_payload_gets_an_error_report(bus: LocalBus) -> None:
+    service = start(bus, "one")
+    try:
+        header = b"[" * 100_000
+        payload = b"TCM1" + struct.pack("<I", len(header)) + header
+        report = rejection(bus, KEYS.augmentation_health, payload)
+        assert "nested too deeply" in report.reason
+        health = decode(bus.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
+        assert (health.rejected, health.handled) == (1, 0)
+    finally:
+        service.stop()
+
+
+def test_a_request_past_its_deadline_is_skipped_not_solved(bus: LocalBus) -> None:
+    service = start(bus, "one")
+    try:
+        # expired by the time it is read: the deadline counts from its arrival
+        late = three_tool_request(timeout_s=1e-9)
+        report = rejection(bus, KEYS.augmentation_solve, encode(late))
+        assert "request expired" in report.reason and report.request_id == late.request_id
+        assert not [p for k, p in bus.published if k == KEYS.augmentation_plan]
+        part = SolvePart(
+            request_id="r", task=late.task, tools=late.tools[:1], indices=[0], timeout_s=1e-9
+        )
+        assert (
+            "request expired" in rejection(bus, KEYS.augmentation_part("one"), encode(part)).reason
+        )
+        in_time = three_tool_request(timeout_s=60.0)
+        reply = bus.query(KEYS.augmentation_solve, encode(in_time), timeout_s=60)[0]
+        assert reply.ok and decode(reply.payload, Plan).request_id == in_time.request_id
+    finally:
+        service.stop()
+
+
+def test_nsim_over_the_cap_and_fine_spacings_are_rejected(bus: LocalBus) -> None:
+    service = start(bus, "one")
+    try:
+        big = SolveRequest.model_construct(**{**dict(three_tool_request()), "nsim": 400_000})
+        assert (
+            "less than or equal to 200000"
+            in rejection(bus, KEYS.augmentation_solve, encode(big)).reason
+        )
+        for field in ("push_spacing", "grasp_spacing"):
+            tool = ToolSpec(name="fine", data={**load(TOOLS[0]), field: 0.001})
+            request = SolveRequest(task=load(TASKS[0]), tools=[tool], nsim=NSIM)
+            reason = rejection(bus, KEYS.augmentation_solve, encode(request)).reason
+            assert f"{field} 0.001 m is below the 5 mm" in reason
+    finally:
+        service.stop()
+
+
+def test_a_second_instance_of_a_live_name_refuses_to_start(bus: LocalBus) -> None:
+    first = start(bus, "one")
+    try:
+        twin = AugmentationService(bus, KEYS, "one", name_free_wait_s=0.2, log=lambda _: None)
+        with pytest.raises(DuplicateInstance, match="'one' is already live"):
+            twin.start()
+        assert bus.alive(KEYS.alive_pattern("augmentation")) == [KEYS.alive("augmentation", "one")]
+    finally:
+        first.stop()

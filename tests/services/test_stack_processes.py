@@ -18,10 +18,22 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from service_helpers import NSIM, ROOT, TASKS, TOOLS, Stack, comparable, load, pid_alive, toolcog
+from service_helpers import (
+    NSIM,
+    PROBE,
+    ROOT,
+    TASKS,
+    TOOLS,
+    Stack,
+    comparable,
+    load,
+    pid_alive,
+    reference,
+    toolcog,
+    wait_subscribed,
+)
 
 from services.augmentation.client import request_plan
-from services.augmentation.solver import parse_problem, solve_problem
 from services.zenoh_bus import ZenohBus
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolSpec
@@ -41,27 +53,20 @@ def request(task: int, tools: list[int], **extra: Any) -> SolveRequest:
     )
 
 
-def in_process(req: SolveRequest) -> list[dict[str, Any]]:
-    problem = parse_problem(
-        req.task,
-        req.tools,
-        list(range(len(req.tools))),
-        method=req.method,
-        nsim=req.nsim,
-        seed=req.seed,
-    )
-    return [comparable(r.result) for r in solve_problem(problem, "test")]
-
-
 class Recorder:
-    """Every sample on a key, decoded later."""
+    """Every sample on a key, decoded later; returns once the router routes the key to it."""
 
-    def __init__(self, bus: ZenohBus, key: str) -> None:
+    def __init__(self, bus: ZenohBus, key: str, endpoint: str) -> None:
         self.samples: list[bytes] = []
         self._lock = threading.Lock()
+        self._probed = threading.Event()
         bus.subscribe(key, self._on_sample)
+        wait_subscribed(self._probed.is_set, key, endpoint)
 
     def _on_sample(self, key: str, payload: bytes) -> None:
+        if payload == PROBE:
+            self._probed.set()
+            return
         with self._lock:
             self.samples.append(payload)
 
@@ -93,13 +98,12 @@ def client(stack: Stack) -> Iterator[ZenohBus]:
 def test_subscriber_receives_the_plan_of_each_task_equal_to_in_process(
     stack: Stack, client: ZenohBus
 ) -> None:
-    plans = Recorder(client, KEYS.augmentation_plan)
-    time.sleep(0.5)  # let the subscription reach the router
+    plans = Recorder(client, KEYS.augmentation_plan, stack.endpoint)
     answers = []
     for task in range(3):
         req = request(task, [0, 1, 2])
         answers.append(request_plan(client, KEYS, req, timeout_s=60))
-        expected = in_process(req)
+        expected = reference(req)
         assert [comparable(r.result) for r in answers[-1].results] == expected
     received = [decode(p, Plan) for p in plans.wait(3)]
     assert received == answers
@@ -113,7 +117,7 @@ def test_toolcog_plan_prints_the_same_plan(stack: Stack) -> None:
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     plan = json.loads(done.stdout)
-    assert [comparable(r["result"]) for r in plan["results"]] == in_process(request(2, [0, 1]))
+    assert [comparable(r["result"]) for r in plan["results"]] == reference(request(2, [0, 1]))
     text = toolcog(
         "plan", "--connect", stack.endpoint, "--task", str(TASKS[2]), "--tool", str(TOOLS[0]),
         "--nsim", str(NSIM),
@@ -148,8 +152,7 @@ def malformed_payloads() -> dict[str, bytes]:
 def test_malformed_payload_on_every_input_key_is_answered_and_the_service_lives(
     stack: Stack, client: ZenohBus
 ) -> None:
-    errors = Recorder(client, KEYS.error("augmentation"))
-    time.sleep(0.5)
+    errors = Recorder(client, KEYS.error("augmentation"), stack.endpoint)
     pid = stack.service_pids()[0]
     before = decode(client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
     instance = stack.state()["services"][0]["instance"]
@@ -218,7 +221,7 @@ def test_killed_service_is_restarted_and_serves_the_next_request(
     )
     assert not pid_alive(old)
     plan = request_plan(client, KEYS, request(2, [2]), timeout_s=60)
-    assert [comparable(r.result) for r in plan.results] == in_process(request(2, [2]))
+    assert [comparable(r.result) for r in plan.results] == reference(request(2, [2]))
     health = decode(client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
     assert health.pid == state["services"][0]["pid"]
 
@@ -284,7 +287,19 @@ def test_an_instance_started_elsewhere_joins_by_connecting(stack: Stack, client:
         assert "augmentation/elsewhere-1  (not started by this supervisor)" in status.stdout
         split = request_plan(client, KEYS, request(1, [0, 1, 2]), timeout_s=60)
         assert sorted(split.instances) == ["augmentation", "elsewhere-1"]
-        assert [comparable(r.result) for r in split.results] == in_process(request(1, [0, 1, 2]))
+        assert [comparable(r.result) for r in split.results] == reference(request(1, [0, 1, 2]))
     finally:
         outside.terminate()
         outside.wait(timeout=20)
+
+
+def test_an_instance_may_not_take_a_live_instance_name(stack: Stack) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "services.augmentation", "--connect", stack.endpoint,
+         "--namespace", "default", "--instance", "augmentation", "--name-wait", "0.3"],
+        cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"), capture_output=True, text=True,
+        timeout=60,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert "instance name 'augmentation' is already live" in done.stderr
+    assert stack.state()["services"][0]["alive"]

@@ -9,9 +9,12 @@ from collections.abc import Iterator
 import pytest
 from service_helpers import free_port
 
-from services.bus import Query
+from services.augmentation.client import request_plan
+from services.bus import Query, Reply
 from services.zenoh_bus import ZenohBus, open_session, router_config
-from toolcog.errors import ConfigError
+from toolcog.errors import ConfigError, ToolcogError
+from toolcog.messages import Keys
+from toolcog.messages.augmentation import SolveRequest, ToolSpec
 
 
 @pytest.fixture
@@ -33,13 +36,26 @@ def wait_until(predicate, timeout: float = 5.0) -> bool:  # type: ignore[no-unty
     return False
 
 
+def answered(bus: ZenohBus, key: str, payload: bytes, timeout: float = 10.0) -> list[Reply]:
+    """The replies to a query sent until it gets one: a queryable takes a moment to be routed."""
+    deadline = time.monotonic() + timeout
+    while not (replies := bus.query(key, payload, timeout_s=1.0)):
+        assert time.monotonic() < deadline, f"nobody answered on {key} in {timeout} s"
+        time.sleep(0.02)
+    return replies
+
+
 def test_publish_reaches_a_subscriber(buses: tuple[ZenohBus, ZenohBus]) -> None:
     a, b = buses
     got: list[tuple[str, bytes]] = []
     b.subscribe("t/x/*", lambda key, payload: got.append((key, payload)))
-    time.sleep(0.2)  # the subscription travels to the router
-    a.publish("t/x/1", b"hello")
-    assert wait_until(lambda: got == [("t/x/1", b"hello")])
+
+    def published() -> bool:  # again until the subscription has reached the router
+        a.publish("t/x/1", b"hello")
+        return bool(got)
+
+    assert wait_until(published)
+    assert set(got) == {("t/x/1", b"hello")}
 
 
 def test_query_answered_later_from_another_thread(buses: tuple[ZenohBus, ZenohBus]) -> None:
@@ -49,17 +65,31 @@ def test_query_answered_later_from_another_thread(buses: tuple[ZenohBus, ZenohBu
         threading.Timer(0.1, query.reply, args=(query.payload[::-1],)).start()
 
     b.answer("t/echo", on_query, complete=True)
-    time.sleep(0.2)
-    replies = a.query("t/echo", b"abc", timeout_s=5)
-    assert [(r.ok, r.payload) for r in replies] == [(True, b"cba")]
+    replies = answered(a, "t/echo", b"abc")
+    assert [(r.ok, r.payload, r.transport) for r in replies] == [(True, b"cba", False)]
 
 
 def test_error_replies_and_no_answerer(buses: tuple[ZenohBus, ZenohBus]) -> None:
     a, b = buses
     b.answer("t/bad", lambda q: q.reply_error(b"no"))
-    time.sleep(0.2)
-    assert [(r.ok, r.payload) for r in a.query("t/bad", b"", timeout_s=5)] == [(False, b"no")]
+    replies = answered(a, "t/bad", b"")
+    assert [(r.ok, r.payload, r.transport) for r in replies] == [(False, b"no", False)]
     assert a.query("t/nobody", b"", timeout_s=0.5) == []
+
+
+def test_a_timeout_is_a_transport_error_not_an_answer(buses: tuple[ZenohBus, ZenohBus]) -> None:
+    a, b = buses
+    held: list[Query] = []
+    b.answer("t/slow", held.append, complete=True)  # never answers
+    assert wait_until(lambda: bool(a.query("t/slow", b"", timeout_s=0.3)), timeout=10)
+    replies = a.query("t/slow", b"", timeout_s=0.3)
+    assert [(r.ok, r.transport, r.timed_out) for r in replies] == [(False, True, True)]
+    keys = Keys("t")
+    b.answer(keys.augmentation_solve, held.append, complete=True)
+    assert wait_until(lambda: bool(a.query(keys.augmentation_solve, b"", timeout_s=0.3)), 10)
+    request = SolveRequest(task={}, tools=[ToolSpec(name="a", data={})])
+    with pytest.raises(ToolcogError, match=r"no answer on .* within 0.3 s \(instance busy\?"):
+        request_plan(a, keys, request, timeout_s=0.3)
 
 
 def test_liveliness_appears_and_vanishes(buses: tuple[ZenohBus, ZenohBus]) -> None:

@@ -51,7 +51,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan = subparsers.add_parser("plan", help="ask a running stack for a planar plan")
     plan.add_argument("--task", required=True, help="planar task YAML")
     plan.add_argument("--tool", action="append", required=True, help="planar tool YAML (repeat)")
-    plan.add_argument("--method", choices=["mcts", "exhaustive", "template"], default="mcts")
+    plan.add_argument(
+        "--method",
+        default="mcts",
+        help="planar solver method (default mcts; a wrong one lists them)",
+    )
     plan.add_argument("--nsim", type=int, default=3200, help="MCTS simulations per tool")
     plan.add_argument("--seed", type=int, default=0)
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")

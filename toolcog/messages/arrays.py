@@ -47,10 +47,15 @@ class ArraySpec:
             raise ArrayCodecError(f"array {name!r}: shape {array.shape} is not {want_shape}")
 
 
+def travels(dtype: np.dtype) -> bool:
+    """Whether arrays of ``dtype`` may be on the wire: plain bool, integer or float."""
+    return dtype.kind in ALLOWED_KINDS and dtype.fields is None and dtype.subdtype is None
+
+
 def wire_dtype(array: np.ndarray) -> np.dtype:
     """The little-endian dtype ``array`` travels as; refuses what cannot travel."""
     dtype = array.dtype
-    if dtype.kind not in ALLOWED_KINDS or dtype.fields is not None or dtype.subdtype is not None:
+    if not travels(dtype):
         raise ArrayCodecError(
             f"dtype {dtype!s} cannot travel: only bool, integer and float arrays are allowed"
         )
@@ -87,7 +92,7 @@ def from_wire(name: str, header: Any, data: memoryview) -> np.ndarray:
         dtype = np.dtype(dtype_str)
     except TypeError as error:
         raise ArrayCodecError(f"array {name!r}: unknown dtype {dtype_str!r}") from error
-    if dtype.kind not in ALLOWED_KINDS or dtype.fields is not None or dtype.subdtype is not None:
+    if not travels(dtype):
         raise ArrayCodecError(f"array {name!r}: dtype {dtype_str!r} is not allowed on the wire")
     if dtype.byteorder == ">":
         raise ArrayCodecError(f"array {name!r}: dtype {dtype_str!r} is big-endian, not little")

@@ -8,14 +8,15 @@ times are wall-clock seconds.
 from __future__ import annotations
 
 import uuid
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from toolcog.messages.codec import Message, register
 
-Method = Literal["mcts", "exhaustive", "template"]
-MAX_NSIM = 1_000_000
+# A larger budget takes minutes per tool and would hold an instance's single solve thread.
+MAX_NSIM = 200_000
+_TIMEOUT_ADDED = frozenset({"timeout_s"})
 
 
 def new_request_id() -> str:
@@ -43,9 +44,24 @@ class _Problem(Message):
         "optional obstacles and channel, in the robot base frame."
     )
     tools: list[ToolSpec] = Field(min_length=1, description="Candidate tools, in order.")
-    method: Method = Field(default="mcts", description="Solver: mcts, exhaustive or template.")
+    method: str = Field(default="mcts", description="Solver, one of toolcog.planar.solve.METHODS.")
     nsim: int = Field(default=3200, ge=1, le=MAX_NSIM, description="MCTS simulations per tool.")
     seed: int = Field(default=0, ge=0, description="Seed of each tool's solver generator.")
+    timeout_s: float | None = Field(
+        default=None,
+        gt=0,
+        description="How long the asker waits [s]; an instance skips the work once this long "
+        "has passed since the request reached it. None: no deadline. Added in version 2.",
+    )
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, value: str) -> str:
+        from toolcog.planar.solve import METHODS  # the solver's own list; imported on use
+
+        if value not in METHODS:
+            raise ValueError(f"unknown method {value!r}: use one of {', '.join(METHODS)}")
+        return value
 
     @model_validator(mode="after")
     def _unique_tool_names(self) -> _Problem:
@@ -65,7 +81,8 @@ class SolveRequest(_Problem):
     """
 
     MESSAGE_TYPE: ClassVar[str] = "SolveRequest"
-    MESSAGE_VERSION: ClassVar[int] = 1
+    MESSAGE_VERSION: ClassVar[int] = 2
+    READS_OLDER: ClassVar[dict[int, frozenset[str]]] = {1: _TIMEOUT_ADDED}
 
     request_id: str = Field(default_factory=new_request_id, min_length=1, description="Request id.")
     split: bool = Field(
@@ -78,7 +95,8 @@ class SolvePart(_Problem):
     """Query on ``…/augmentation/part/<instance>``: a share of a split request."""
 
     MESSAGE_TYPE: ClassVar[str] = "SolvePart"
-    MESSAGE_VERSION: ClassVar[int] = 1
+    MESSAGE_VERSION: ClassVar[int] = 2
+    READS_OLDER: ClassVar[dict[int, frozenset[str]]] = {1: _TIMEOUT_ADDED}
 
     request_id: str = Field(min_length=1, description="Id of the request this part belongs to.")
     indices: list[int] = Field(description="Position of each tool in the original request.")

@@ -45,6 +45,9 @@ class Message(BaseModel):
     MESSAGE_TYPE: ClassVar[str] = ""
     MESSAGE_VERSION: ClassVar[int] = 0
     ARRAY_FIELDS: ClassVar[dict[str, ArraySpec]] = {}
+    # Older versions this class still reads: version -> the fields added since, which such
+    # a payload must not hold (they take their defaults).
+    READS_OLDER: ClassVar[dict[int, frozenset[str]]] = {}
 
     @model_validator(mode="after")
     def _check_arrays(self) -> Message:
@@ -72,6 +75,10 @@ def register(cls: type[M]) -> type[M]:
     if cls.MESSAGE_VERSION in versions:
         raise TypeError(f"{cls.MESSAGE_TYPE} v{cls.MESSAGE_VERSION} is registered twice")
     versions[cls.MESSAGE_VERSION] = cls
+    for older in cls.READS_OLDER:
+        if older >= cls.MESSAGE_VERSION or older in versions:
+            raise TypeError(f"{cls.MESSAGE_TYPE} v{older} cannot be read by v{cls.MESSAGE_VERSION}")
+        versions[older] = cls
     return cls
 
 
@@ -137,6 +144,10 @@ def _read_header(payload: bytes | bytearray | memoryview) -> tuple[dict[str, Any
         )
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise MessageError(f"header is not UTF-8 JSON: {error}") from error
+    except RecursionError as error:
+        raise MessageError("header JSON is nested too deeply") from error
+    except ValueError as error:  # e.g. an integer of more digits than Python converts
+        raise MessageError(f"header JSON holds an unreadable value: {error}") from error
     if not isinstance(header, dict) or set(header) != {"type", "version", "body", "arrays"}:
         raise MessageError("header must be an object with exactly type, version, body, arrays")
     if not isinstance(header["body"], dict) or not isinstance(header["arrays"], dict):
@@ -171,6 +182,10 @@ def decode(payload: bytes | bytearray | memoryview, *expected: type[M]) -> M:
     if cls is None or (expected and cls not in expected):
         known = sorted(v for v, c in versions.items() if not expected or c in expected)
         raise MessageError(f"{kind} version {version} is not supported (this build reads {known})")
+    if version != cls.MESSAGE_VERSION:
+        added = sorted(cls.READS_OLDER[version] & set(header["body"]))
+        if added:
+            raise MessageError(f"{kind} version {version} has no field {', '.join(added)}")
     arrays_header = header["arrays"]
     if set(arrays_header) != set(cls.ARRAY_FIELDS):
         raise MessageError(
@@ -198,10 +213,10 @@ def decode(payload: bytes | bytearray | memoryview, *expected: type[M]) -> M:
     try:
         return cls.model_validate(fields)  # type: ignore[return-value]
     except pydantic.ValidationError as error:
-        raise MessageError(f"{kind} v{version}: {_describe(error)}") from error
+        raise MessageError(f"{kind} v{version}: {describe_errors(error)}") from error
 
 
-def _describe(error: pydantic.ValidationError) -> str:
+def describe_errors(error: pydantic.ValidationError) -> str:
     """One line per problem: ``field.path: message``."""
     parts = []
     for item in error.errors():
