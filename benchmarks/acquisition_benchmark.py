@@ -15,14 +15,18 @@ import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from toolcog.functionality.acquisition import voxel_iou
 from toolcog.functionality.config import load_acquisition_config
-from toolcog.functionality.learn import acquire
+from toolcog.functionality.learn import Acquisition, acquire
 from toolcog.motion.task_controllers import TASKS
 
+#: The issue's stability figure: IoU of two seeds' templates after this many successes.
+IOU_AT = 40
 
-def iou(a: np.ndarray, b: np.ndarray) -> float:
-    union = np.logical_or(a, b).sum()
-    return float(np.logical_and(a, b).sum() / union) if union else 1.0
+
+def snapshot_voxels(acq: Acquisition, n: int) -> np.ndarray:
+    """Voxel indices (k, 3) of the contact feature after ``n`` successful trials."""
+    return acq.voxels.indices[acq.snapshots[n]]
 
 
 def main() -> None:
@@ -48,12 +52,29 @@ def main() -> None:
                 f"= {t['success_rate']:.2f}; voxels after N successes {{{hist}}} of {len(acq.voxels)}; "
                 f"final {len(acq.template.points)} voxels, r = {t['radius'] * 100:.2f} cm"
             )
+        missing = [
+            f"seed {seed} reached only {r.template.trials['successful']}"
+            for seed, r in zip(args.seeds, runs, strict=True)
+            if IOU_AT not in r.snapshots
+        ]
+        if not missing:
+            a, b = (snapshot_voxels(r, IOU_AT) for r in runs)
+            print(
+                f"{task:14s} IoU of seeds {args.seeds} after {IOU_AT} successful trials: "
+                f"{voxel_iou(a, b):.3f}"
+            )
+            continue
+        print(
+            f"{task:14s} IoU after {IOU_AT} successful trials: MISSING "
+            f"({'; '.join(missing)} successful trials)"
+        )
         common = sorted(set(runs[0].snapshots) & set(runs[1].snapshots))
         if common:
             n = max(common)
+            a, b = (snapshot_voxels(r, n) for r in runs)
             print(
-                f"{task:14s} IoU of seeds {args.seeds} after {n} successful trials: "
-                f"{iou(runs[0].snapshots[n], runs[1].snapshots[n]):.3f}"
+                f"{task:14s} IoU of seeds {args.seeds} after {n} successful trials "
+                f"(the largest snapshot both reached, not {IOU_AT}): {voxel_iou(a, b):.3f}"
             )
     if not args.no_render:
         from toolcog.sim.world import tabletop_scene

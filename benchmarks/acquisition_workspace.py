@@ -45,7 +45,7 @@ def main() -> None:
         reached = np.zeros((len(xs), len(ys)), dtype=bool)
         for i, x in enumerate(xs):
             for j, y in enumerate(ys):
-                target = SE3(rot, [x, y, layout.table_z + height])
+                target = SE3(rot, np.array([x, y, layout.table_z + height]))
                 result = solve_ik(
                     robot, frame, target, OLIVIA_HOME, rng=rng, restarts=4, max_iters=150
                 )

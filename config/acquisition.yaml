@@ -26,13 +26,13 @@ table_z: 0.72                   # table-top height [m]
 
 objects:
   shapes: [box, cylinder]       # cubes and upright cylinders (paper: cylindrical and cubic)
-  min_size: 0.02                # side / diameter and height drawn uniformly in [min, max] [m]
+  min_size: 0.02                # a cube's side, a cylinder's diameter and height: uniform in [min, max] [m]
   max_size: 0.08
   density: 400.0                # [kg/m^3]
 
 physics:
   timestep: 0.002               # [s]
-  contact_rate: 100.0           # contact samples per second [Hz] (paper: 100 Hz)
+  contact_rate: 100.0           # contact samples per second [Hz] (paper: 100 Hz); 1/(rate*timestep) must be whole
   contact_distance: 0.001       # PhysX contact points closer than this count as touching [m]
   friction: 0.5
   solver_iterations: 10

@@ -17,7 +17,7 @@ from toolcog.functionality.acquisition import (
     voxel_iou,
 )
 from toolcog.functionality.limb import VoxelSet, limb_geometry, limb_voxels
-from toolcog.functionality.objects import ObjectSpec, projected_area, size_scale
+from toolcog.functionality.objects import ObjectSpec, length_scale, projected_area, size_scale
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import load_robot
 
@@ -74,6 +74,17 @@ def test_accumulator_counts_and_shrinks():
     assert r == pytest.approx(0.005) and tight.sum() < len(plate)
 
 
+def test_accumulator_rejects_a_mask_of_the_wrong_shape():
+    plate = _plate()
+    acc = ContactAccumulator(plate)
+    for bad in (np.ones(len(plate) - 1, bool), np.ones((len(plate), 1), bool), np.ones(1, bool)):
+        with pytest.raises(ToolcogError, match="shape"):
+            acc.add(bad)
+    with pytest.raises(ToolcogError, match="boolean"):
+        acc.add(np.ones(len(plate)))  # type: ignore[arg-type]
+    assert acc.n_contacts == 0
+
+
 def test_contact_voxels_of_a_box_pressed_on_the_plate_eq1():
     plate = _plate()
     cube = ObjectSpec("box", (0.02, 0.02, 0.02))
@@ -105,6 +116,21 @@ def test_projected_area_and_ks_eq6():
     assert k == pytest.approx(0.003 / 0.0016, rel=1e-3)
     with pytest.raises(ToolcogError):
         size_scale(0.0, 1.0)
+
+
+def test_eq5_scales_lengths_by_the_square_root_of_the_area_ratio():
+    small = ObjectSpec("box", (0.03, 0.03, 0.03))
+    big = ObjectSpec("box", (0.06, 0.06, 0.06))  # twice the side: four times the area
+    k_s = size_scale(projected_area(big, (1, 0, 0)), projected_area(small, (1, 0, 0)))
+    assert k_s == pytest.approx(4.0, rel=1e-6)
+    assert length_scale(k_s) == pytest.approx(2.0, rel=1e-6)
+    # A square patch of contact points scaled by length_scale covers k_s times the area.
+    patch = np.array([[0, 0, 0], [0.01, 0, 0], [0.01, 0.01, 0], [0, 0.01, 0]])
+    side = np.ptp(length_scale(k_s) * patch, axis=0)[:2]
+    assert side.prod() == pytest.approx(k_s * 1e-4)
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(ToolcogError, match="k_s"):
+            length_scale(bad)
 
 
 def test_limb_voxels_cover_the_hand_surface():

@@ -59,3 +59,25 @@ def test_locked_joints_stay_put(robot):
     assert reduced.nq == robot.nq - 4 and list(kept) == [1, *range(3, 10)]
     with pytest.raises(ToolcogError, match="joints:"):
         lock_joints(robot, {"elbow": 0.0})
+
+
+def test_locked_model_keeps_the_collision_geometry(robot):
+    import pinocchio as pin
+
+    held = {"torso_lift_joint": 0.1, "torso_pitch_joint": 0.2}
+    reduced, kept = lock_joints(robot, held)
+    full, red = robot.collision_model, reduced.collision_model
+    assert red.ngeoms == full.ngeoms > 0
+    assert len(red.collisionPairs) == len(full.collisionPairs) > 0
+    assert reduced.ignored_pairs == robot.ignored_pairs
+    q = OLIVIA_HOME.copy()
+    q[0], q[2] = 0.1, 0.2
+    q[4] -= 0.3
+    full_data, red_data = full.createData(), red.createData()
+    pin.updateGeometryPlacements(robot.model, robot.model.createData(), full, full_data, q)
+    pin.updateGeometryPlacements(reduced.model, reduced.model.createData(), red, red_data, q[kept])
+    for k in range(full.ngeoms):
+        assert full.geometryObjects[k].name == red.geometryObjects[k].name
+        np.testing.assert_allclose(
+            red_data.oMg[k].homogeneous, full_data.oMg[k].homogeneous, atol=1e-9
+        )

@@ -59,3 +59,7 @@ def test_bad_input():
         touch_rotation((0, 0, 0))
     with pytest.raises(ToolcogError):
         MotionParams(speed=0.0)
+    with pytest.raises(ToolcogError, match="points on the moving body"):
+        plan_push(
+            (1, 0, 0), (0.8, 0, 0.75), 0.02, 0.04, 0.72, np.zeros((0, 3)), 0.1, MotionParams()
+        )

@@ -12,9 +12,9 @@ from toolcog.functionality.limb import surface_samples
 
 
 def _distance_to_limb(limb, points):
-    # Distance to a dense sampling of the hand's outer surface (an upper bound of the true
-    # distance, within half the sample spacing of it).
-    samples, _ = surface_samples(limb, 0.001)
+    # Distance to a sampling of the hand's outer surface at 2 mm: an upper bound of the true
+    # distance (within about 1.4 mm of it), so a point passing the check is that close.
+    samples, _ = surface_samples(limb, 0.002)
     dist, _ = cKDTree(samples).query(points)
     return dist
 

@@ -137,3 +137,20 @@ def test_a_goal_marker_is_seen_but_not_felt():
         c.bodies[0].entity.name == "goal" or c.bodies[1].entity.name == "goal"
         for c in w.scene.get_contacts()
     )
+
+
+def test_random_table_objects_are_cubes_and_cylinders_of_the_configured_sizes():
+    from toolcog.functionality.config import load_acquisition_config
+    from toolcog.sim.world import random_table_objects
+
+    o = load_acquisition_config().objects
+    objects = random_table_objects(np.random.default_rng(2), WorldLayout(), 30)
+    assert {p.spec.shape for p in objects} == {"box", "cylinder"}
+    for p in objects:
+        assert all(o.min_size <= s <= o.max_size for s in p.spec.size)
+        if p.spec.shape == "box":
+            assert p.spec.size[0] == p.spec.size[1] == p.spec.size[2]
+    small = random_table_objects(np.random.default_rng(2), WorldLayout(), 10, (0.01, 0.015))
+    assert all(max(p.spec.size) <= 0.015 for p in small)
+    with pytest.raises(ToolcogError, match="size range"):
+        random_table_objects(np.random.default_rng(2), WorldLayout(), 1, (0.05, 0.02))

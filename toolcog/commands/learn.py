@@ -12,7 +12,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "learn",
         help="acquire a functionality template with the robot's own hand, in simulation",
         description="Run the task with the bare hand in SAPIEN, accumulate hand-object contacts "
-        "and save the functionality template (cached: a second run is instant).",
+        "and save the functionality template (cached: a second run with the same --trials, "
+        "--seed and config is instant; other settings relearn).",
     )
     parser.add_argument("task", help="push-forward, push-sideways, pull-back or lift")
     parser.add_argument("--force", action="store_true", help="relearn even if a template is cached")
@@ -29,19 +30,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from toolcog.errors import ToolcogError
     from toolcog.functionality.config import load_acquisition_config
+    from toolcog.functionality.learn import acquisition_request, check_seed
     from toolcog.functionality.template import load_template, save_template, template_path
     from toolcog.motion.task_controllers import check_task
 
     task = check_task(args.task)
     if args.trials is not None and args.trials < 1:
         raise ToolcogError(f"--trials must be >= 1, got {args.trials}")
+    try:
+        check_seed(args.seed)
+    except ToolcogError:
+        raise ToolcogError(f"--seed must be an integer >= 0, got {args.seed}") from None
     path = template_path(task, args.out)
-    if path.is_file() and not args.force:
-        template = load_template(path)
-        _report(template, path, None, args.json, cached=True)
-        return 0
     config = load_acquisition_config(args.config)
     n_trials = args.trials if args.trials is not None else config.trials
+    request = acquisition_request(config, n_trials, args.seed)
+    stale = None
+    if path.is_file() and not args.force:
+        template = load_template(path)
+        if template.request == request:
+            _report(template, path, None, args.json, cached=True)
+            return 0
+        stale = (
+            f"cached template {path} was made with {_describe(template.request)}; "
+            f"relearning with {_describe(request)}"
+        )
+        if not args.json:
+            print(f"{task}: {stale}", flush=True)
 
     from tqdm import tqdm
 
@@ -60,11 +75,18 @@ def run(args: argparse.Namespace) -> int:
         acq = acquire(task, config, args.seed, n_trials, progress)
     save_template(acq.template, path)
     figure = save_acquisition_figure(acq, path.with_suffix(".png"))
-    _report(acq.template, path, figure, args.json, cached=False)
+    _report(acq.template, path, figure, args.json, cached=False, stale=stale)
     return 0
 
 
-def _report(template, path, figure, as_json: bool, cached: bool) -> None:  # type: ignore[no-untyped-def]
+def _describe(request: dict | None) -> str:  # type: ignore[type-arg]
+    if request is None:
+        return "unrecorded settings"
+    digest = str(request.get("config_sha256", "?"))[:12]
+    return f"trials={request.get('trials')}, seed={request.get('seed')}, config {digest}"
+
+
+def _report(template, path, figure, as_json: bool, cached: bool, stale: str | None = None) -> None:  # type: ignore[no-untyped-def]
     summary = {
         "task": template.task,
         "template": str(path),
@@ -74,6 +96,8 @@ def _report(template, path, figure, as_json: bool, cached: bool) -> None:  # typ
         "direction": [round(float(v), 4) for v in template.direction],
         "trials": template.trials,
         "history": {str(k): v for k, v in sorted(template.history.items())},
+        "request": template.request,
+        "stale_cache": stale,
     }
     if as_json:
         print(json.dumps(summary))

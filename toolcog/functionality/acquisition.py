@@ -82,8 +82,16 @@ class ContactAccumulator:
         self.counts = np.zeros(len(limb), dtype=np.int64)
 
     def add(self, contacted: BoolArray) -> None:
-        """Add one sample's contact mask B ∩ O_j^k."""
-        self.counts += np.asarray(contacted, dtype=bool)
+        """Add one sample's contact mask B ∩ O_j^k (a boolean mask over B)."""
+        mask = np.asarray(contacted)
+        if mask.shape != self.counts.shape:
+            raise ToolcogError(
+                f"contact mask must have shape {self.counts.shape} (one entry per limb voxel), "
+                f"got {mask.shape}"
+            )
+        if mask.dtype != np.bool_:
+            raise ToolcogError(f"contact mask must be boolean, got dtype {mask.dtype}")
+        self.counts += mask
 
     @property
     def n_contacts(self) -> int:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from toolcog.config import load_model
+from toolcog.errors import ToolcogError
 from toolcog.motion.task_controllers import TASKS
 
 #: The default parameter file.
@@ -43,12 +46,37 @@ class ObjectParams(_Strict):
         return self
 
 
+def steps_per_sample(timestep: float, contact_rate: float) -> int:
+    """Physics steps between two contact samples: 1 / (contact_rate * timestep), which must
+    be a whole number >= 1 (the samples would otherwise drift off the asked rate)."""
+    if not (timestep > 0 and contact_rate > 0):
+        raise ToolcogError(
+            f"timestep and contact rate must be positive, got {timestep} s and {contact_rate} Hz"
+        )
+    ratio = 1.0 / (contact_rate * timestep)
+    steps = round(ratio)
+    if steps < 1 or abs(ratio - steps) > 1e-6 * ratio:
+        raise ToolcogError(
+            f"1 / (contact_rate * timestep) must be a whole number of physics steps, got "
+            f"{ratio:.4g} (contact_rate {contact_rate} Hz, timestep {timestep} s)"
+        )
+    return steps
+
+
 class PhysicsConfig(_Strict):
     timestep: float = Field(gt=0, le=0.01)
     contact_rate: float = Field(gt=0)
     contact_distance: float = Field(ge=0)
     friction: float = Field(ge=0)
     solver_iterations: int = Field(ge=1)
+
+    @model_validator(mode="after")
+    def _check(self) -> PhysicsConfig:
+        try:
+            steps_per_sample(self.timestep, self.contact_rate)
+        except ToolcogError as exc:
+            raise ValueError(str(exc)) from exc
+        return self
 
 
 class MotionConfig(_Strict):
@@ -103,6 +131,13 @@ class AcquisitionConfig(_Strict):
         if any(s < 1 for s in self.snapshots):
             raise ValueError("snapshots must be positive trial counts")
         return self
+
+
+def config_digest(config: AcquisitionConfig) -> str:
+    """SHA-256 (hex) of the parameters' values: equal for equal parameters, whatever the
+    file's layout or comments."""
+    text = json.dumps(config.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def load_acquisition_config(path: str | Path | None = None) -> AcquisitionConfig:

@@ -1,6 +1,6 @@
 """Functionality acquisition by trials of the bare hand in simulation (paper Sec. 4.1).
 
-For each trial: draw an object (cube/box or cylinder, 2-8 cm) and its start position
+For each trial: draw an object (a cube or an upright cylinder, 2-8 cm) and its start position
 (uniform within the perturbation around the nominal one), run the task controller with the
 task's touching frame, judge success, and, if it succeeded, accumulate the limb voxels the
 object touched at every 100 Hz contact sample (eq. 1). The contact feature F_c (eqs. 2-4)
@@ -15,12 +15,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from toolcog.errors import ToolcogError
 from toolcog.functionality.acquisition import ContactAccumulator, contact_voxels, task_feature
-from toolcog.functionality.config import AcquisitionConfig
+from toolcog.functionality.config import AcquisitionConfig, config_digest
 from toolcog.functionality.limb import (
     Limb,
     VoxelSet,
@@ -43,6 +44,18 @@ from toolcog.motion.task_controllers import (
 )
 
 ProgressFn = Callable[[int, bool], None]
+
+
+def check_seed(seed: object) -> int:
+    """``seed`` if it is an integer >= 0 (what ``numpy.random.default_rng`` accepts)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ToolcogError(f"the random seed must be an integer >= 0, got {seed!r}")
+    return int(seed)
+
+
+def acquisition_request(config: AcquisitionConfig, trials: int, seed: int) -> dict[str, Any]:
+    """What an acquisition run was asked for: trials, seed and the parameters' digest."""
+    return {"trials": int(trials), "seed": int(seed), "config_sha256": config_digest(config)}
 
 
 @dataclass(frozen=True)
@@ -84,6 +97,9 @@ class TaskWorld:
     """Everything fixed for one task: robot, limb, its voxels, the touching frame."""
 
     def __init__(self, task: str, config: AcquisitionConfig, robot: RobotModel | None = None):
+        from toolcog.sim.contact_trial import PhysicsParams
+        from toolcog.sim.world import WorldLayout
+
         self.task = check_task(task)
         if task not in config.tasks:
             raise ToolcogError(f"no parameters for task {task!r} in the acquisition config")
@@ -99,6 +115,18 @@ class TaskWorld:
         samples, _ = surface_samples(self.limb, 0.004)
         self.body_points_touch = self.T_touch_limb.apply(samples)
         self.direction = np.array(TASK_DIRECTIONS[task])
+        m = config.motion
+        hold = m.lift_hold if task == "lift" else 0.0
+        self.motion_params = MotionParams(
+            speed=m.speed,
+            approach_clearance=m.approach_clearance,
+            table_clearance=m.table_clearance,
+            hold=hold,
+            settle=m.settle,
+        )
+        # Lifting happens in the air, away from the table.
+        self.table = None if task == "lift" else WorldLayout(table_z=config.table_z)
+        self.physics = PhysicsParams(**config.physics.model_dump())
 
     def draw(self, rng: np.random.Generator) -> TrialSetup:
         """Draw one trial's object and start position, and plan the controller's motion."""
@@ -106,19 +134,17 @@ class TaskWorld:
         shape = str(rng.choice(list(c.objects.shapes)))
         width = float(rng.uniform(c.objects.min_size, c.objects.max_size))
         height = float(rng.uniform(c.objects.min_size, c.objects.max_size))
+        if shape == "box":
+            height = width  # a cube (the height draw is kept so both shapes use the rng alike)
         obj = ObjectSpec(shape, (width, width, height), c.objects.density)  # type: ignore[arg-type]
         offset = rng.uniform(-c.perturbation, c.perturbation, size=2)
-        m = c.motion
+        params = self.motion_params
         if self.task == "lift":
-            params = MotionParams(
-                m.speed, m.approach_clearance, m.table_clearance, m.lift_hold, m.settle
-            )
             support = np.array([*c.nominal_object, c.lift_height])
             motion = plan_lift(support, self.task_config.distance, params)
             # The object rests on the flat surface, which faces straight up.
             center = support + np.array([offset[0], offset[1], 0.5 * height + 1e-4])
         else:
-            params = MotionParams(m.speed, m.approach_clearance, m.table_clearance, 0.0, m.settle)
             nominal = np.array([*c.nominal_object, c.table_z + 0.5 * height])
             center = nominal + np.array([offset[0], offset[1], 0.0])
             d = self.direction
@@ -137,14 +163,9 @@ class TaskWorld:
 
     def run(self, setup: TrialSetup) -> TrialOutcome:
         """Run one trial in SAPIEN and judge it."""
-        from toolcog.sim.contact_trial import ContactTrialScene, PhysicsParams
+        from toolcog.sim.contact_trial import ContactTrialScene
 
-        p = self.config.physics
-        physics = PhysicsParams(
-            p.timestep, p.contact_rate, p.contact_distance, p.friction, p.solver_iterations
-        )
-        table_z = None if self.task == "lift" else self.config.table_z
-        scene = ContactTrialScene(self.limb, physics, table_z)
+        scene = ContactTrialScene(self.limb, self.physics, self.table)
         scene.add_object(setup.obj, setup.T_world_object)
         result = scene.run(setup.motion, self.T_touch_limb)
         disp = result.object_end.translation - result.object_start.translation
@@ -187,6 +208,7 @@ def acquire(
     n_trials = config.trials if trials is None else trials
     if n_trials < 1:
         raise ToolcogError(f"the number of trials must be >= 1, got {n_trials}")
+    check_seed(seed)
     world = TaskWorld(task, config, robot)
     rng = np.random.default_rng(seed)
     acc = ContactAccumulator(world.voxels)
@@ -233,6 +255,7 @@ def acquire(
         outcomes,
         acc.n_contacts,
         history,
+        request=acquisition_request(config, n_trials, seed),
     )
     return Acquisition(
         template, world.limb, world.voxels, snapshots, radii, outcomes, direction_limb
@@ -250,9 +273,19 @@ def build_template(
     outcomes: list[TrialOutcome],
     n_contacts: int,
     history: dict[int, dict[str, float]],
+    request: dict[str, Any] | None = None,
 ) -> FunctionalityTemplate:
     """The template of the feature: points and normals in the template frame (origin at
-    the feature's centroid F̄c, axes of the touching frame)."""
+    the feature's centroid F̄c, axes of the touching frame).
+
+    ``request`` is what was asked for (:func:`acquisition_request`), stored for the cache.
+    """
+    feature = np.asarray(feature, dtype=bool)
+    if feature.shape != (len(world.voxels),) or not feature.any():
+        raise ToolcogError(
+            f"task {world.task!r}: the contact feature is empty (no hand voxel registered a "
+            f"contact in the successful trials); check contact_margin and the task's setup"
+        )
     centers = world.voxels.surface_points[feature]
     centroid = centers.mean(axis=0)
     T_limb_template = SE3(world.T_limb_touch.rotation, centroid)
@@ -281,4 +314,5 @@ def build_template(
             "radius": radius,
         },
         history=history,
+        request=request,
     )

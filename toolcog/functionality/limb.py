@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 from scipy.spatial import ConvexHull, cKDTree
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.kinematics import forward_kinematics, se3_from_pin
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_model import RobotModel
 
@@ -120,17 +121,15 @@ def limb_geometry(
     """
     q = limb_configuration(robot, finger_opening)
     model, data = robot.model, robot.data
-    pin.framesForwardKinematics(model, data, q)
-    T_world_limb = data.oMf[robot.frame_id(frame)]
+    T_limb_world = forward_kinematics(robot, q, frame).inverse()
     geom_data = robot.collision_model.createData()
     pin.updateGeometryPlacements(model, data, robot.collision_model, geom_data, q)
     parts = []
     for index, obj in enumerate(robot.collision_model.geometryObjects):
         if str(model.frames[obj.parentFrame].name) not in links:
             continue
-        T_limb_geom = T_world_limb.inverse() * geom_data.oMg[index]
-        local = _geometry_vertices(obj)
-        verts = local @ np.array(T_limb_geom.rotation).T + np.array(T_limb_geom.translation)
+        T_limb_geom = T_limb_world @ se3_from_pin(geom_data.oMg[index])
+        verts = T_limb_geom.apply(_geometry_vertices(obj))
         parts.append(ConvexPart(name=str(obj.name), vertices=verts))
     if not parts:
         raise ToolcogError(f"robot {robot.name!r} has no collision geometry on links {links}")
@@ -138,11 +137,12 @@ def limb_geometry(
 
 
 def frame_in_limb(robot: RobotModel, frame: str, limb_frame: str = HAND_FRAME) -> SE3:
-    """``T_limb_frame``: a frame of the robot (e.g. ``palm``) in the limb frame."""
+    """``T_limb_frame``: a frame of the robot (e.g. ``palm``) in the limb frame.
+
+    Both frames hang off the hand, so the neutral configuration is as good as any.
+    """
     q = pin.neutral(robot.model)
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    T = robot.data.oMf[robot.frame_id(limb_frame)].inverse() * robot.data.oMf[robot.frame_id(frame)]
-    return SE3(np.array(T.rotation), np.array(T.translation))
+    return forward_kinematics(robot, q, limb_frame).inverse() @ forward_kinematics(robot, q, frame)
 
 
 @dataclass(frozen=True)

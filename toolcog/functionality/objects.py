@@ -1,4 +1,4 @@
-"""The manipulated objects of Sec. 4.1 (cubes/boxes and upright cylinders), their signed
+"""The manipulated objects of Sec. 4.1 (cubes and upright cylinders), their signed
 distance (for the object voxels O of eq. 1) and their projected area (for k_s, eq. 6)."""
 
 from __future__ import annotations
@@ -110,9 +110,26 @@ def projected_area(
 
 
 def size_scale(area_new: float, mean_trained_area: float) -> float:
-    """k_s of eq. 6: projected area of the new object over the trained objects' mean."""
-    if not (area_new > 0 and mean_trained_area > 0):
+    """k_s of eq. 6: projected area of the new object over the trained objects' mean.
+
+    k_s is an area ratio; a length (the feature's points, eq. 5) scales by
+    :func:`length_scale` = sqrt(k_s).
+    """
+    if not (np.isfinite(area_new) and np.isfinite(mean_trained_area)) or not (
+        area_new > 0 and mean_trained_area > 0
+    ):
         raise ToolcogError(
             f"k_s needs positive areas, got A={area_new} and mean trained A={mean_trained_area}"
         )
     return float(area_new / mean_trained_area)
+
+
+def length_scale(k_s: float) -> float:
+    """The length factor of eq. 5 for the area ratio ``k_s`` of eq. 6: sqrt(k_s).
+
+    Eq. 5 writes F_c,new = k_s F_c,learnt; with k_s an area ratio that would mix dimensions,
+    so points scale by sqrt(k_s) and the feature's area by k_s.
+    """
+    if not (np.isfinite(k_s) and k_s > 0):
+        raise ToolcogError(f"k_s must be a positive area ratio, got {k_s}")
+    return float(np.sqrt(k_s))

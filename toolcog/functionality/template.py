@@ -20,6 +20,13 @@ A template is one JSON file, ``<cache>/templates/<task>.json`` (cache: ``$TOOLCO
 - ``trials``: ``{"attempted", "successful", "success_rate", "n_contacts", "radius"}``.
 - ``history``: ``{"<N successful trials>": {"voxels", "radius", "n_contacts"}}``.
 - ``robot``, ``created`` (ISO 8601 UTC).
+- ``request`` (optional): what was asked for, ``{"trials", "seed", "config_sha256"}``
+  (the digest of the acquisition parameters, :func:`~toolcog.functionality.config.config_digest`);
+  ``toolcog learn`` serves a cached template only when its request matches.
+
+The points are those of the trained hand; for a new object, eq. 5 scales lengths by
+sqrt(k_s) (:func:`~toolcog.functionality.objects.length_scale`), k_s being the area ratio
+of eq. 6 (:func:`~toolcog.functionality.objects.size_scale`).
 """
 
 from __future__ import annotations
@@ -78,6 +85,7 @@ class FunctionalityTemplate:
     trials: dict[str, Any]
     history: dict[int, dict[str, float]] = field(default_factory=dict)
     created: str = ""
+    request: dict[str, Any] | None = None
 
     def limb_points(self) -> FloatArray:
         """The feature's points (n, 3) in the limb frame [m]."""
@@ -86,12 +94,6 @@ class FunctionalityTemplate:
     def voxel_indices(self) -> np.ndarray:
         """Integer voxel coordinates (n, 3) of the feature in the limb frame."""
         return np.asarray(self.voxels, dtype=np.int64)
-
-    def scaled(self, k_s: float) -> FunctionalityTemplate:
-        """F_c,new = k_s F_c,learnt (eq. 5): points scaled about the template origin."""
-        if not k_s > 0:
-            raise ToolcogError(f"k_s must be positive, got {k_s}")
-        return _replace(self, points=self.points * k_s)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -115,13 +117,8 @@ class FunctionalityTemplate:
             "trials": self.trials,
             "history": {str(k): v for k, v in sorted(self.history.items())},
             "created": self.created or datetime.now(UTC).isoformat(timespec="seconds"),
+            **({"request": self.request} if self.request is not None else {}),
         }
-
-
-def _replace(t: FunctionalityTemplate, **changes: Any) -> FunctionalityTemplate:
-    values = {f: getattr(t, f) for f in t.__dataclass_fields__}
-    values.update(changes)
-    return FunctionalityTemplate(**values)
 
 
 def save_template(template: FunctionalityTemplate, path: str | Path) -> Path:
@@ -174,6 +171,8 @@ def load_template(path: str | Path) -> FunctionalityTemplate:
     counts = _array(raw, "counts", (None,), p).astype(np.int64)
     if not (len(points) == len(normals) == len(voxels) == len(counts)):
         raise ConfigError(f"{p}: points, normals, voxels and counts must have the same length")
+    if not len(points):
+        raise ConfigError(f"{p}: the template has no points (an empty contact feature)")
     if not np.array_equal(voxels, np.round(voxels)):
         raise ConfigError(f"{p}: voxels must be integer coordinates")
     direction = _array(raw, "direction", (3,), p)
@@ -184,6 +183,12 @@ def load_template(path: str | Path) -> FunctionalityTemplate:
         voxel_size = float(raw["voxel_size"])
         area = float(raw["mean_projected_area"])
         history = {int(k): dict(v) for k, v in dict(raw.get("history", {})).items()}
+        trials = dict(raw["trials"])
+        if not int(trials["successful"]) > 0:
+            raise ConfigError(f"{p}: the template was made from 0 successful trials")
+        request = raw.get("request")
+        if request is not None and not isinstance(request, dict):
+            raise ConfigError(f"{p}: field 'request' must be a mapping, got {request!r}")
         return FunctionalityTemplate(
             task=task,
             robot=str(raw["robot"]),
@@ -199,9 +204,10 @@ def load_template(path: str | Path) -> FunctionalityTemplate:
             mean_projected_area=area,
             parameters=dict(raw["parameters"]),
             seed=int(raw["seed"]),
-            trials=dict(raw["trials"]),
+            trials=trials,
             history=history,
             created=str(raw.get("created", "")),
+            request=request,
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(f"{p}: template field missing or malformed: {exc}") from exc

@@ -110,7 +110,8 @@ def lock_joints(robot: RobotModel, locked: dict[str, float]) -> tuple[RobotModel
     """A model of ``robot`` with the ``locked`` joints held at the given values.
 
     Returns the reduced model and the indices (nq_reduced,) of its joints in the full ``q``.
-    Frames keep their names, so a touching frame can be tracked with the torso held still.
+    Frames keep their names, so a touching frame can be tracked with the torso held still;
+    the collision geometry (and its checked pairs) is carried over to the reduced joints.
     """
     unknown = [n for n in locked if n not in robot.joint_names]
     if unknown:
@@ -121,12 +122,13 @@ def lock_joints(robot: RobotModel, locked: dict[str, float]) -> tuple[RobotModel
         jid = robot.model.getJointId(name)
         q_ref[robot.model.joints[jid].idx_q] = value
         ids.append(jid)
-    reduced = pin.buildReducedModel(robot.model, ids, q_ref)
+    reduced, geometry = pin.buildReducedModel(robot.model, robot.collision_model, ids, q_ref)
     kept = [robot.model.joints[robot.model.getJointId(n)].idx_q for n in list(reduced.names)[1:]]
     model = RobotModel(
         name=f"{robot.name}-locked",
         urdf_path=robot.urdf_path,
         model=reduced,
-        collision_model=pin.GeometryModel(),
+        collision_model=geometry,
+        ignored_pairs=robot.ignored_pairs,
     )
     return model, np.array(kept, dtype=int)

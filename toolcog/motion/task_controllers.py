@@ -173,6 +173,10 @@ def plan_push(
         raise ToolcogError(f"push distance must be positive, got {distance}")
     center = np.asarray(object_center, dtype=float)
     pts = np.asarray(body_points_touch, dtype=float).reshape(-1, 3)
+    if not len(pts) or not np.all(np.isfinite(pts)):
+        raise ToolcogError(
+            f"a push needs finite points on the moving body's surface, got {len(pts)} points"
+        )
     height = max(0.5 * object_height, clear_height(pts, rotation, params.table_clearance))
     # The part of the body that meets the object is the one at the object's heights: its
     # most advanced point along the push may lie ahead of or behind the frame's origin.

@@ -15,12 +15,8 @@ import tempfile
 from pathlib import Path
 
 from toolcog.errors import ToolcogError
+from toolcog.functionality.template import cache_root
 from toolcog.kinematics.robot_model import ROBOTS_DIR, example_robot_data_share
-
-
-def cache_root() -> Path:
-    """toolcog's cache folder: ``$TOOLCOG_CACHE`` or ``~/.cache/toolcog``."""
-    return Path(os.environ.get("TOOLCOG_CACHE", "~/.cache/toolcog")).expanduser()
 
 
 def robot_files(name: str) -> tuple[Path, Path | None]:

@@ -16,12 +16,14 @@ import numpy as np
 import sapien
 
 from toolcog.errors import ToolcogError
+from toolcog.functionality.config import steps_per_sample
 from toolcog.functionality.limb import Limb
 from toolcog.functionality.objects import ObjectSpec
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.motion.task_controllers import TaskMotion
 from toolcog.sim.assets import ensure_runtime_dir
 from toolcog.sim.sapien_pose import sapien_from_se3, se3_from_sapien
+from toolcog.sim.world import WorldLayout, upright_cylinder_pose
 
 
 @dataclass(frozen=True)
@@ -42,9 +44,20 @@ class PhysicsParams:
     friction: float = 0.5
     solver_iterations: int = 10
 
+    def __post_init__(self) -> None:
+        steps_per_sample(self.timestep, self.contact_rate)  # a whole number of steps
+        if not (self.contact_distance >= 0 and self.friction >= 0):
+            raise ToolcogError(
+                f"contact distance and friction must be >= 0, got {self.contact_distance} "
+                f"and {self.friction}"
+            )
+        if self.solver_iterations < 1:
+            raise ToolcogError(f"solver iterations must be >= 1, got {self.solver_iterations}")
+
     @property
     def steps_per_sample(self) -> int:
-        return max(1, round(1.0 / (self.contact_rate * self.timestep)))
+        """Physics steps between two contact samples (1 / (contact_rate * timestep))."""
+        return steps_per_sample(self.timestep, self.contact_rate)
 
 
 @dataclass(frozen=True)
@@ -81,33 +94,21 @@ class TrialResult:
     T_world_limb_start: SE3 = field(default_factory=SE3.identity)
 
 
-TABLE_HALF = np.array([0.5, 1.0, 0.025])
-
-
-def _cylinder_pose() -> sapien.Pose:
-    # SAPIEN cylinders lie along x; turn them upright (x -> z).
-    return sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
-
-
 class ContactTrialScene:
-    """A fresh SAPIEN scene for one trial: table, limb, one object."""
+    """A fresh SAPIEN scene for one trial: table top (that of ``table``, or none), limb,
+    one object."""
 
-    def __init__(
-        self,
-        limb: Limb,
-        physics: PhysicsParams,
-        table_z: float | None,
-        table_center_xy: tuple[float, float] = (0.85, 0.0),
-    ) -> None:
+    def __init__(self, limb: Limb, physics: PhysicsParams, table: WorldLayout | None) -> None:
         ensure_runtime_dir()
         self.physics = physics
         self.scene = sapien.Scene()
         self.scene.set_timestep(physics.timestep)
         self.material = sapien.physx.PhysxMaterial(physics.friction, physics.friction, 0.0)
-        if table_z is not None:
+        if table is not None:
+            half, center = table.table_top()
             builder = self.scene.create_actor_builder()
-            builder.add_box_collision(half_size=TABLE_HALF, material=self.material)
-            builder.set_initial_pose(sapien.Pose(p=[*table_center_xy, table_z - TABLE_HALF[2]]))
+            builder.add_box_collision(half_size=half, material=self.material)
+            builder.set_initial_pose(sapien.Pose(p=center))
             builder.build_static(name="table")
         self.limb_body = self._build_limb(limb)
         self.object_body: sapien.physx.PhysxRigidDynamicComponent | None = None
@@ -139,7 +140,7 @@ class ContactTrialScene:
             )
         else:
             builder.add_cylinder_collision(
-                pose=_cylinder_pose(),
+                pose=upright_cylinder_pose(),
                 radius=0.5 * spec.size[0],
                 half_length=0.5 * spec.size[2],
                 material=self.material,

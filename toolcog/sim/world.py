@@ -35,7 +35,7 @@ class WorldLayout:
 
     Fields:
         table_center: centre of the table top (x, y) [m]; table_size: (depth x, width y) [m].
-        table_z: table-top height [m].
+        table_z: table-top height [m]; table_thickness: of the top [m].
         rack_center: centre of the tool rack's shelf (x, y) [m]; rack_size: shelf (x, y) [m];
         rack_z: height of the shelf [m]; the rack's back board stands on its -y edge.
         timestep: physics step [s].
@@ -45,12 +45,23 @@ class WorldLayout:
     table_center: tuple[float, float] = (0.85, 0.0)
     table_size: tuple[float, float] = (1.0, 2.0)
     table_z: float = 0.72
+    table_thickness: float = 0.05
     rack_center: tuple[float, float] = (0.15, -0.95)
     rack_size: tuple[float, float] = (0.6, 0.25)
     rack_z: float = 0.8
     timestep: float = 1.0 / 250.0
     stiffness: float = 1.0e5
     damping: float = 2.0e3
+
+    def table_top(self) -> tuple[FloatArray, FloatArray]:
+        """The table top as a box: half extents (3,) and centre (3,), world [m]."""
+        half = np.array([self.table_size[0] / 2, self.table_size[1] / 2, self.table_thickness / 2])
+        return half, np.array([*self.table_center, self.table_z - half[2]])
+
+
+def upright_cylinder_pose() -> sapien.Pose:
+    """Local pose of a SAPIEN cylinder shape standing along z (SAPIEN's lie along x)."""
+    return sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
 
 
 def default_cameras(layout: WorldLayout) -> tuple[CameraSpec, ...]:
@@ -127,11 +138,9 @@ class World:
 
     def _build_table(self) -> None:
         lo = self.layout
-        top = np.array([lo.table_size[0] / 2, lo.table_size[1] / 2, 0.025])
-        self._box(
-            "table", top, np.array([*lo.table_center, lo.table_z - 0.025]), (0.55, 0.45, 0.35, 1.0)
-        )
-        leg = np.array([0.025, 0.025, (lo.table_z - 0.05) / 2])
+        top, center = lo.table_top()
+        self._box("table", top, center, (0.55, 0.45, 0.35, 1.0))
+        leg = np.array([0.025, 0.025, (lo.table_z - lo.table_thickness) / 2])
         for sx in (-1, 1):
             for sy in (-1, 1):
                 c = np.array(lo.table_center) + np.array(
@@ -241,7 +250,7 @@ class World:
             builder.add_box_collision(half_size=half, density=s.density)
             builder.add_box_visual(half_size=half, material=material)
         else:
-            upright = sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
+            upright = upright_cylinder_pose()
             builder.add_cylinder_collision(
                 upright, 0.5 * s.size[0], 0.5 * s.size[2], density=s.density
             )
@@ -338,7 +347,7 @@ class World:
         if not radius > 0:
             raise ToolcogError(f"marker radius must be positive, got {radius}")
         builder = self.scene.create_actor_builder()
-        upright = sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
+        upright = upright_cylinder_pose()
         builder.add_cylinder_visual(
             upright, radius, thickness / 2, material=sapien.render.RenderMaterial(base_color=color)
         )
@@ -438,17 +447,35 @@ OBJECT_COLORS = (
 
 
 def random_table_objects(
-    rng: np.random.Generator, layout: WorldLayout, n_objects: int
+    rng: np.random.Generator,
+    layout: WorldLayout,
+    n_objects: int,
+    size_range: tuple[float, float] | None = None,
 ) -> list[PlacedObject]:
-    """``n_objects`` cubes/cylinders (2-8 cm), resting on the table's central part."""
+    """``n_objects`` cubes/upright cylinders resting on the table's central part.
+
+    Args:
+        size_range: (min, max) of a cube's side and a cylinder's diameter and height [m];
+            default: ``objects.min_size``/``max_size`` of the acquisition config (2-8 cm).
+    """
     if n_objects < 0:
         raise ToolcogError(f"the number of objects must be >= 0, got {n_objects}")
+    if size_range is None:
+        from toolcog.functionality.config import load_acquisition_config
+
+        o = load_acquisition_config().objects
+        size_range = (o.min_size, o.max_size)
+    lo_size, hi_size = size_range
+    if not 0 < lo_size <= hi_size:
+        raise ToolcogError(f"object size range must be 0 < min <= max [m], got {size_range}")
     objects = []
     for i in range(n_objects):
         shape: Shape = "box" if rng.random() < 0.5 else "cylinder"
-        w, h = rng.uniform(0.02, 0.08, size=2)
+        w, h = rng.uniform(lo_size, hi_size, size=2)
         x = rng.uniform(layout.table_center[0] - 0.3, layout.table_center[0] + 0.3)
         y = rng.uniform(layout.table_center[1] - 0.6, layout.table_center[1] + 0.6)
+        if shape == "box":
+            h = w  # a cube
         spec = ObjectSpec(shape, (float(w), float(w), float(h)))
         pose = SE3.from_translation([x, y, layout.table_z + h / 2 + 1e-4])
         objects.append(
