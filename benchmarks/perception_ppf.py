@@ -4,7 +4,9 @@ For every object (the library defaults plus ``--variants`` seeded variants), a c
 ray-cast from three depth cameras around it (random azimuth offset, elevation 35-65°,
 0.6-0.9 m, 1 mm depth noise at 1 m growing with depth²), fused and thinned to at most 20k
 points; its normals are estimated per view (open3d PCA, turned towards that view's camera) and
-given to both detectors. For each task template (push-forward, pull-back, lift):
+given to both detectors. For each task (push-forward, pull-back, lift) and its example
+templates (``example_template_sets``: pull has a right-angled and an open hook; a cloud's
+candidates for a task are the union over its templates, and its time the sum):
 
 * recall: of the true functional regions the cameras see, the fraction with a candidate
   within 1.5 cm (to the region's segment) and 20° (direction vs. the region's normal);
@@ -14,7 +16,8 @@ given to both detectors. For each task template (push-forward, pull-back, lift):
 
 OpenCV returns clustered poses ranked by votes and has no acceptance score; its poses are
 reported raw (recall: all poses) and after our hypothesis check (matched fraction ≥ the
-acceptance), which is the one that counts for distractors. Prints figures, asserts nothing.
+acceptance and the template's free space clear), which is the one that counts for
+distractors. Prints figures, asserts nothing.
 
 Run: OMP_NUM_THREADS=1 python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
 """
@@ -45,16 +48,18 @@ from toolcog.perception.cloud import estimate_normals
 from toolcog.perception.matching import (
     MatchParams,
     PreparedTemplate,
+    free_space_occupancy,
     match,
     params_for_template,
     prepare_template,
     verify,
 )
-from toolcog.perception.surfels import compute_surfels
-from toolcog.perception.template import example_templates
+from toolcog.perception.surfels import Surfels, compute_surfels
+from toolcog.perception.template import example_template_sets
 
 TASKS = {"push": "push-forward", "pull": "pull-back", "lift": "lift"}
 POS_TOL, ANG_TOL = 0.015, np.deg2rad(20.0)
+PARAMS: dict[str, MatchParams] = {}  # detection parameters by template name
 
 
 @dataclass
@@ -119,12 +124,15 @@ def hits(regions: list[FunctionalRegion], positions: np.ndarray, directions: np.
     return found
 
 
-def ours(
-    cloud: Cloud, prepared: PreparedTemplate, params: MatchParams
-) -> tuple[np.ndarray, np.ndarray, float]:
+def ours(cloud: Cloud, prepared: list[PreparedTemplate]) -> tuple[np.ndarray, np.ndarray, float]:
     t0 = time.perf_counter()
-    scene = compute_surfels(cloud.points, cloud.normals, prepared.surfels.voxel_size)
-    cands = match(scene, prepared, params)
+    scenes: dict[float, Surfels] = {}
+    cands = []
+    for prep in prepared:
+        size = prep.surfels.voxel_size
+        if size not in scenes:
+            scenes[size] = compute_surfels(cloud.points, cloud.normals, size)
+        cands += match(scenes[size], prep, PARAMS[prep.template.name])
     elapsed = time.perf_counter() - t0
     pos = np.array([c.position for c in cands]).reshape(-1, 3)
     dirs = np.array([c.direction for c in cands]).reshape(-1, 3)
@@ -177,17 +185,22 @@ def main() -> None:
     args = ap.parse_args()
 
     rng = np.random.default_rng(args.seed)
-    templates = example_templates()
-    task_params = {task: params_for_template(name) for task, name in TASKS.items()}
+    templates = example_template_sets()
+    for name in TASKS.values():
+        for tpl in templates[name]:
+            PARAMS[tpl.name] = params_for_template(tpl.name)
     prepared = {
-        task: prepare_template(templates[name], task_params[task]) for task, name in TASKS.items()
+        task: [prepare_template(tpl, PARAMS[tpl.name]) for tpl in templates[name]]
+        for task, name in TASKS.items()
     }
-    cv_det = {task: OpenCVDetector(prepared[task], rng) for task in TASKS}
-    for task, prep in prepared.items():
-        print(
-            f"template {TASKS[task]}: {len(prep.surfels)} surfels at {prep.surfels.voxel_size * 100:.2f} cm, "
-            f"{len(prep.table.keys)} hashed pairs"
-        )
+    cv_det = {task: [OpenCVDetector(p, rng) for p in prepared[task]] for task in TASKS}
+    for preps in prepared.values():
+        for prep in preps:
+            print(
+                f"template {prep.template.name}: {len(prep.surfels)} surfels at "
+                f"{prep.surfels.voxel_size * 100:.2f} cm, {len(prep.table.keys)} hashed pairs, "
+                f"{len(prep.free)} free-space samples"
+            )
 
     # per (object, task): [hits, visible regions, clouds with accepted candidates, clouds]
     stats: dict[tuple[str, str, str], list[float]] = defaultdict(lambda: [0, 0, 0, 0])
@@ -201,8 +214,7 @@ def main() -> None:
             cloud = make_cloud(obj, rng)
             n_points.append(len(cloud.points))
             for task in TASKS:
-                params = task_params[task]
-                pos, dirs, dt = ours(cloud, prepared[task], params)
+                pos, dirs, dt = ours(cloud, prepared[task])
                 times[("ours", task)].append(dt)
                 obj_times[(name, task)].append(dt)
                 s = stats[(name, task, "ours")]
@@ -217,13 +229,22 @@ def main() -> None:
                     )
                 if k > args.opencv_variants:
                     continue
-                cpos, cdirs, poses, cdt = cv_det[task].run(cloud)
+                cpos_l, cdirs_l, ok_l, cdt = [], [], [], 0.0
+                for det, prep in zip(cv_det[task], prepared[task], strict=True):
+                    cp, cd, poses, dt_cv = det.run(cloud)
+                    cdt += dt_cv
+                    scene = compute_surfels(cloud.points, cloud.normals, prep.surfels.voxel_size)
+                    rot, trans = poses[:, :3, :3], poses[:, :3, 3]
+                    params = PARAMS[prep.template.name]
+                    score = verify(scene, prep, rot, trans, params)
+                    clear = free_space_occupancy(
+                        scene, prep, rot, trans, params.free_radius_ratio * scene.voxel_size
+                    )
+                    cpos_l.append(cp)
+                    cdirs_l.append(cd)
+                    ok_l.append((score >= params.acceptance) & (clear <= params.free_tolerance))
                 times[("opencv", task)].append(cdt)
-                scene = compute_surfels(
-                    cloud.points, cloud.normals, prepared[task].surfels.voxel_size
-                )
-                score = verify(scene, prepared[task], poses[:, :3, :3], poses[:, :3, 3], params)
-                ok = score >= params.acceptance
+                cpos, cdirs, ok = np.vstack(cpos_l), np.vstack(cdirs_l), np.concatenate(ok_l)
                 for label, (pp, dd) in {
                     "opencv": (cpos, cdirs),
                     "opencv+check": (cpos[ok], cdirs[ok]),

@@ -5,12 +5,15 @@ diameter, the pair's key looks up template pairs (m_r, m_i) in the hash table of
 each match votes for the local coordinate (m_r, α = α_s − α_m) of s_r. The peak of s_r
 gives a hypothesis T_cloud_template = T_g(s_r)⁻¹ R_x(α) T_g(m_r), which is checked by the
 fraction of template surfels that land on a scene surfel with an agreeing normal
-(N*/N of Alg. 2, line 18). Accepted hypotheses go through non-maximum suppression.
+(N*/N of Alg. 2, line 18), and, for a template with free-space samples, by the fraction of
+those that land in a voxel holding scene surface (it must stay within ``free_tolerance``).
+Accepted hypotheses go through non-maximum suppression.
 All positions in the cloud's frame [m].
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +61,9 @@ class MatchParams:
     max_votes: vote budget; beyond it, scene references are thinned evenly (bounds the time
         on large flat objects, whose every coplanar pair matches a flat template).
     k_s: template scale of eq. 5-6 (an area ratio; 1 = as learnt).
+    free_tolerance: largest fraction of the template's free-space groups that may be
+        blocked (a group is blocked when a scene surfel lies within free_radius_ratio voxel
+        sizes of one of its samples); templates without free-space samples skip this check.
     """
 
     initial_voxel_size: float = INITIAL_VOXEL_SIZE
@@ -76,6 +82,8 @@ class MatchParams:
     max_candidates: int = 400
     max_votes: int = 2_000_000
     k_s: float = 1.0
+    free_tolerance: float = 0.02
+    free_radius_ratio: float = 0.75
 
     def __post_init__(self) -> None:
         positive = {
@@ -86,6 +94,7 @@ class MatchParams:
             "inlier_angle": self.inlier_angle,
             "nms_radius": self.nms_radius,
             "k_s": self.k_s,
+            "free_radius_ratio": self.free_radius_ratio,
         }
         for key, value in positive.items():
             if not (np.isfinite(value) and value > 0):
@@ -93,6 +102,10 @@ class MatchParams:
         if not 0.0 < self.acceptance <= 1.0:
             raise ToolcogError(
                 f"detection parameter acceptance must be in (0, 1], got {self.acceptance}"
+            )
+        if not 0.0 <= self.free_tolerance <= 1.0:
+            raise ToolcogError(
+                f"detection parameter free_tolerance must be in [0, 1], got {self.free_tolerance}"
             )
         for key, ivalue in {
             "min_template_surfels": self.min_template_surfels,
@@ -123,11 +136,16 @@ class FunctionalityCandidate:
 
 @dataclass(frozen=True)
 class PreparedTemplate:
-    """A template's global descriptors (Alg. 1) at the voxel size chosen for it."""
+    """A template's global descriptors (Alg. 1) at the voxel size chosen for it, and its
+    free-space samples thinned to one per voxel (F, 3) [m]."""
 
     template: SurfaceTemplate
     table: PairTable
     diameter: float
+    free: FloatArray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
+    free_groups: NDArray[np.int64] = dataclasses.field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64)
+    )
 
     @property
     def surfels(self) -> Surfels:
@@ -152,7 +170,14 @@ def prepare_template(template: SurfaceTemplate, params: MatchParams) -> Prepared
         distance_step=params.distance_step_ratio * surfels.voxel_size,
         angle_step=params.angle_step,
     )
-    return PreparedTemplate(scaled, build_pair_table(surfels, q), diameter)
+    # free-space samples closer than the occupancy radius tell the test little more
+    cell = params.free_radius_ratio * surfels.voxel_size
+    cells = np.floor(scaled.free / cell).astype(np.int64)
+    keep = np.unique(cells, axis=0, return_index=True)[1]
+    keep = np.sort(keep)
+    _, groups = np.unique(scaled.groups[keep], return_inverse=True)
+    table = build_pair_table(surfels, q)
+    return PreparedTemplate(scaled, table, diameter, scaled.free[keep], groups.astype(np.int64))
 
 
 def _scene_pairs(
@@ -271,6 +296,92 @@ def verify(
     return agree.reshape(len(rot), len(m)).mean(axis=1)
 
 
+@dataclass(frozen=True)
+class OccupancyGrid:
+    """Cells (cubes of edge ``cell`` [m] from ``origin`` (3,) [m]) within about ``radius`` of
+    a scene surfel centroid; ``occupied`` (X, Y, Z) bool. Points outside the grid are free."""
+
+    origin: FloatArray
+    cell: float
+    occupied: NDArray[np.bool_]
+
+    def lookup(self, points: FloatArray) -> NDArray[np.bool_]:
+        """Whether each point (K, 3) [m] lies in an occupied cell."""
+        idx = np.floor((points - self.origin) / self.cell).astype(np.int64)
+        shape = np.asarray(self.occupied.shape)
+        inside = np.all((idx >= 0) & (idx < shape), axis=1)
+        out = np.zeros(len(points), dtype=bool)
+        i = idx[inside]
+        out[inside] = self.occupied[i[:, 0], i[:, 1], i[:, 2]]
+        return out
+
+
+def occupancy_grid(scene: Surfels, radius: float) -> OccupancyGrid:
+    """The cells whose centre lies within ``radius`` [m] of a scene surfel centroid, at a
+    cell of radius / 2: a point is then taken as occupied when within radius ± 0.43 radius."""
+    cell = radius / 2.0
+    reach = int(np.ceil(radius / cell)) + 1
+    origin = scene.centroids.min(axis=0) - (reach + 1) * cell
+    shape = np.floor((scene.centroids.max(axis=0) - origin) / cell).astype(np.int64) + reach + 2
+    grid = np.zeros(tuple(shape), dtype=bool)
+    base = np.floor((scene.centroids - origin) / cell).astype(np.int64)
+    r = np.arange(-reach, reach + 1)
+    offsets = np.stack(np.meshgrid(r, r, r, indexing="ij"), axis=-1).reshape(-1, 3)
+    cells = base[:, None, :] + offsets[None]
+    centres = origin + (cells + 0.5) * cell
+    near = np.linalg.norm(centres - scene.centroids[:, None, :], axis=2) <= radius
+    cells = cells[near]
+    grid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    return OccupancyGrid(origin, cell, grid)
+
+
+def _blocked_fraction(
+    grid: OccupancyGrid,
+    free: FloatArray,
+    groups: NDArray[np.int64],
+    n_groups: int,
+    rot: FloatArray,
+    trans: FloatArray,
+) -> FloatArray:
+    placed = free @ np.transpose(rot, (0, 2, 1)) + trans[:, None, :]
+    hit = grid.lookup(placed.reshape(-1, 3)).reshape(len(rot), len(free))
+    rows, cols = np.nonzero(hit)
+    blocked = np.zeros((len(rot), n_groups), dtype=bool)
+    blocked[rows, groups[cols]] = True
+    return blocked.mean(axis=1)
+
+
+def free_space_occupancy(
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    rot: FloatArray,
+    trans: FloatArray,
+    radius: float,
+    grid: OccupancyGrid | None = None,
+    coarse_tolerance: float | None = None,
+) -> FloatArray:
+    """Fraction (H,) of the template's free-space groups that each hypothesis blocks: puts
+    a sample of within about ``radius`` [m] of a scene surfel (see :func:`occupancy_grid`);
+    0 for a template without free space.
+
+    With ``coarse_tolerance``, every 6th sample is tried first and hypotheses already
+    blocking more than that fraction keep that (lower-bound) figure without the full test.
+    """
+    free, groups = prepared.free, prepared.free_groups
+    if len(rot) == 0 or len(free) == 0:
+        return np.zeros(len(rot))
+    grid = grid or occupancy_grid(scene, radius)
+    n_groups = int(groups.max()) + 1
+    out = np.zeros(len(rot))
+    todo = np.arange(len(rot))
+    if coarse_tolerance is not None and len(free) >= 60:
+        sub = slice(0, None, 6)
+        out = _blocked_fraction(grid, free[sub], groups[sub], n_groups, rot, trans)
+        todo = np.nonzero(out <= coarse_tolerance)[0]
+    out[todo] = _blocked_fraction(grid, free, groups, n_groups, rot[todo], trans[todo])
+    return out
+
+
 def non_maximum_suppression(
     positions: FloatArray,
     directions: FloatArray,
@@ -296,6 +407,50 @@ def non_maximum_suppression(
     return kept
 
 
+def _checked_suppression(
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    rot: FloatArray,
+    trans: FloatArray,
+    direction: FloatArray,
+    rank: FloatArray,
+    params: MatchParams,
+    chunk: int = 96,
+) -> list[int]:
+    """Non-maximum suppression among the hypotheses whose free space is clear, best first.
+
+    Equivalent to checking every hypothesis's free space and then suppressing, but a
+    hypothesis already suppressed by a kept, better one is never checked (on a large flat
+    object most are), so the check runs on chunks of the survivors in rank order.
+    """
+    order = np.argsort(-rank, kind="stable")
+    radius = params.free_radius_ratio * scene.voxel_size
+    tol = params.free_tolerance
+    cos_angle = np.cos(params.nms_angle)
+    grid = occupancy_grid(scene, radius)
+    kept: list[int] = []
+    for start in range(0, len(order), chunk):
+        idx = order[start : start + chunk]
+        if kept:
+            k = np.asarray(kept)
+            near = np.linalg.norm(trans[idx][:, None] - trans[k][None], axis=2) < params.nms_radius
+            same = direction[idx] @ direction[k].T > cos_angle
+            idx = idx[~np.any(near & same, axis=1)]
+        if len(idx) == 0:
+            continue
+        clear = free_space_occupancy(scene, prepared, rot[idx], trans[idx], radius, grid, tol)
+        for i in idx[clear <= tol]:
+            if kept:
+                k = np.asarray(kept)
+                near = np.linalg.norm(trans[k] - trans[i], axis=1) < params.nms_radius
+                if np.any(near & (direction[k] @ direction[i] > cos_angle)):
+                    continue
+            kept.append(int(i))
+            if len(kept) >= params.max_candidates:
+                return kept
+    return kept
+
+
 def match(
     scene: Surfels, prepared: PreparedTemplate, params: MatchParams
 ) -> list[FunctionalityCandidate]:
@@ -313,9 +468,12 @@ def match(
     direction = rot @ prepared.template.direction
     # ties in the matched fraction are broken by the votes
     rank = score + 1e-6 * votes / max(1, int(votes.max(initial=1)))
-    keep = non_maximum_suppression(
-        trans, direction, rank, params.nms_radius, params.nms_angle, params.max_candidates
-    )
+    if len(prepared.free):
+        keep = _checked_suppression(scene, prepared, rot, trans, direction, rank, params)
+    else:
+        keep = non_maximum_suppression(
+            trans, direction, rank, params.nms_radius, params.nms_angle, params.max_candidates
+        )
     return [
         FunctionalityCandidate(
             trans[i].copy(), direction[i].copy(), float(score[i]), SE3(rot[i], trans[i])
@@ -342,10 +500,22 @@ def params_for_template(name: str) -> MatchParams:
     """Detection parameters tuned on the object library (benchmarks/perception_ppf.py) for
     a template name: flat push patches check normals within 12°; the curved pull hook gets
     finer voxels (≥ 20 template surfels), a 20° normal check and a 0.7 acceptance; flat lift
-    patches and hooks use every scene surfel as a reference. Unknown names get the defaults.
+    patches and hooks use every scene surfel as a reference. Push templates tolerate 5 of
+    the 16 angular free-space sectors of :func:`~toolcog.perception.template.example_templates`
+    blocked (others one blocked sample in 50); the large open hook (``pull-back-open``) uses
+    every other scene surfel as a reference. Unknown names get the defaults.
     """
     if name.startswith("push"):
-        return MatchParams(inlier_angle=float(np.deg2rad(12.0)))
+        return MatchParams(inlier_angle=float(np.deg2rad(12.0)), free_tolerance=5 / 16)
+    if name.startswith("pull-back-open"):
+        # the open hook is large (39 surfels): every other scene reference finds its long legs
+        return MatchParams(
+            min_template_surfels=20,
+            inlier_angle=float(np.deg2rad(20.0)),
+            acceptance=0.7,
+            reference_stride=2,
+            max_votes=500_000,
+        )
     if name.startswith("pull"):
         return MatchParams(
             min_template_surfels=20,

@@ -3,6 +3,11 @@
 Template frame: origin at the functional point (where the contact centre lies on the
 surface), ``direction`` the unit task direction — the way a touched object moves, which is
 the outward normal of the contact surface for push, pull and lift. Metres.
+
+A template may also carry free-space samples: points of the volume that using the
+functionality needs clear of the tool itself (the room the touched object takes in front of
+the contact, and the narrowness of a tool's end or blade behind it). Matching rejects a pose
+that puts scene surface there.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from toolcog.perception.cloud import check_cloud, check_normals
 FloatArray = NDArray[np.float64]
 
 TEMPLATE_VERSION = 1
+PUSH_SECTORS = 16  # angular sectors of the example push template's free space
 
 
 @dataclass(frozen=True)
@@ -26,7 +32,11 @@ class SurfaceTemplate:
 
     points (N, 3) [m] and outward unit normals (N, 3) sampled densely on the contact
     surface; direction (3,) unit task direction; name (e.g. ``push-forward``); version:
-    the template format version (must equal TEMPLATE_VERSION).
+    the template format version (must equal TEMPLATE_VERSION); free_points (F, 3) [m]:
+    samples of the volume that must hold no scene surface (none when empty or None);
+    free_groups (F,): a group label per sample (e.g. the angular sector round the task
+    direction); matching counts blocked groups, a group being blocked when any of its
+    samples is. None: each sample is its own group.
     """
 
     points: FloatArray
@@ -34,6 +44,8 @@ class SurfaceTemplate:
     direction: FloatArray
     name: str
     version: int = TEMPLATE_VERSION
+    free_points: FloatArray | None = None
+    free_groups: NDArray[np.int64] | None = None
 
     def __post_init__(self) -> None:
         p = check_cloud(self.points, f"template {self.name!r} points", min_points=3)
@@ -43,9 +55,36 @@ class SurfaceTemplate:
             raise ToolcogError(
                 f"template {self.name!r}: direction must be a finite non-zero 3-vector"
             )
+        free = np.zeros((0, 3)) if self.free_points is None else self.free_points
+        free = np.asarray(free, dtype=float).reshape(-1, 3) if np.size(free) else np.zeros((0, 3))
+        if not np.all(np.isfinite(free)):
+            raise ToolcogError(f"template {self.name!r}: free-space points must be finite")
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "normals", n)
         object.__setattr__(self, "direction", d / np.linalg.norm(d))
+        if self.free_groups is None:
+            groups = np.arange(len(free), dtype=np.int64)
+        else:
+            groups = np.asarray(self.free_groups).reshape(-1)
+            if len(groups) != len(free) or not np.issubdtype(groups.dtype, np.integer):
+                raise ToolcogError(
+                    f"template {self.name!r}: free_groups must hold one integer per free-space "
+                    f"point ({len(free)}), got {groups.shape} {groups.dtype}"
+                )
+        object.__setattr__(self, "free_points", free)
+        object.__setattr__(self, "free_groups", groups.astype(np.int64))
+
+    @property
+    def free(self) -> FloatArray:
+        """The free-space samples (F, 3) [m], possibly none (F = 0)."""
+        assert self.free_points is not None  # set by __post_init__
+        return self.free_points
+
+    @property
+    def groups(self) -> NDArray[np.int64]:
+        """The group label (F,) of each free-space sample."""
+        assert self.free_groups is not None  # set by __post_init__
+        return self.free_groups
 
     @property
     def diameter(self) -> float:
@@ -92,31 +131,81 @@ def hook_template(
     fillet_radius: float = 0.02,
     width: float = 0.015,
     spacing: float = 0.001,
+    wall_angle: float = np.pi / 2,
 ) -> SurfaceTemplate:
     """The inside of a curled hand (a hook): a flat contact strip (the finger pads, normal +z
-    = the pull direction) joined by a concave quarter-round fillet to a wall (the palm,
-    normal +x); ``width`` [m] along y. Origin at the middle of the contact strip.
+    = the pull direction) joined by a concave round fillet to a wall (the palm) that makes
+    ``wall_angle`` [rad] with the strip (π/2: normal +x); ``width`` [m] along y. Origin at
+    the middle of the contact strip.
 
-    Contact strip: z = 0, x in [r, r + contact_length]; fillet: centre (r, r), radius r;
-    wall: x = 0, z in [r, r + wall_length] with r = ``fillet_radius``.
+    Contact strip: z = 0, x in [r, r + contact_length]; fillet: centre (r, r), radius r,
+    turning by π − wall_angle; then the straight wall of ``wall_length``, r = ``fillet_radius``.
     """
+    if not np.deg2rad(60.0) <= wall_angle <= np.deg2rad(170.0):
+        raise ToolcogError(f"hook wall angle must be within 60-170°, got {np.degrees(wall_angle)}")
     r = fillet_radius
+    turn = np.pi - wall_angle
     ys = np.arange(spacing / 2, width, spacing) - width / 2
     xs = np.arange(r, r + contact_length, spacing)
-    zs = np.arange(r, r + wall_length, spacing)
-    angles = np.arange(0.0, np.pi / 2, spacing / max(r, 1e-9))
+    angles = np.arange(0.0, turn, spacing / max(r, 1e-9))
+    walls = np.arange(0.0, wall_length, spacing)
     curve = [np.column_stack([xs, np.zeros_like(xs)])]
     curve_n = [np.tile([0.0, 1.0], (len(xs), 1))]
-    # fillet from the contact strip (angle 0 at (r, 0)) to the wall (angle pi/2 at (0, r))
+    # fillet from the contact strip (angle 0 at (r, 0)) round the centre (r, r)
     curve.append(np.column_stack([r - r * np.sin(angles), r - r * np.cos(angles)]))
     curve_n.append(np.column_stack([np.sin(angles), np.cos(angles)]))
-    curve.append(np.column_stack([np.zeros_like(zs), zs]))
-    curve_n.append(np.tile([1.0, 0.0], (len(zs), 1)))
+    end = np.array([r - r * np.sin(turn), r - r * np.cos(turn)])
+    tangent = np.array([-np.cos(turn), np.sin(turn)])
+    curve.append(end + walls[:, None] * tangent)
+    curve_n.append(np.tile([np.sin(turn), np.cos(turn)], (len(walls), 1)))
     xz, nxz = np.vstack(curve), np.vstack(curve_n)
     pts = np.array([[x, y, z] for x, z in xz for y in ys])
     nrm = np.array([[nx, 0.0, nz] for nx, nz in nxz for _ in ys])
     origin = np.array([r + contact_length / 2, 0.0, 0.0])
     return SurfaceTemplate(pts - origin, nrm, np.array([0.0, 0.0, 1.0]), name)
+
+
+def cylinder_samples(
+    radius_in: float, radius_out: float, z_low: float, z_high: float, spacing: float
+) -> FloatArray:
+    """Grid samples (K, 3) [m] of the solid (hollow when ``radius_in`` > 0) cylinder around
+    the template's +z axis between ``z_low`` and ``z_high``: a free-space volume."""
+    if not (0.0 <= radius_in < radius_out and z_low < z_high and spacing > 0):
+        raise ToolcogError(
+            f"bad free-space cylinder: radii {radius_in}..{radius_out}, z {z_low}..{z_high}, "
+            f"spacing {spacing}"
+        )
+    a = np.arange(-radius_out, radius_out + 1e-12, spacing)
+    z = np.arange(z_low, z_high + 1e-12, spacing)
+    xx, yy, zz = np.meshgrid(a, a, z, indexing="ij")
+    r = np.hypot(xx, yy)
+    inside = (r <= radius_out) & (r >= radius_in)
+    return np.column_stack([xx[inside], yy[inside], zz[inside]])
+
+
+def sectors(points: FloatArray, n: int) -> NDArray[np.int64]:
+    """Label (K,) of the angular sector (of ``n``) round the template's +z axis of each point."""
+    angle = np.arctan2(points[:, 1], points[:, 0]) + np.pi
+    return np.minimum((angle / (2 * np.pi) * n).astype(np.int64), n - 1)
+
+
+def with_free_space(
+    template: SurfaceTemplate, free_points: FloatArray, groups: NDArray[np.int64] | None = None
+) -> SurfaceTemplate:
+    """``template`` carrying the free-space samples ``free_points`` (K, 3) [m] as well, in
+    ``groups`` (K,) (None: one group per sample), numbered after the template's own groups."""
+    new = np.asarray(free_points, dtype=float).reshape(-1, 3)
+    first = int(template.groups.max()) + 1 if len(template.groups) else 0
+    labels = np.arange(len(new)) if groups is None else np.asarray(groups, dtype=np.int64)
+    return SurfaceTemplate(
+        template.points,
+        template.normals,
+        template.direction,
+        template.name,
+        template.version,
+        np.vstack([template.free, new]),
+        np.concatenate([template.groups, labels + first]),
+    )
 
 
 def projected_area(points: FloatArray, direction: FloatArray, cell: float = 0.005) -> float:
@@ -148,19 +237,87 @@ def scale_template(template: SurfaceTemplate, k_s: float) -> SurfaceTemplate:
         raise ToolcogError(f"template scale k_s must be positive, got {k_s}")
     s = float(np.sqrt(k_s))
     return SurfaceTemplate(
-        template.points * s, template.normals, template.direction, template.name, template.version
+        template.points * s,
+        template.normals,
+        template.direction,
+        template.name,
+        template.version,
+        template.free * s,
+        template.groups,
     )
 
 
 def example_templates() -> dict[str, SurfaceTemplate]:
-    """Hand-like stand-ins for the learnt templates (for tests and benchmarks), by task name:
-    ``push-forward`` a 2.2 cm flat disc (a fingertip-sized patch of the palm's front),
-    ``pull-back`` the inside of a curled finger (:func:`hook_template`), ``lift`` a 5 cm flat
-    disc (the palm facing up)."""
-    return {
-        "push-forward": flat_patch_template("push-forward", 0.02, 0.02, disc=True),
-        "pull-back": hook_template(
-            "pull-back", contact_length=0.015, wall_length=0.02, fillet_radius=0.02, width=0.005
+    """Hand-like stand-ins for the learnt templates (for tests and benchmarks), by task name,
+    each with the free space its use needs (:func:`cylinder_samples`, template frame, z along
+    the task direction):
+
+    ``push-forward`` a 2 cm flat disc (a fingertip-sized patch of the palm's front) with
+    room in front of it (r < 2 cm, 0.6-2.5 cm ahead) and the tool narrow behind it: a ring
+    3.4-4.5 cm out from 0.5 cm ahead to 4 cm behind, and 2.8-4.5 cm out from 4 to 6.5 cm
+    behind, in PUSH_SECTORS angular sectors of which matching lets a few be blocked (a
+    handle or a tine leaving the end sideways). A pushing end is an extremity, not a patch
+    in the middle of a larger face or on a round body.
+    ``pull-back`` the inside of a curled finger (:func:`hook_template`, a right angle, 5 mm
+    wide) with room for the pulled object in front of the contact (r < 1 cm, 1.2-9 cm
+    ahead: not the gap behind a mug's handle) and beside it across the hook's width
+    (r < 0.75 cm round y = ±3.25 cm, 1-4 cm ahead: not the inside of a cup).
+    ``lift`` a 5 cm flat disc (the palm facing up) with room above it (r < 4.5 cm, 1.5-5 cm
+    up) and none of the tool below it (1-4 cm down): a lifting blade is thin.
+    """
+    push = flat_patch_template("push-forward", 0.02, 0.02, disc=True)
+    push_free = np.vstack(
+        [
+            cylinder_samples(0.0, 0.02, 0.006, 0.025, 0.006),
+            cylinder_samples(0.034, 0.045, -0.04, 0.005, 0.006),
+            cylinder_samples(0.028, 0.045, -0.065, -0.04, 0.006),
+        ]
+    )
+    push = with_free_space(push, push_free, sectors(push_free, PUSH_SECTORS))
+    pull = _example_hook("pull-back", np.deg2rad(90.0), 0.005)
+    lift = flat_patch_template("lift", 0.05, 0.05, disc=True)
+    lift = with_free_space(
+        lift,
+        np.vstack(
+            [
+                cylinder_samples(0.0, 0.045, 0.015, 0.05, 0.005),
+                cylinder_samples(0.0, 0.045, -0.04, -0.01, 0.005),
+            ]
         ),
-        "lift": flat_patch_template("lift", 0.05, 0.05, disc=True),
-    }
+    )
+    return {"push-forward": push, "pull-back": pull, "lift": lift}
+
+
+def _example_hook(
+    name: str,
+    wall_angle: float,
+    width: float,
+    contact_length: float = 0.015,
+    wall_length: float = 0.02,
+    fillet_radius: float = 0.02,
+) -> SurfaceTemplate:
+    hook = hook_template(
+        name,
+        contact_length=contact_length,
+        wall_length=wall_length,
+        fillet_radius=fillet_radius,
+        width=width,
+        wall_angle=wall_angle,
+    )
+    front = cylinder_samples(0.0, 0.01, 0.012, 0.09, 0.005)
+    # beside the bay, across the hook's width: a hook is a finger, not the inside of a cup
+    side = cylinder_samples(0.0, 0.0075, 0.01, 0.04, 0.005)
+    sides = [side + np.array([0.0, y, 0.0]) for y in (-0.0325, 0.0325)]
+    return with_free_space(hook, np.vstack([front, *sides]))
+
+
+def example_template_sets() -> dict[str, list[SurfaceTemplate]]:
+    """The example templates by task name, with a second pull template: an open hook (120°,
+    2 cm wide, 2.5 cm straight legs round a 1.5 cm fillet: a flat blade bent back from a flat
+    shaft, as on a hockey stick) next to the right-angled one; a cloud's candidates for a
+    task are those of all its templates."""
+    sets = {name: [t] for name, t in example_templates().items()}
+    sets["pull-back"].append(
+        _example_hook("pull-back-open", np.deg2rad(120.0), 0.02, 0.025, 0.025, 0.015)
+    )
+    return sets

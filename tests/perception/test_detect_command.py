@@ -1,0 +1,116 @@
+"""``toolcog detect``: JSON output on small synthetic clouds, pictures, and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from toolcog.cli import main
+from toolcog.perception.cloud import write_cloud
+
+STICK = (0.3, 0.04, 0.025)  # box extents [m]: a flat stick with 4 x 2.5 cm end faces
+
+
+def box_surface(extents: tuple[float, float, float], spacing: float = 0.0015) -> np.ndarray:
+    """Points (N, 3) on the surface of a box centred at the origin."""
+    half = np.asarray(extents) / 2
+    faces = []
+    for axis in range(3):
+        a, b = [k for k in range(3) if k != axis]
+        u = np.arange(-half[a], half[a] + 1e-9, spacing)
+        v = np.arange(-half[b], half[b] + 1e-9, spacing)
+        uu, vv = np.meshgrid(u, v)
+        for sign in (-1.0, 1.0):
+            p = np.zeros((uu.size, 3))
+            p[:, a], p[:, b], p[:, axis] = uu.ravel(), vv.ravel(), sign * half[axis]
+            faces.append(p)
+    return np.vstack(faces)
+
+
+@pytest.fixture(scope="module")
+def stick_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("clouds") / "stick.ply"
+    rng = np.random.default_rng(0)
+    T = np.linalg.qr(rng.normal(size=(3, 3)))[0]  # any frame: a random rotation
+    points = box_surface(STICK) @ T.T + np.array([0.4, -0.2, 0.9])
+    write_cloud(path, points)  # no normals: they are estimated
+    return path, T
+
+
+def run_json(capsys, *argv: str) -> dict:
+    assert main(["detect", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_json_candidates_on_a_cloud_without_normals(stick_file, capsys):
+    path, T = stick_file
+    out = run_json(capsys, "--cloud", str(path), "--template", "example:push-forward")
+    assert set(out) == {"candidates", "grasps"}
+    assert out["candidates"] and out["grasps"]
+    ends = [np.array([0.4, -0.2, 0.9]) + s * T[:, 0] * STICK[0] / 2 for s in (-1, 1)]
+    hit = False
+    for c in out["candidates"]:
+        p, d = np.array(c["position"]), np.array(c["direction"])
+        assert abs(np.linalg.norm(d) - 1.0) < 1e-6 and 0.0 <= c["score"] <= 1.0
+        for s, e in zip((-1, 1), ends, strict=True):
+            hit |= bool(np.linalg.norm(p - e) < 0.015 and s * d @ T[:, 0] > np.cos(np.deg2rad(20)))
+    assert hit, "no candidate on an end face pointing out of it"
+    for g in out["grasps"]:
+        assert abs(np.linalg.norm(g["axis"]) - 1.0) < 1e-6
+        # grasps lie on the stick, in the cloud's frame
+        local = (np.array(g["position"]) - np.array([0.4, -0.2, 0.9])) @ T
+        assert np.all(np.abs(local) <= np.asarray(STICK) / 2 + 0.005)
+
+
+def test_text_output_and_picture(stick_file, capsys, tmp_path):
+    path, _ = stick_file
+    picture = tmp_path / "fig3.png"
+    argv = ["detect", "--cloud", str(path), "--template", "example:lift", "--picture", str(picture)]
+    assert main(argv) == 0
+    assert "lift candidates" in capsys.readouterr().out
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _ascii_ply(path, rows: list[str]) -> None:
+    header = f"ply\nformat ascii 1.0\nelement vertex {len(rows)}\n"
+    header += "property float x\nproperty float y\nproperty float z\nend_header\n"
+    path.write_text(header + "".join(r + "\n" for r in rows))
+
+
+def test_bad_input_is_one_line_and_exit_2(stick_file, capsys, tmp_path, monkeypatch):
+    good, _ = stick_file
+    monkeypatch.setenv("TOOLCOG_CACHE", str(tmp_path / "empty-cache"))
+    empty, nan, garbage, text = (tmp_path / n for n in ("e.ply", "n.ply", "g.ply", "c.txt"))
+    _ascii_ply(empty, [])
+    _ascii_ply(nan, ["0 0 0", "nan 0 0", "0 1 0", "1 0 0"])
+    garbage.write_text("this is not a point cloud\n")
+    text.write_text("1 2 3\n")
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps({"format": "toolcog-functionality-template", "version": 99}))
+    cases = [
+        ([str(empty), "example:push-forward"], "no points"),
+        ([str(nan), "example:push-forward"], "NaN"),
+        ([str(garbage), "example:push-forward"], "not a point cloud"),
+        ([str(text), "example:push-forward"], "not a point cloud"),
+        ([str(tmp_path / "missing.ply"), "example:push-forward"], "no such"),
+        ([str(good), "juggle"], "unknown template"),
+        ([str(good), "push-forward"], "toolcog learn push-forward"),
+        ([str(good), str(old)], "version"),
+        (["hammerr", "example:push-forward"], "no such point cloud file, nor a library object"),
+    ]
+    for (cloud, template), message in cases:
+        assert main(["detect", "--cloud", cloud, "--template", template, "--json"]) == 2
+        captured = capsys.readouterr()
+        assert captured.out == ""
+        assert message in captured.err and captured.err.count("\n") == 1, captured.err
+
+
+@pytest.mark.slow
+def test_library_object_rendered_on_the_rack(capsys):
+    out = run_json(capsys, "--cloud", "stick", "--template", "example:push-forward", "--seed", "1")
+    assert out["grasps"]
+    # world frame: the stick hangs in front of the rack board (y about -1.05 m)
+    for g in out["grasps"]:
+        assert -1.1 < g["position"][1] < -0.95

@@ -1,0 +1,69 @@
+"""Library objects on the rack and on the table in SAPIEN, seen by the world's cameras."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolcog.errors import ToolcogError
+from toolcog.objects.library import make_object
+from toolcog.perception.segmentation import segment_rack_tool, segment_table_scene
+from toolcog.sim.object_scene import (
+    add_mesh_object,
+    board_front_y,
+    rack_cameras,
+    rack_pose,
+    render_cloud,
+    render_rack_object,
+    table_cameras,
+    table_scene,
+)
+from toolcog.sim.world import World, WorldLayout
+
+LAYOUT = WorldLayout()
+
+
+def test_rack_pose_is_seeded_and_in_front_of_the_board():
+    model = make_object("l_tool")
+    a = rack_pose(model, LAYOUT, np.random.default_rng(4))
+    b = rack_pose(model, LAYOUT, np.random.default_rng(4))
+    c = rack_pose(model, LAYOUT, np.random.default_rng(5))
+    np.testing.assert_allclose(a.as_matrix(), b.as_matrix())
+    assert not np.allclose(a.as_matrix(), c.as_matrix())
+    v = a.apply(np.asarray(model.mesh.vertices))
+    assert v[:, 1].min() > board_front_y(LAYOUT) + 0.01  # clear of the board
+    assert v[:, 2].min() > LAYOUT.rack_z + 0.02  # clear of the shelf
+
+
+def test_tool_on_the_rack_is_segmented_where_it_was_put():
+    cameras = rack_cameras(LAYOUT, width=640, height=480)
+    cloud, placed = render_rack_object(
+        make_object("l_tool"), np.random.default_rng(2), 0.001, LAYOUT, cameras
+    )
+    assert np.all(np.isfinite(cloud.points)) and cloud.colours.shape == cloud.points.shape
+    rack = segment_rack_tool(cloud.points, cloud.colours, viewpoint=cloud.viewpoint)
+    assert abs(rack.rack.normal[1]) > 0.99  # the board faces +y
+    centre = placed.center
+    # the footprint centre in the board plane (x, z) is the placed mesh's centre
+    np.testing.assert_allclose(rack.tool.position[[0, 2]], centre[[0, 2]], atol=0.01)
+    # what was seen lies on the tool: its front within noise of the mesh's front face
+    v = placed.T_world_object.apply(np.asarray(placed.model.mesh.vertices))
+    assert abs(np.percentile(rack.tool.points[:, 1], 95) - v[:, 1].max()) < 0.01
+    assert len(rack.tool.points) > 300
+
+
+def test_table_scene_positions_within_a_centimetre():
+    world = World(LAYOUT, table_cameras(LAYOUT, 320, 240))
+    rng = np.random.default_rng(7)
+    truth = table_scene(world, rng, obstacle_models=(make_object("box"),))
+    cloud = render_cloud(world, "table", rng, 0.001)
+    scene = segment_table_scene(cloud.points, cloud.colours)
+    assert scene.object is not None and scene.goal is not None
+    np.testing.assert_allclose(scene.object.position[:2], truth.object[:2], atol=0.01)
+    np.testing.assert_allclose(scene.goal.position[:2], truth.goal[:2], atol=0.01)
+    near = [
+        k for k in scene.obstacles if np.linalg.norm(k.position[:2] - truth.obstacles[0][:2]) < 0.01
+    ]
+    assert len(near) == 1
+    with pytest.raises(ToolcogError, match="already"):
+        add_mesh_object(world, "object", make_object("ball").mesh, world.object_pose("object"))

@@ -1,0 +1,128 @@
+"""``toolcog detect``: functionality and grasp candidates on a point cloud (Sec. 4.2).
+
+``--cloud`` is a point cloud file (.ply, .pcd, .xyz, .pts; normals estimated when it has
+none), or the name of a library object (``l_tool``, ``umbrella``, …), which is hung on the
+rack in SAPIEN (placement drawn from ``--seed``), seen by the rack camera with depth noise
+and segmented from the rack; its output is then in the world frame.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+RACK_CLUSTER_EPS = 0.03  # [m] DBSCAN radius of the rack tool's cluster
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "detect",
+        help="find functionality and grasp candidates on a point cloud",
+        description="Match a functionality template on a point cloud (PPF voting over voxel "
+        "surfels) and list the functionality candidates and grasp candidates, in the cloud's "
+        "frame. --cloud may be a library object name, rendered on the rack in simulation.",
+    )
+    parser.add_argument(
+        "--cloud", required=True, help="point cloud file, or a library object name (e.g. l_tool)"
+    )
+    parser.add_argument(
+        "--template",
+        required=True,
+        help="push-forward, push-sideways, pull-back or lift (learnt, from the cache), "
+        "example:NAME (synthetic), or a template .json file",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--picture", type=Path, default=None, help="write a Fig. 3-style PNG")
+    parser.add_argument("--seed", type=int, default=0, help="seed of a rendered object (default 0)")
+    parser.add_argument(
+        "--depth-noise",
+        type=float,
+        default=0.001,
+        help="depth noise of a rendered object [m] (default 0.001)",
+    )
+    parser.set_defaults(handler=run)
+
+
+def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
+    import numpy as np
+
+    from toolcog.objects.library import make_object
+    from toolcog.perception.segmentation import segment_rack_tool
+    from toolcog.sim.object_scene import render_rack_object
+
+    rng = np.random.default_rng(seed)
+    cloud, _ = render_rack_object(make_object(name), rng, depth_noise)
+    # 3 cm clusters: seen from the rack camera, a pan's rim hides a strip of its handle
+    rack = segment_rack_tool(
+        cloud.points, cloud.colours, viewpoint=cloud.viewpoint, cluster_eps=RACK_CLUSTER_EPS
+    )
+    return {
+        "points": rack.tool.points,
+        "normals": None,
+        "viewpoint": cloud.viewpoint,
+        "scene": cloud.points,
+    }
+
+
+def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
+    """The tool cloud to detect on: a file's points (and normals), or a rendered object's
+    segmented points with the camera as viewpoint."""
+    from toolcog.errors import ToolcogError
+    from toolcog.objects.library import OBJECT_NAMES
+    from toolcog.perception.cloud import read_cloud
+
+    path = Path(cloud)
+    if path.exists() or path.suffix:
+        points, normals, _ = read_cloud(path)
+        return {"points": points, "normals": normals, "viewpoint": None, "scene": None}
+    if cloud in OBJECT_NAMES:
+        if not (depth_noise >= 0 and depth_noise < 0.05):
+            raise ToolcogError(f"--depth-noise must be in [0, 0.05) m, got {depth_noise}")
+        return _rendered(cloud, seed, depth_noise)
+    import difflib
+
+    close = difflib.get_close_matches(cloud, OBJECT_NAMES, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else f" (objects: {', '.join(OBJECT_NAMES)})"
+    raise ToolcogError(f"{cloud}: no such point cloud file, nor a library object{hint}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from toolcog.perception.detect import DetectParams, detect
+    from toolcog.perception.from_acquisition import load_surface_template
+
+    template = load_surface_template(args.template)
+    data = load_input(args.cloud, args.seed, args.depth_noise)
+    result = detect(
+        data["points"], data["normals"], template, DetectParams(viewpoint=data["viewpoint"])
+    )
+    if args.picture is not None:
+        from toolcog.perception.figures import save_detection_figure
+
+        save_detection_figure(
+            args.picture,
+            data["points"],
+            result,
+            template,
+            scene_points=data["scene"],
+            normals=data["normals"],
+            viewpoint=data["viewpoint"],
+            title=f"{args.cloud} / {template.name}",
+        )
+    if args.json:
+        print(json.dumps(result.to_json()))
+        return 0
+    print(
+        f"{args.cloud}: {len(result.candidates)} {template.name} candidates, "
+        f"{len(result.grasps)} grasp candidates"
+    )
+    for c in result.candidates[:10]:
+        p, d = c.position, c.direction
+        print(
+            f"  score {c.score:.2f} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, "
+            f"direction ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f})"
+        )
+    if args.picture is not None:
+        print(f"picture: {args.picture}")
+    return 0

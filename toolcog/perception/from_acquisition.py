@@ -1,0 +1,202 @@
+"""The matcher's :class:`SurfaceTemplate` from a template learnt with the robot's hand (Sec. 4.1).
+
+A learnt :class:`~toolcog.functionality.template.FunctionalityTemplate` holds one point per
+contact voxel (``voxel_size``, 5 mm) with its outward normal, in a frame with its origin at
+the feature's centroid F̄c, which lies inside a curved contact surface. The matcher wants a
+dense surface with its origin *on* the contact surface, so the conversion
+
+1. splats every voxel point into a small disc of points in its tangent plane (radius half
+   a voxel, ``spacing`` apart), which makes the surface dense enough for 1 cm surfels;
+2. moves the origin to the contact surface: the outermost point along the task direction
+   among those within one voxel of the line through F̄c along that direction (the middle
+   of the contact patch, where a touched object meets it);
+3. keeps the voxels within ``patch_radius`` of that origin. The learnt feature is the union
+   of the contacts of every trial, spread by the start-position perturbation over most of
+   the palm (7-11 cm across), far wider than the end face of a stick or a hook's inside,
+   where a single contact touches a much smaller patch. The default radius is 1 cm for push and 1.2 cm for pull (fingertip-sized patches, about as
+   wide as a tool's end face or a hook's inside) and 2.5 cm for lift (the palm's middle,
+   5 cm across); with ``patch_radius=math.inf`` the whole learnt feature is kept (on the
+   rack benchmark it then finds almost no true region, see benchmarks/perception_sim.py
+   ``--whole-feature``);
+4. gives it the free space the task needs (the room the touched object takes in front of
+   the contact, a narrow tool end behind a push patch, a thin lifting blade), the samples
+   of the example template of the same task (:func:`toolcog.perception.template.
+   example_templates`; push-sideways takes push-forward's), turned so that their axis is
+   the learnt direction. The hand never tells how narrow a tool must be; without these
+   samples a small flat patch fits every face of a box or a bottle.
+
+Axes stay those of the learnt template frame (the touching frame); metres.
+
+Names: ``push-forward``, ``push-sideways``, ``pull-back``, ``lift`` load the learnt
+template from the cache (``toolcog learn NAME`` makes it); ``example:NAME`` gives the
+synthetic hand-like stand-ins of :func:`toolcog.perception.template.example_templates`;
+any other string is a path to a template JSON file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from toolcog.errors import ToolcogError
+from toolcog.perception.template import (
+    TEMPLATE_VERSION,
+    SurfaceTemplate,
+    example_templates,
+    with_free_space,
+)
+
+FloatArray = np.ndarray
+
+EXAMPLE_PREFIX = "example:"
+LEARNT_NAMES = ("push-forward", "push-sideways", "pull-back", "lift")
+#: patch radius [m] kept around the contact origin, by task (see the module docstring)
+PATCH_RADIUS = {"push-forward": 0.010, "push-sideways": 0.010, "pull-back": 0.012, "lift": 0.025}
+
+
+def _tangent_axes(normals: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Two unit tangents (N, 3) each, perpendicular to the unit ``normals`` (N, 3)."""
+    helper = np.where(
+        (np.abs(normals[:, 0]) < 0.9)[:, None], np.array([1.0, 0.0, 0.0]), np.array([0, 1.0, 0])
+    )
+    u = np.cross(normals, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    return u, np.cross(normals, u)
+
+
+def splat(
+    points: FloatArray, normals: FloatArray, radius: float, spacing: float
+) -> tuple[FloatArray, FloatArray]:
+    """Each point (N, 3) [m] spread into a disc of ``radius`` [m] in its tangent plane,
+    samples ``spacing`` [m] apart; returns (M, 3) points and their (copied) normals."""
+    k = int(np.floor(radius / spacing + 1e-9))
+    offsets = spacing * np.arange(-k, k + 1)  # the point itself is one of the samples
+    a, b = np.meshgrid(offsets, offsets)
+    inside = a**2 + b**2 <= radius**2 + 1e-12
+    a, b = a[inside], b[inside]
+    u, v = _tangent_axes(normals)
+    out = points[:, None, :] + a[None, :, None] * u[:, None, :] + b[None, :, None] * v[:, None, :]
+    return out.reshape(-1, 3), np.repeat(normals, len(a), axis=0)
+
+
+def rotation_z_to(direction: FloatArray) -> FloatArray:
+    """The rotation (3, 3) turning +z onto the unit ``direction`` (3,) (shortest arc)."""
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, direction)
+    s, c = float(np.linalg.norm(axis)), float(z @ direction)
+    if s < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + k + k @ k * ((1.0 - c) / s**2)
+
+
+FREE_SPACE_OF = {"push-sideways": "push-forward"}
+
+
+def task_free_space(template: SurfaceTemplate) -> SurfaceTemplate:
+    """``template`` with the free-space samples of the example template of its task (see
+    the module docstring), their +z axis turned onto its direction; unchanged when no
+    example template has that task."""
+    example = example_templates().get(FREE_SPACE_OF.get(template.name, template.name))
+    if example is None or len(example.free) == 0:
+        return template
+    rotation = rotation_z_to(template.direction)
+    return with_free_space(template, example.free @ rotation.T, example.groups)
+
+
+def contact_origin(points: FloatArray, direction: FloatArray, radius: float) -> FloatArray:
+    """The point (3,) on the contact surface at the middle of the patch: among ``points``
+    within ``radius`` [m] of the line through their centroid along ``direction``, the one
+    furthest along it (the nearest to that line when none is that close)."""
+    rel = points - points.mean(axis=0)
+    along = rel @ direction
+    lateral = np.linalg.norm(rel - along[:, None] * direction, axis=1)
+    near = lateral <= max(radius, float(lateral.min()))
+    idx = np.flatnonzero(near)
+    return points[idx[np.argmax(along[idx])]].copy()
+
+
+def surface_template(
+    template: object,
+    spacing: float = 0.001,
+    patch_radius: float | None = None,
+    free_space: bool = True,
+) -> SurfaceTemplate:
+    """The matcher's template of a learnt ``FunctionalityTemplate``: dense points (splats of
+    ``spacing`` [m]), unit normals and the unit task direction, origin on the contact
+    surface, voxels within ``patch_radius`` [m] of it (None: :data:`PATCH_RADIUS` of the
+    task; ``math.inf``: all), with the task's free space when ``free_space``, template-frame
+    axes (see the module docstring)."""
+    from toolcog.functionality.template import VERSION, FunctionalityTemplate
+
+    if not isinstance(template, FunctionalityTemplate):
+        raise ToolcogError(f"need a FunctionalityTemplate, got {type(template).__name__}")
+    if VERSION != TEMPLATE_VERSION:
+        raise ToolcogError(
+            f"learnt templates have format version {VERSION}; the matcher reads version "
+            f"{TEMPLATE_VERSION}"
+        )
+    points = np.asarray(template.points, dtype=float)
+    normals = np.asarray(template.normals, dtype=float)
+    if len(points) == 0:
+        raise ToolcogError(f"learnt template {template.task!r} has no contact points")
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    if np.any(length < 1e-9):
+        raise ToolcogError(f"learnt template {template.task!r} has zero-length normals")
+    normals = normals / length
+    direction = np.asarray(template.direction, dtype=float)
+    direction = direction / np.linalg.norm(direction)
+    origin = contact_origin(points, direction, template.voxel_size)
+    radius = PATCH_RADIUS.get(template.task, np.inf) if patch_radius is None else patch_radius
+    if not radius > 0:
+        raise ToolcogError(f"template patch radius must be positive, got {radius}")
+    keep = np.linalg.norm(points - origin, axis=1) <= radius
+    if np.count_nonzero(keep) < 3:
+        raise ToolcogError(
+            f"learnt template {template.task!r}: fewer than 3 voxels within {radius} m of "
+            "its contact origin"
+        )
+    dense, dense_normals = splat(
+        points[keep] - origin, normals[keep], 0.5 * template.voxel_size, spacing
+    )
+    surface = SurfaceTemplate(dense, dense_normals, direction, template.task)
+    return task_free_space(surface) if free_space else surface
+
+
+def load_surface_template(
+    name_or_path: str, folder: str | Path | None = None, patch_radius: float | None = None
+) -> SurfaceTemplate:
+    """The matcher's template for ``name_or_path``: a learnt task name (from the cache, or
+    ``folder``), ``example:NAME`` (a synthetic example template), or a template JSON path;
+    ``patch_radius`` [m] as in :func:`surface_template`.
+
+    Raises ToolcogError when a learnt template is not in the cache (run ``toolcog learn``),
+    for an unknown name, or for a file that is not a template of this format version.
+    """
+    from toolcog.functionality.template import load_template, template_path
+
+    if name_or_path.startswith(EXAMPLE_PREFIX):
+        examples = example_templates()
+        key = name_or_path[len(EXAMPLE_PREFIX) :]
+        if key not in examples:
+            names = ", ".join(EXAMPLE_PREFIX + k for k in examples)
+            raise ToolcogError(f"unknown example template {name_or_path!r}; examples: {names}")
+        return examples[key]
+    if name_or_path in LEARNT_NAMES:
+        path = template_path(name_or_path, folder)
+        if not path.is_file():
+            raise ToolcogError(
+                f"no learnt {name_or_path!r} template at {path}: run `toolcog learn "
+                f"{name_or_path}` first (or use {EXAMPLE_PREFIX}{name_or_path} for the "
+                "synthetic example)"
+            )
+        return surface_template(load_template(path), patch_radius=patch_radius)
+    path = Path(name_or_path)
+    if path.suffix.lower() == ".json" and path.is_file():
+        return surface_template(load_template(path), patch_radius=patch_radius)
+    valid = ", ".join([*LEARNT_NAMES, *(EXAMPLE_PREFIX + k for k in example_templates())])
+    raise ToolcogError(
+        f"unknown template {name_or_path!r}: give a template name ({valid}) or a template "
+        ".json file"
+    )

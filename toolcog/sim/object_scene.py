@@ -1,0 +1,328 @@
+"""Library objects (trimesh meshes) in the SAPIEN world, on the rack and on the table, seen
+through the world's RGBD cameras as world-frame point clouds.
+
+World frame as in :mod:`toolcog.sim.world` (metres). The rack's back board is a vertical
+plane whose front face looks along +y; a tool "hangs" in front of it with its lying plane
+(the object frame's xy plane, see :mod:`toolcog.objects.library`) parallel to the board,
+a small gap in front of it and clear of the shelf, turned and leaned by a few degrees drawn
+from the passed generator. Objects are kinematic (or static) actors: a visual mesh and one
+convex-hull collision shape per connected part of the mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sapien
+import trimesh
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.objects.library import FunctionalRegion, ObjectModel
+from toolcog.sim.cameras import CameraFrame, CameraSpec, look_at
+from toolcog.sim.sapien_pose import sapien_from_se3
+from toolcog.sim.world import PlacedObject, World, WorldLayout
+
+TOOL_COLOUR = (0.25, 0.45, 0.8, 1.0)
+OBJECT_COLOUR = (1.0, 1.0, 0.0, 1.0)  # the table's object: yellow
+GOAL_COLOUR = (1.0, 0.0, 0.0, 1.0)  # the goal marker: red
+
+
+@dataclass(frozen=True)
+class PlacedMesh:
+    """A library object placed in the world: ``T_world_object`` and its world-frame regions."""
+
+    model: ObjectModel
+    T_world_object: SE3
+
+    @property
+    def center(self) -> FloatArray:
+        """Centre (3,) of the placed mesh's world-axis bounding box [m]."""
+        v = self.T_world_object.apply(np.asarray(self.model.mesh.vertices, dtype=float))
+        return 0.5 * (v.min(axis=0) + v.max(axis=0))
+
+    def regions(self) -> tuple[FunctionalRegion, ...]:
+        """The object's true functional regions in the world frame."""
+        T = self.T_world_object
+        return tuple(r.transformed(T.rotation, T.translation) for r in self.model.regions)
+
+
+def board_front_y(layout: WorldLayout) -> float:
+    """World y [m] of the rack board's front face (the board stands on the shelf's -y edge)."""
+    return layout.rack_center[1] - 0.5 * layout.rack_size[1]
+
+
+def rack_cameras(
+    layout: WorldLayout, width: int = 640, height: int = 480, fovy: float = np.deg2rad(45.0)
+) -> tuple[CameraSpec, ...]:
+    """The camera facing the rack (pose of :func:`toolcog.sim.world.default_cameras`), with
+    its own image size [px] and vertical field of view [rad]."""
+    rx, ry = layout.rack_center
+    pose = look_at((rx - 0.7, ry + 0.7, 1.6), (rx, ry, layout.rack_z + 0.2))
+    return (CameraSpec("rack", width=width, height=height, fovy=fovy, pose=pose),)
+
+
+def table_cameras(
+    layout: WorldLayout, width: int = 320, height: int = 240
+) -> tuple[CameraSpec, ...]:
+    """The camera above the table (pose of :func:`toolcog.sim.world.default_cameras`)."""
+    tx, ty = layout.table_center
+    pose = look_at((tx, ty, 2.2), (tx, ty, layout.table_z), up=(1, 0, 0))
+    return (CameraSpec("table", width=width, height=height, pose=pose),)
+
+
+def _rotation_x(angle: float) -> FloatArray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rotation_y(angle: float) -> FloatArray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+# object x -> world x (along the rack), object z (its lying plane's normal) -> world +y
+# (towards the room), object y -> world -z
+R_RACK_OBJECT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+def rack_pose(
+    model: ObjectModel,
+    layout: WorldLayout,
+    rng: np.random.Generator,
+    gap: float = 0.03,
+    max_turn: float = np.deg2rad(10.0),
+    max_lean: float = np.deg2rad(5.0),
+    shelf_clearance: float = 0.05,
+) -> SE3:
+    """``T_world_object`` of ``model`` hanging in front of the rack board: turned in the
+    board plane by U(±max_turn) and leaned by U(±max_lean) [rad], its back ``gap`` [m] in
+    front of the board, its lowest point at least ``shelf_clearance`` [m] above the shelf,
+    its centre near the board's middle (±3 cm drawn)."""
+    turn = float(rng.uniform(-max_turn, max_turn))
+    lean = float(rng.uniform(-max_lean, max_lean))
+    # turn about the board normal (world y), lean about the rack's long axis (world x)
+    R = _rotation_x(lean) @ _rotation_y(turn) @ R_RACK_OBJECT
+    v = np.asarray(model.mesh.vertices, dtype=float) @ R.T
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    middle = np.array(
+        [
+            layout.rack_center[0] + rng.uniform(-0.03, 0.03),
+            0.0,
+            layout.rack_z + 0.35 + rng.uniform(-0.03, 0.03),
+        ]
+    )
+    t = middle - 0.5 * (lo + hi)
+    t[1] = board_front_y(layout) + gap - lo[1]
+    t[2] = max(t[2], layout.rack_z + shelf_clearance - lo[2])
+    return SE3(R, t)
+
+
+def table_pose(
+    model: ObjectModel, layout: WorldLayout, xy: tuple[float, float], yaw: float = 0.0
+) -> SE3:
+    """``T_world_object`` of ``model`` lying on the table at ``xy`` (its bounding-box centre,
+    world [m]) turned by ``yaw`` [rad] about z."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    v = np.asarray(model.mesh.vertices, dtype=float) @ R.T
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    t = np.array([xy[0], xy[1], 0.0]) - 0.5 * (lo + hi)
+    t[2] = layout.table_z + 1e-4 - lo[2]
+    return SE3(R, t)
+
+
+def _collision_parts(mesh: trimesh.Trimesh) -> list[FloatArray]:
+    """Convex-hull vertex arrays, one per connected part of ``mesh`` [m]."""
+    parts = mesh.split(only_watertight=False) or [mesh]
+    hulls = []
+    for part in parts:
+        if len(part.vertices) < 4:
+            continue
+        hulls.append(np.asarray(part.convex_hull.vertices, dtype=float))
+    return hulls
+
+
+def add_mesh_object(
+    world: World,
+    name: str,
+    mesh: trimesh.Trimesh,
+    T_world_object: SE3,
+    colour: tuple[float, float, float, float] = TOOL_COLOUR,
+    kinematic: bool = True,
+) -> sapien.Entity:
+    """Add ``mesh`` (object frame [m]) to ``world`` at ``T_world_object`` as a kinematic
+    (or, with ``kinematic=False``, static) actor: its triangles as the visual, the convex
+    hulls of its connected parts as the collision shapes."""
+    if name in world.objects:
+        raise ToolcogError(f"an object named {name!r} is already in the scene")
+    vertices = np.asarray(mesh.vertices, dtype=np.float32)
+    faces = np.asarray(mesh.faces, dtype=np.uint32)
+    if len(faces) == 0 or not np.all(np.isfinite(vertices)):
+        raise ToolcogError(f"object {name!r}: the mesh has no faces or non-finite vertices")
+    material = sapien.physx.PhysxMaterial(0.5, 0.5, 0.0)
+    body: sapien.physx.PhysxRigidBaseComponent
+    if kinematic:
+        dynamic = sapien.physx.PhysxRigidDynamicComponent()
+        dynamic.set_kinematic(True)
+        body = dynamic
+    else:
+        body = sapien.physx.PhysxRigidStaticComponent()
+    for hull in _collision_parts(mesh):
+        shape = sapien.physx.PhysxCollisionShapeConvexMesh(
+            hull.astype(np.float32), np.ones(3, dtype=np.float32), material
+        )
+        body.attach(shape)
+    # flat shading: each triangle its own corners, so sharp tool edges stay sharp
+    corners = vertices[faces].reshape(-1, 3)
+    normals = np.repeat(np.asarray(mesh.face_normals, dtype=np.float32), 3, axis=0)
+    visual = sapien.render.RenderBodyComponent()
+    visual.attach(
+        sapien.render.RenderShapeTriangleMesh(
+            corners,
+            np.arange(len(corners), dtype=np.uint32).reshape(-1, 3),
+            normals,
+            np.zeros((len(corners), 2), dtype=np.float32),
+            sapien.render.RenderMaterial(base_color=colour),
+        )
+    )
+    entity = sapien.Entity()
+    entity.set_name(name)
+    entity.add_component(body)
+    entity.add_component(visual)
+    entity.set_pose(sapien_from_se3(T_world_object))
+    world.scene.add_entity(entity)
+    world.objects[name] = entity
+    return entity
+
+
+@dataclass(frozen=True)
+class RenderedCloud:
+    """A camera's view as a world-frame cloud: points (N, 3) [m], colours (N, 3) RGB in
+    [0, 1], and the camera's optical centre (3,) [m] (the viewpoint for normals)."""
+
+    points: FloatArray
+    colours: FloatArray
+    viewpoint: FloatArray
+
+
+def render_cloud(
+    world: World, camera: str, rng: np.random.Generator, depth_noise: float = 0.001
+) -> RenderedCloud:
+    """Render ``camera`` and back-project its depth (Gaussian noise ``depth_noise`` [m])."""
+    frame: CameraFrame = world.capture(camera)
+    points, rgb = frame.point_cloud(rng, depth_noise)
+    return RenderedCloud(points, rgb.astype(float) / 255.0, frame.T_world_camera.translation)
+
+
+def rack_region(cloud: RenderedCloud, layout: WorldLayout, margin: float = 0.15) -> RenderedCloud:
+    """The points in the rack's volume (above the shelf, over the board's width with
+    ``margin`` [m] to spare, from behind the board to the shelf's front edge): the camera's
+    region of interest, without the floor, the shelf top and whatever stands beyond."""
+    p = cloud.points
+    rx, ry = layout.rack_center
+    half_x = 0.5 * layout.rack_size[0] + margin
+    y_back = board_front_y(layout) - 0.05
+    y_front = ry + 0.5 * layout.rack_size[1]
+    keep = (
+        (np.abs(p[:, 0] - rx) < half_x)
+        & (p[:, 1] > y_back)
+        & (p[:, 1] < y_front)
+        & (p[:, 2] > layout.rack_z + 0.01)
+    )
+    return RenderedCloud(p[keep], cloud.colours[keep], cloud.viewpoint)
+
+
+def rack_scene(
+    model: ObjectModel,
+    rng: np.random.Generator,
+    layout: WorldLayout | None = None,
+    cameras: tuple[CameraSpec, ...] | None = None,
+) -> tuple[World, PlacedMesh]:
+    """A world with ``model`` hanging in front of the rack (seeded by ``rng``)."""
+    layout = layout or WorldLayout()
+    world = World(layout, cameras if cameras is not None else rack_cameras(layout))
+    return world, hang_on_rack(world, model, rng)
+
+
+def hang_on_rack(world: World, model: ObjectModel, rng: np.random.Generator) -> PlacedMesh:
+    """Add ``model`` to ``world`` in front of the rack board (see :func:`rack_pose`)."""
+    placed = PlacedMesh(model, rack_pose(model, world.layout, rng))
+    add_mesh_object(world, model.name, model.mesh, placed.T_world_object)
+    return placed
+
+
+def render_rack_object(
+    model: ObjectModel,
+    rng: np.random.Generator,
+    depth_noise: float = 0.001,
+    layout: WorldLayout | None = None,
+    cameras: tuple[CameraSpec, ...] | None = None,
+) -> tuple[RenderedCloud, PlacedMesh]:
+    """``model`` hung on the rack and seen by the rack camera: the rack region's cloud
+    (world frame) and where the object was placed."""
+    layout = layout or WorldLayout()
+    world, placed = rack_scene(model, rng, layout, cameras)
+    cloud = rack_region(render_cloud(world, "rack", rng, depth_noise), layout)
+    return cloud, placed
+
+
+@dataclass(frozen=True)
+class TableTruth:
+    """Where the table scene's things were put (world [m]): the object's and obstacles'
+    bounding-box centres at table height, the goal marker's centre."""
+
+    object: FloatArray
+    goal: FloatArray
+    obstacles: tuple[FloatArray, ...]
+
+
+def table_scene(
+    world: World,
+    rng: np.random.Generator,
+    object_model: ObjectModel | None = None,
+    obstacle_models: tuple[ObjectModel, ...] = (),
+    goal_radius: float = 0.04,
+    min_separation: float = 0.15,
+) -> TableTruth:
+    """Put on ``world``'s table: the object (yellow; ``object_model`` or a 5 cm cube), a
+    red goal disc and the obstacles, at seeded positions at least ``min_separation`` [m]
+    apart on the table's central part."""
+    from toolcog.functionality.objects import ObjectSpec
+
+    layout = world.layout
+    n = 2 + len(obstacle_models)
+    spots: list[FloatArray] = []
+    for _ in range(1000):
+        if len(spots) == n:
+            break
+        xy = np.array(layout.table_center) + rng.uniform([-0.3, -0.5], [0.3, 0.5])
+        if all(np.linalg.norm(xy - s) >= min_separation for s in spots):
+            spots.append(xy)
+    if len(spots) < n:
+        raise ToolcogError(f"cannot place {n} things {min_separation} m apart on the table")
+    z = layout.table_z
+    if object_model is None:
+        cube = PlacedObject(
+            "object",
+            ObjectSpec("box", (0.05, 0.05, 0.05)),
+            SE3.from_translation([*spots[0], z + 0.025 + 1e-4]),
+            OBJECT_COLOUR,
+        )
+        world.add_object(cube, kinematic=True)
+        object_centre = np.array([*spots[0], z])
+    else:
+        pose = table_pose(object_model, layout, (float(spots[0][0]), float(spots[0][1])))
+        add_mesh_object(world, "object", object_model.mesh, pose, OBJECT_COLOUR)
+        object_centre = np.array([*spots[0], z])
+    world.add_marker("goal", np.array([*spots[1], z]), goal_radius, GOAL_COLOUR)
+    obstacles = []
+    for i, model in enumerate(obstacle_models):
+        spot = (float(spots[2 + i][0]), float(spots[2 + i][1]))
+        yaw = float(rng.uniform(-np.pi, np.pi))
+        add_mesh_object(
+            world, f"obstacle{i}", model.mesh, table_pose(model, layout, spot, yaw), TOOL_COLOUR
+        )
+        obstacles.append(np.array([*spot, z]))
+    return TableTruth(object_centre, np.array([*spots[1], z]), tuple(obstacles))
