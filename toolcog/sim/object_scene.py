@@ -21,7 +21,6 @@ from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.objects.library import FunctionalRegion, ObjectModel
 from toolcog.sim.cameras import CameraFrame, CameraSpec, look_at
-from toolcog.sim.sapien_pose import sapien_from_se3
 from toolcog.sim.world import PlacedObject, World, WorldLayout
 
 TOOL_COLOUR = (0.25, 0.45, 0.8, 1.0)
@@ -187,14 +186,7 @@ def add_mesh_object(
             sapien.render.RenderMaterial(base_color=colour),
         )
     )
-    entity = sapien.Entity()
-    entity.set_name(name)
-    entity.add_component(body)
-    entity.add_component(visual)
-    entity.set_pose(sapien_from_se3(T_world_object))
-    world.scene.add_entity(entity)
-    world.objects[name] = entity
-    return entity
+    return world.add_entity(name, body, visual, T_world_object)
 
 
 @dataclass(frozen=True)

@@ -319,6 +319,16 @@ class World:
             )
             visual.attach(mesh)
         body.set_kinematic(kinematic)
+        return self.add_entity(name, body, visual, pose)
+
+    def add_entity(
+        self,
+        name: str,
+        body: sapien.physx.PhysxRigidBodyComponent,
+        visual: sapien.render.RenderBodyComponent,
+        pose: SE3,
+    ) -> sapien.Entity:
+        """Put a body with its visual at ``pose`` (world frame) and track it as object ``name``."""
         entity = sapien.Entity()
         entity.set_name(name)
         entity.add_component(body)
