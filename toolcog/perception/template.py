@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
+from toolcog.functionality.objects import length_scale, size_scale
 from toolcog.perception.cloud import check_cloud, check_normals
 
 FloatArray = NDArray[np.float64]
@@ -225,17 +226,13 @@ def projected_area(points: FloatArray, direction: FloatArray, cell: float = 0.00
 def scale_factor(
     object_points: FloatArray, direction: FloatArray, trained_mean_area: float
 ) -> float:
-    """k_s of eq. 6: A⊥ of the new object over the mean A⊥ of the objects used in training."""
-    if not trained_mean_area > 0:
-        raise ToolcogError(f"trained mean projected area must be positive, got {trained_mean_area}")
-    return projected_area(object_points, direction) / trained_mean_area
+    """k_s of eq. 6: A⊥ of the new object's points over the mean A⊥ of the training objects."""
+    return size_scale(projected_area(object_points, direction), trained_mean_area)
 
 
 def scale_template(template: SurfaceTemplate, k_s: float) -> SurfaceTemplate:
     """Eq. 5 with k_s an area ratio: lengths scale by sqrt(k_s), so the contact area scales by k_s."""
-    if not (np.isfinite(k_s) and k_s > 0):
-        raise ToolcogError(f"template scale k_s must be positive, got {k_s}")
-    s = float(np.sqrt(k_s))
+    s = length_scale(k_s)
     return SurfaceTemplate(
         template.points * s,
         template.normals,
