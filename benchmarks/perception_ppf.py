@@ -48,13 +48,14 @@ from toolcog.perception.cloud import estimate_normals
 from toolcog.perception.matching import (
     MatchParams,
     PreparedTemplate,
+    free_space_clear,
     free_space_occupancy,
-    match,
+    match_templates,
     params_for_template,
     prepare_template,
     verify,
 )
-from toolcog.perception.surfels import Surfels, compute_surfels
+from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import example_template_sets
 
 TASKS = {"push": "push-forward", "pull": "pull-back", "lift": "lift"}
@@ -125,14 +126,11 @@ def hits(regions: list[FunctionalRegion], positions: np.ndarray, directions: np.
 
 
 def ours(cloud: Cloud, prepared: list[PreparedTemplate]) -> tuple[np.ndarray, np.ndarray, float]:
+    """Our candidates' positions and directions on a cloud for a task's templates, and the
+    time [s] (surfels, shared scene pairs, voting, check, NMS)."""
+    params = [PARAMS[prep.template.name] for prep in prepared]
     t0 = time.perf_counter()
-    scenes: dict[float, Surfels] = {}
-    cands = []
-    for prep in prepared:
-        size = prep.surfels.voxel_size
-        if size not in scenes:
-            scenes[size] = compute_surfels(cloud.points, cloud.normals, size)
-        cands += match(scenes[size], prep, PARAMS[prep.template.name])
+    cands = match_templates(cloud.points, cloud.normals, prepared, params)
     elapsed = time.perf_counter() - t0
     pos = np.array([c.position for c in cands]).reshape(-1, 3)
     dirs = np.array([c.direction for c in cands]).reshape(-1, 3)
@@ -193,7 +191,9 @@ def main() -> None:
         task: [prepare_template(tpl, PARAMS[tpl.name]) for tpl in templates[name]]
         for task, name in TASKS.items()
     }
-    cv_det = {task: [OpenCVDetector(p, rng) for p in prepared[task]] for task in TASKS}
+    # the jitter has a generator of its own, so that the clouds do not depend on the templates
+    jitter = np.random.default_rng(args.seed + 1)
+    cv_det = {task: [OpenCVDetector(p, jitter) for p in prepared[task]] for task in TASKS}
     for preps in prepared.values():
         for prep in preps:
             print(
@@ -237,12 +237,12 @@ def main() -> None:
                     rot, trans = poses[:, :3, :3], poses[:, :3, 3]
                     params = PARAMS[prep.template.name]
                     score = verify(scene, prep, rot, trans, params)
-                    clear = free_space_occupancy(
+                    blocked = free_space_occupancy(
                         scene, prep, rot, trans, params.free_radius_ratio * scene.voxel_size
                     )
                     cpos_l.append(cp)
                     cdirs_l.append(cd)
-                    ok_l.append((score >= params.acceptance) & (clear <= params.free_tolerance))
+                    ok_l.append((score >= params.acceptance) & free_space_clear(prep, blocked))
                 times[("opencv", task)].append(cdt)
                 cpos, cdirs, ok = np.vstack(cpos_l), np.vstack(cdirs_l), np.concatenate(ok_l)
                 for label, (pp, dd) in {
@@ -259,7 +259,7 @@ def main() -> None:
         f"\nclouds: {len(n_points)}, points per cloud: median {int(np.median(n_points))}, max {max(n_points)}"
     )
     print("\nrecall of visible true regions (hits/visible) and clouds with any accepted candidate")
-    header = f"{'object':<13}{'task':<6}{'ours ms':>8}" + "".join(
+    header = f"{'object':<13}{'task':<6}{'ms mean/max':>12}" + "".join(
         f"{m:>26}" for m in ("ours", "opencv", "opencv+check")
     )
     print(header)
@@ -267,7 +267,9 @@ def main() -> None:
     for name in args.objects:
         distractor = name in DISTRACTOR_NAMES
         for task in TASKS:
-            row = f"{name:<13}{task:<6}{1e3 * np.mean(obj_times[(name, task)]):>8.0f}"
+            obj_ms = 1e3 * np.asarray(obj_times[(name, task)])
+            spread = f"{obj_ms.mean():.0f}/{obj_ms.max():.0f}"
+            row = f"{name:<13}{task:<6}{spread:>12}"
             for method in ("ours", "opencv", "opencv+check"):
                 h, v, pos_clouds, n = stats[(name, task, method)]
                 t = totals[(method, task, distractor)]

@@ -1,29 +1,33 @@
 """Functionality detection on library objects hung on the rack in SAPIEN, with learnt templates.
 
 For every library object (default parameters): hung in front of the rack board (seeded
-turn, lean and position), rendered by the rack camera (640x480, 45° vertical field of
-view, Gaussian depth noise), cut to the rack's volume, segmented from the rack
-(``segment_rack_tool``, 3 cm clusters, as ``toolcog detect`` does: with 2 cm the
-self-occluded strip between a pan and its handle splits them) and given to ``toolcog.perception.detect.detect`` with the camera as
-the viewpoint of the estimated normals. Templates per object: push-forward and pull-back
-for objects with push or pull regions (hook tools, sticks), lift for those with a lift
-region (pans, dustpans, spatula), all four for the distractors (ball, mug, bottle, box).
+turn, lean and position), seen by the two rack cameras (``rack`` from above on the left,
+``rack-low`` from below on the right; 640x480, 45° vertical field of view, Gaussian depth
+noise), each view cut to the rack's volume with its normals estimated facing its camera
+(``fuse_views``), the fused cloud segmented from the rack (``segment_rack_tool``, 3 cm
+clusters, as ``toolcog detect`` does: with 2 cm the self-occluded strip between a pan and
+its handle splits them) and given to ``toolcog.perception.detect.detect``. Templates per
+object: push-forward and pull-back for objects with push or pull regions (hook tools,
+sticks), lift for those with a lift region (pans, dustpans, spatula), all four for the
+distractors (ball, mug, bottle, box).
 
-* recall: of the true regions the camera sees (≥ 10 tool points within 1 cm of the region,
-  facing the camera within 75°), the fraction with a candidate within 1.5 cm (to the
-  region's segment) and 20° (direction vs the region's normal) — as in
+* recall: of the true regions a camera sees (≥ 10 of its tool points within 1 cm of the
+  region, facing it within 75°), the fraction with a candidate within 1.5 cm (to the
+  region's patch) and 20° (direction vs the region's normal) — as in
   ``benchmarks/perception_ppf.py``;
 * distractor false positives: the fraction of (distractor, template) pairs with any
   accepted candidate;
 * time per object [ms]: ``detect`` (surfels, voting, check, NMS, outline and grasps) on one
-  core, and the render + segmentation time.
+  core, on the tool's cloud thinned at random to at most ``--max-points`` (20k), and the
+  render + normals + segmentation time.
 
 The learnt templates come from the cache; when one is missing it is learnt first
 (``toolcog.functionality.learn``, as ``toolcog learn`` does). ``--examples`` also runs the
-synthetic example templates side by side, ``--whole-feature`` the learnt templates' whole
-contact features (``toolcog.perception.from_acquisition`` keeps a patch around the
-contact centre by default). A Fig. 3 PNG per object and template goes to
-``--out`` (default runs/perception-sim/). Prints figures, asserts nothing.
+synthetic example template sets side by side (``example:pull-back`` is its three hooks),
+``--whole-feature`` the learnt templates' whole contact features
+(``toolcog.perception.from_acquisition`` keeps a patch around the contact centre by
+default). A Fig. 3 PNG per object and template goes to ``--out`` (default
+runs/perception-sim/). Prints figures, asserts nothing.
 
 ``--variants N`` adds N seeded variants of every object (sizes drawn by
 ``toolcog.objects.library.draw_variant``).
@@ -45,11 +49,12 @@ import numpy as np
 
 from toolcog.commands.detect import RACK_CLUSTER_EPS
 from toolcog.objects.library import OBJECT_NAMES, FunctionalRegion, draw_variant, make_object
-from toolcog.perception.detect import DetectParams, detect
+from toolcog.perception.cloud import fuse_views
+from toolcog.perception.detect import detect
 from toolcog.perception.figures import save_detection_figure
-from toolcog.perception.from_acquisition import EXAMPLE_PREFIX, load_surface_template
+from toolcog.perception.from_acquisition import EXAMPLE_PREFIX, load_surface_templates
 from toolcog.perception.segmentation import segment_rack_tool
-from toolcog.sim.object_scene import hang_on_rack, rack_cameras, rack_region, render_cloud
+from toolcog.sim.object_scene import hang_on_rack, rack_cameras, render_rack_views
 from toolcog.sim.world import World, WorldLayout
 
 POS_TOL, ANG_TOL = 0.015, np.deg2rad(20.0)
@@ -114,16 +119,19 @@ def main() -> None:
     parser.add_argument(
         "--variants", type=int, default=0, help="also N seeded variants of every object"
     )
+    parser.add_argument(
+        "--max-points", type=int, default=20000, help="tool clouds thinned to this many points"
+    )
     args = parser.parse_args()
 
     ensure_templates(ALL)
-    sets = {name: load_surface_template(name) for name in ALL}
+    sets = {name: load_surface_templates(name) for name in ALL}
     if args.examples:
         for name in ("push-forward", "pull-back", "lift"):
-            sets[EXAMPLE_PREFIX + name] = load_surface_template(EXAMPLE_PREFIX + name)
+            sets[EXAMPLE_PREFIX + name] = load_surface_templates(EXAMPLE_PREFIX + name)
     if args.whole_feature:
         for name in ALL:
-            sets[name + WHOLE] = load_surface_template(name, patch_radius=math.inf)
+            sets[name + WHOLE] = load_surface_templates(name, patch_radius=math.inf)
     layout = WorldLayout()
     world = World(layout, rack_cameras(layout))
     rng = np.random.default_rng(args.seed)
@@ -136,11 +144,19 @@ def main() -> None:
     for obj_name, model in models:
         t0 = time.perf_counter()
         placed = hang_on_rack(world, model, rng)
-        cloud = rack_region(render_cloud(world, "rack", rng, args.depth_noise), layout)
+        views = render_rack_views(world, rng, args.depth_noise)
         world.remove_object(model.name)
+        points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
+        view_of = np.repeat(np.arange(len(views)), [len(v.points) for v in views])
+        colours = np.vstack([v.colours for v in views])
+        middle = np.mean([v.viewpoint for v in views], axis=0)
         tool = segment_rack_tool(
-            cloud.points, cloud.colours, viewpoint=cloud.viewpoint, cluster_eps=RACK_CLUSTER_EPS
+            points, colours, viewpoint=middle, cluster_eps=RACK_CLUSTER_EPS
         ).tool
+        keep = tool.indices
+        if len(keep) > args.max_points:  # as benchmarks/perception_ppf.py: at most 20k points
+            keep = np.sort(rng.choice(keep, args.max_points, replace=False))
+        tool_points, tool_normals, tool_view = points[keep], normals[keep], view_of[keep]
         render_ms = 1e3 * (time.perf_counter() - t0)
         regions = placed.regions()
         distractor = model.category == "distractor"
@@ -148,34 +164,36 @@ def main() -> None:
             for key in (base, EXAMPLE_PREFIX + base, base + WHOLE):
                 if key not in sets:
                     continue
-                template = sets[key]
+                templates = sets[key]
                 t1 = time.perf_counter()
-                result = detect(
-                    tool.points, None, template, DetectParams(viewpoint=cloud.viewpoint)
-                )
+                result = detect(tool_points, tool_normals, templates)
                 ms = 1e3 * (time.perf_counter() - t1)
                 pos = np.array([c.position for c in result.candidates]).reshape(-1, 3)
                 dirs = np.array([c.direction for c in result.candidates]).reshape(-1, 3)
                 seen = [
                     r
                     for r in regions
-                    if r.task == REGION_TASK[base] and visible(r, tool.points, cloud.viewpoint)
+                    if r.task == REGION_TASK[base]
+                    and any(
+                        visible(r, tool_points[tool_view == k], v.viewpoint)
+                        for k, v in enumerate(views)
+                    )
                 ]
                 hit = sum(found(r, pos, dirs) for r in seen)
                 rows.append((obj_name, key, distractor, len(seen), hit, len(pos), ms, render_ms))
                 recall = f"{hit}/{len(seen)}" if not distractor else "-"
                 print(
-                    f"{obj_name:<13} {key:<22} {len(tool.points):>6} {len(pos):>5} "
+                    f"{obj_name:<13} {key:<22} {len(tool_points):>6} {len(pos):>5} "
                     f"{recall:>7} {ms:>6.0f}"
                 )
                 save_detection_figure(
                     args.out
                     / f"{obj_name.replace('#', '-v')}_{key.replace(':', '-').replace(WHOLE, '-whole')}.png",
-                    tool.points,
+                    tool_points,
                     result,
-                    template,
-                    scene_points=cloud.points,
-                    viewpoint=cloud.viewpoint,
+                    templates[0],
+                    scene_points=points,
+                    normals=tool_normals,
                     title=f"{obj_name} / {key}",
                 )
     print()
@@ -193,7 +211,7 @@ def main() -> None:
             f"detect {np.mean(times):.0f} ms (max {np.max(times):.0f})"
         )
     render = sorted({(r[0], r[7]) for r in rows})
-    print(f"render + segmentation per object: {np.mean([r[1] for r in render]):.0f} ms")
+    print(f"render + normals + segmentation per object: {np.mean([r[1] for r in render]):.0f} ms")
     print(f"pictures in {args.out}/")
 
 

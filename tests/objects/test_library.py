@@ -13,6 +13,7 @@ from toolcog.objects.library import (
     DISTRACTOR_NAMES,
     OBJECT_NAMES,
     TOOL_NAMES,
+    FunctionalRegion,
     draw_variant,
     load_params,
     make_object,
@@ -44,13 +45,45 @@ def test_regions_lie_on_the_surface_and_face_out(name: str) -> None:
     obj = make_object(name)
     for region in obj.regions:
         assert np.linalg.norm(region.normal) == pytest.approx(1.0)
-        ends = np.array(
-            [region.position + s * region.half_length * region.axis for s in (-0.8, 0.0, 0.8)]
-        )
+        ends = np.array([region.position + offset for offset in _patch_offsets(region)])
         assert np.all(surface_distance(obj.mesh, ends) < 1.5e-3), (name, region)
         # 5 mm out along the normal is free space at least ~5 mm from the surface
         out = ends + 0.005 * region.normal
         assert np.all(surface_distance(obj.mesh, out) > 0.0035), (name, region)
+
+
+def _patch_offsets(region: FunctionalRegion) -> list[np.ndarray]:
+    """Offsets from a region's centre to points at 80% of its extent (its corners, the rim
+    of a disc), and 0."""
+    out = [np.zeros(3)]
+    for a in (-0.8, 0.8):
+        for b in (-0.8, 0.8):
+            out.append(a * region.half_length * region.axis + b * region.half_width * region.side)
+    for angle in np.linspace(0.0, 2 * np.pi, 8, endpoint=False):
+        rim = np.cos(angle) * region.axis + np.sin(angle) * region.side
+        out.append(0.8 * region.radius * rim)
+    return out
+
+
+@pytest.mark.parametrize("name", ["dustpan_a", "dustpan_b", "frying_pan", "spatula"])
+def test_lift_regions_are_areas(name: str) -> None:
+    (region,) = make_object(name).regions_for("lift")
+    corners = np.array([region.position + o for o in _patch_offsets(region)[1:]])
+    assert np.max(np.linalg.norm(corners - region.position, axis=1)) > 0.03
+    assert np.all(region.distance(corners) < 1e-12)
+    above = corners + 0.01 * region.normal
+    np.testing.assert_allclose(region.distance(above), 0.01)
+
+
+def test_disc_region_distance_grows_beyond_its_rim() -> None:
+    region = make_object("frying_pan").regions_for("lift")[0]
+    rim = region.position + region.radius * region.axis
+    assert region.distance((rim + 0.02 * region.axis)[None])[0] == pytest.approx(0.02)
+    moved = region.transformed(np.eye(3), np.array([1.0, 0.0, 0.0]))
+    assert moved.radius == region.radius
+    assert moved.distance((rim + np.array([1.0, 0.0, 0.0]))[None])[0] == pytest.approx(
+        0.0, abs=1e-12
+    )
 
 
 def test_region_distance_is_to_the_segment() -> None:

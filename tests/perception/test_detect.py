@@ -58,7 +58,7 @@ def test_detect_finds_the_hook_and_grasps(l_tool_views) -> None:
         assert on_long or on_short
     data = json.loads(json.dumps(result.to_json()))
     assert set(data) == {"candidates", "grasps"}
-    assert set(data["candidates"][0]) == {"position", "direction", "score"}
+    assert set(data["candidates"][0]) == {"position", "direction", "score", "template"}
     assert set(data["grasps"][0]) == {"position", "axis"}
 
 

@@ -13,6 +13,7 @@ from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.perception.matching import (
     detect_functionality,
+    free_space_clear,
     free_space_occupancy,
     occupancy_grid,
     params_for_template,
@@ -20,6 +21,7 @@ from toolcog.perception.matching import (
 )
 from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import (
+    PUSH_DEEP_TOLERANCE,
     SurfaceTemplate,
     cylinder_samples,
     example_template_sets,
@@ -126,18 +128,24 @@ def test_occupancy_counts_blocked_groups() -> None:
     )
     eye, zero = np.eye(3)[None], np.zeros((1, 3))
     radius = 0.5 * scene.voxel_size
-    assert free_space_occupancy(scene, prepared, eye, zero, radius)[0] == pytest.approx(0.5)
+    assert free_space_occupancy(scene, prepared, eye, zero, radius)[0, 0] == pytest.approx(0.5)
     away = np.array([[0.0, 0.0, -0.2]])
-    assert free_space_occupancy(scene, prepared, eye, away, radius)[0] == 0.0
+    assert free_space_occupancy(scene, prepared, eye, away, radius)[0, 0] == 0.0
 
 
 def test_free_space_travels_with_scaling_and_is_validated() -> None:
     t = example_templates()["push-forward"]
     assert len(t.free) == len(t.groups) > 0
-    assert set(np.unique(t.groups)) <= set(range(16))
+    # 16 sectors near the end, 16 deeper behind it in a set of its own
+    assert set(np.unique(t.groups)) == set(range(32))
+    assert set(np.unique(t.sets[t.groups < 16])) == {0}
+    assert set(np.unique(t.sets[t.groups >= 16])) == {1}
+    assert t.free_tolerances == (None, PUSH_DEEP_TOLERANCE)
     big = scale_template(t, 4.0)
     np.testing.assert_allclose(big.free, 2.0 * t.free)
     np.testing.assert_array_equal(big.groups, t.groups)
+    np.testing.assert_array_equal(big.sets, t.sets)
+    assert big.free_tolerances == t.free_tolerances
     plain = flat_patch_template("push-forward")
     assert plain.free.shape == (0, 3) and plain.groups.shape == (0,)
     with pytest.raises(ToolcogError, match="free_groups"):
@@ -209,4 +217,74 @@ def test_template_sets_extend_the_single_examples() -> None:
     for name, templates in sets.items():
         np.testing.assert_array_equal(templates[0].points, singles[name].points)
         assert all(t.name.startswith(name.split("-")[0]) for t in templates)
-    assert len(sets["pull-back"]) == 2
+    assert len(sets["pull-back"]) == 3
+
+
+def _torus_inside(rng: np.random.Generator, bend: float, tube: float, arc: float, n: int):
+    """Points and outward normals of the inner half of a bent tube (a crook): centre line of
+    radius ``bend`` round the origin in the xz plane, ±``arc`` [rad] about -x, tube radius
+    ``tube`` [m]."""
+    phi = rng.uniform(-arc, arc, n)  # along the bend
+    psi = rng.uniform(-np.pi / 2, np.pi / 2, n)  # round the tube, 0 facing the centre
+    centre_line = np.column_stack([-bend * np.cos(phi), np.zeros(n), bend * np.sin(phi)])
+    inward = -centre_line / bend
+    across = np.array([0.0, 1.0, 0.0])
+    normal = np.cos(psi)[:, None] * inward + np.sin(psi)[:, None] * across
+    return centre_line + tube * normal, normal
+
+
+def _cylinder_inside(rng: np.random.Generator, radius: float, height: float, n: int):
+    """Points and inward normals of a cup's inner wall (axis z, from z = 0 to ``height``)."""
+    a = rng.uniform(0, 2 * np.pi, n)
+    z = rng.uniform(0.0, height, n)
+    normal = -np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
+    return np.column_stack([-radius * normal[:, 0], -radius * normal[:, 1], z]), normal
+
+
+def test_the_crook_template_finds_a_bent_bar_but_not_a_cup() -> None:
+    rng = np.random.default_rng(7)
+    crook = next(t for t in example_template_sets()["pull-back"] if t.name == "pull-back-crook")
+    points, normals = _torus_inside(rng, bend=0.05, tube=0.013, arc=np.deg2rad(80.0), n=6000)
+    cands = detect_functionality(points, normals, crook)
+    # the deepest point of the crook's inside lies at x = -(bend - tube), facing +x
+    deepest = np.array([-(0.05 - 0.013), 0.0, 0.0])
+    assert any(
+        np.linalg.norm(c.position - deepest) < 0.015 and c.direction[0] > np.cos(np.deg2rad(20))
+        for c in cands
+    )
+    assert all(c.template == "pull-back-crook" for c in cands)
+    # a cup's inner wall of the same curvature goes on across the crook's width
+    cup_p, cup_n = _cylinder_inside(rng, 0.037, 0.09, 12000)
+    loose = dataclasses.replace(params_for_template(crook.name), acceptance=0.6)
+    assert detect_functionality(cup_p, cup_n, crook, loose) == []
+    bare = SurfaceTemplate(crook.points, crook.normals, crook.direction, crook.name)
+    assert detect_functionality(cup_p, cup_n, bare, loose)
+
+
+def test_a_hook_wall_may_be_narrower_than_its_contact() -> None:
+    t = hook_template(width=0.03, wall_width=0.01, wall_angle=np.deg2rad(120.0))
+    contact = np.isclose(t.normals @ np.array([0.0, 0.0, 1.0]), 1.0)
+    assert np.ptp(t.points[contact, 1]) == pytest.approx(0.029, abs=1e-9)
+    assert np.ptp(t.points[~contact, 1]) == pytest.approx(0.009, abs=1e-9)
+
+
+def test_free_space_sets_are_checked_each_against_its_tolerance() -> None:
+    base = flat_patch_template("push-x", 0.02, 0.02)
+    near = np.array([[0.0, 0.0, 0.01], [0.0, 0.0, 0.02]])
+    deep = np.array([[0.0, 0.0, -0.05], [0.0, 0.0, -0.06]])
+    t = with_free_space(with_free_space(base, near), deep, None, 0.5, new_set=True)
+    assert list(t.sets) == [0, 0, 1, 1]
+    assert t.free_tolerances == (None, 0.5)
+    prepared = prepare_template(
+        t, dataclasses.replace(params_for_template("x"), free_tolerance=0.0)
+    )
+    np.testing.assert_allclose(prepared.set_tolerances, [0.0, 0.5])
+    # one deep sample blocked is within its set's tolerance, one near sample is not
+    assert free_space_clear(prepared, np.array([[0.0, 0.5]]))[0]
+    assert not free_space_clear(prepared, np.array([[0.5, 0.0]]))[0]
+    with pytest.raises(ToolcogError, match="free_tolerances"):
+        SurfaceTemplate(
+            base.points, base.normals, base.direction, "x", 1, deep, None, np.array([0, 1]), (None,)
+        )
+    with pytest.raises(ToolcogError, match="tolerances must be in"):
+        SurfaceTemplate(base.points, base.normals, base.direction, "x", 1, deep, None, None, (1.5,))

@@ -17,9 +17,13 @@ from toolcog.perception.matching import (
     non_maximum_suppression,
     params_for_template,
     prepare_template,
+    scene_pairs,
 )
+from toolcog.perception.ppf import Quantisation
+from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import (
     SurfaceTemplate,
+    example_template_sets,
     flat_patch_template,
     hook_template,
     projected_area,
@@ -158,3 +162,37 @@ def test_params_for_template_names() -> None:
     assert params_for_template("pull-back").min_template_surfels == 20
     assert params_for_template("lift").reference_stride == 1
     assert params_for_template("other") == MatchParams()
+
+
+def test_a_template_set_shares_scene_pairs_and_unites_candidates() -> None:
+    rng = np.random.default_rng(11)
+    hooks = example_template_sets()["pull-back"]
+    T = SE3(Rotation.from_euler("xyz", [0.3, -0.5, 1.1]).as_matrix(), np.array([0.2, 0.1, 0.0]))
+    points, normals = _planted_scene(hooks[0], T, rng)
+    alone = [detect_functionality(points, normals, t) for t in hooks]
+    together = detect_functionality(points, normals, hooks)
+    # the same candidates, whether the set's templates share scene pairs or not
+    assert sorted((c.template, round(c.score, 9)) for c in together) == sorted(
+        (c.template, round(c.score, 9)) for cands in alone for c in cands
+    )
+    assert [c.score for c in together] == sorted((c.score for c in together), reverse=True)
+    assert any(
+        c.template == "pull-back" and np.linalg.norm(c.position - T.translation) < 0.01
+        for c in together
+    )
+    with pytest.raises(ToolcogError, match="at least one template"):
+        detect_functionality(points, normals, [])
+
+
+def test_scene_pairs_serve_templates_that_need_no_more() -> None:
+    rng = np.random.default_rng(12)
+    points, normals = _sphere(rng, [0.0, 0.0, 0.0], 0.05, 4000)
+    scene = compute_surfels(points, normals, 0.01)
+    q = Quantisation(distance_step=0.01, angle_step=np.deg2rad(12.0))
+    pairs = scene_pairs(scene, 0.04, 1, q)
+    assert pairs.serves(0.03, 2, q) and not pairs.serves(0.05, 1, q)
+    assert not pairs.serves(0.03, 1, Quantisation(distance_step=0.02, angle_step=q.angle_step))
+    near = pairs.select(0.03, 2)
+    assert np.all(pairs.dist[near] < 0.03) and np.all(pairs.ref[near] % 2 == 0)
+    direct = scene_pairs(scene, 0.03, 2, q)
+    assert len(near) == len(direct.ref)

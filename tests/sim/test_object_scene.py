@@ -7,6 +7,7 @@ import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.objects.library import make_object
+from toolcog.perception.cloud import fuse_views
 from toolcog.perception.segmentation import segment_rack_tool, segment_table_scene
 from toolcog.sim.object_scene import (
     add_mesh_object,
@@ -36,10 +37,11 @@ def test_rack_pose_is_seeded_and_in_front_of_the_board():
 
 
 def test_tool_on_the_rack_is_segmented_where_it_was_put():
-    cameras = rack_cameras(LAYOUT, width=640, height=480)
-    cloud, placed = render_rack_object(
+    cameras = rack_cameras(LAYOUT, width=640, height=480, views=1)
+    views, placed = render_rack_object(
         make_object("l_tool"), np.random.default_rng(2), 0.001, LAYOUT, cameras
     )
+    (cloud,) = views
     assert np.all(np.isfinite(cloud.points)) and cloud.colours.shape == cloud.points.shape
     rack = segment_rack_tool(cloud.points, cloud.colours, viewpoint=cloud.viewpoint)
     assert abs(rack.rack.normal[1]) > 0.99  # the board faces +y
@@ -67,3 +69,27 @@ def test_table_scene_positions_within_a_centimetre():
     assert len(near) == 1
     with pytest.raises(ToolcogError, match="already"):
         add_mesh_object(world, "object", make_object("ball").mesh, world.object_pose("object"))
+
+
+def test_the_low_rack_view_sees_what_the_high_one_cannot():
+    model = make_object("hockey_stick")
+    views, placed = render_rack_object(model, np.random.default_rng(3), 0.0, LAYOUT)
+    assert [len(v.points) > 300 for v in views] == [True, True]
+    high, low = (v.viewpoint for v in views)
+    assert low[2] < placed.center[2] < high[2]
+    points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
+    assert len(points) == sum(len(v.points) for v in views)
+    # every normal faces the camera that saw its point
+    split = len(views[0].points)
+    for part, eye in ((slice(0, split), high), (slice(split, None), low)):
+        towards = eye - points[part]
+        assert np.all(np.einsum("ij,ij->i", normals[part], towards) >= 0)
+    # on the stick, surface facing down (the undersides of its shaft and blade) is seen
+    # from below only
+    v = placed.T_world_object.apply(np.asarray(model.mesh.vertices))
+    on_tool = np.all((points > v.min(axis=0) - 0.005) & (points < v.max(axis=0) + 0.005), axis=1)
+    down = normals[:, 2] < -0.9
+    assert np.count_nonzero(down[split:] & on_tool[split:]) > 100
+    assert np.count_nonzero(down[:split] & on_tool[:split]) == 0
+    with pytest.raises(ToolcogError, match="1 or 2"):
+        rack_cameras(LAYOUT, views=3)

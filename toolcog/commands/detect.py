@@ -2,8 +2,9 @@
 
 ``--cloud`` is a point cloud file (.ply, .pcd, .xyz, .pts; normals estimated when it has
 none), or the name of a library object (``l_tool``, ``umbrella``, …), which is hung on the
-rack in SAPIEN (placement drawn from ``--seed``), seen by the rack camera with depth noise
-and segmented from the rack; its output is then in the world frame.
+rack in SAPIEN (placement drawn from ``--seed``), seen by the two rack cameras with depth
+noise (each view's normals facing its camera) and segmented from the rack; its output is
+then in the world frame.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--template",
         required=True,
         help="push-forward, push-sideways, pull-back or lift (learnt, from the cache), "
-        "example:NAME (synthetic), or a template .json file",
+        "example:TASK (the synthetic template set of a task, e.g. example:pull-back), "
+        "example:NAME (one synthetic template), or a template .json file",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("--picture", type=Path, default=None, help="write a Fig. 3-style PNG")
@@ -49,20 +51,22 @@ def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
     import numpy as np
 
     from toolcog.objects.library import make_object
+    from toolcog.perception.cloud import fuse_views
     from toolcog.perception.segmentation import segment_rack_tool
     from toolcog.sim.object_scene import render_rack_object
 
     rng = np.random.default_rng(seed)
-    cloud, _ = render_rack_object(make_object(name), rng, depth_noise)
+    views, _ = render_rack_object(make_object(name), rng, depth_noise)
+    points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
+    colours = np.vstack([v.colours for v in views])
+    viewpoint = np.mean([v.viewpoint for v in views], axis=0)
     # 3 cm clusters: seen from the rack camera, a pan's rim hides a strip of its handle
-    rack = segment_rack_tool(
-        cloud.points, cloud.colours, viewpoint=cloud.viewpoint, cluster_eps=RACK_CLUSTER_EPS
-    )
+    rack = segment_rack_tool(points, colours, viewpoint=viewpoint, cluster_eps=RACK_CLUSTER_EPS)
     return {
         "points": rack.tool.points,
-        "normals": None,
-        "viewpoint": cloud.viewpoint,
-        "scene": cloud.points,
+        "normals": normals[rack.tool.indices],
+        "viewpoint": None,
+        "scene": points,
     }
 
 
@@ -90,12 +94,13 @@ def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     from toolcog.perception.detect import DetectParams, detect
-    from toolcog.perception.from_acquisition import load_surface_template
+    from toolcog.perception.from_acquisition import load_surface_templates
 
-    template = load_surface_template(args.template)
+    templates = load_surface_templates(args.template)
+    template = templates[0]
     data = load_input(args.cloud, args.seed, args.depth_noise)
     result = detect(
-        data["points"], data["normals"], template, DetectParams(viewpoint=data["viewpoint"])
+        data["points"], data["normals"], templates, DetectParams(viewpoint=data["viewpoint"])
     )
     if args.picture is not None:
         from toolcog.perception.figures import save_detection_figure
@@ -108,20 +113,20 @@ def run(args: argparse.Namespace) -> int:
             scene_points=data["scene"],
             normals=data["normals"],
             viewpoint=data["viewpoint"],
-            title=f"{args.cloud} / {template.name}",
+            title=f"{args.cloud} / {args.template}",
         )
     if args.json:
         print(json.dumps(result.to_json()))
         return 0
     print(
-        f"{args.cloud}: {len(result.candidates)} {template.name} candidates, "
+        f"{args.cloud}: {len(result.candidates)} {args.template} candidates, "
         f"{len(result.grasps)} grasp candidates"
     )
     for c in result.candidates[:10]:
         p, d = c.position, c.direction
         print(
             f"  score {c.score:.2f} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, "
-            f"direction ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f})"
+            f"direction ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}), {c.template}"
         )
     if args.picture is not None:
         print(f"picture: {args.picture}")

@@ -4,14 +4,15 @@ Object frame: the object rests on the table plane z = 0 in its natural lying pos
 handles along +x starting at x = 0; metres and radians. Every size comes from
 ``config/objects/<name>.yaml``; :func:`draw_variant` draws new sizes from a generator.
 
-A :class:`FunctionalRegion` is a segment on the object surface (a point when its half length
-is 0) with the outward surface normal there, which is the way a touched object moves:
+A :class:`FunctionalRegion` is a point, segment or flat patch on the object surface with the
+outward surface normal there, which is the way a touched object moves:
 ``push`` the flat end faces, ``pull`` the inner face of a hook (its deepest part), ``lift`` the
-flat pan / dustpan / blade patch facing up.
+whole flat floor of a pan or dustpan, or a spatula's blade, facing up.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,10 +36,13 @@ CONFIG_DIR = Path(__file__).resolve().parents[2] / "config" / "objects"
 
 @dataclass(frozen=True)
 class FunctionalRegion:
-    """A true functional region in the object frame.
+    """A true functional region in the object frame: a flat patch on the surface.
 
-    position: centre of the segment (3,) [m]; normal: outward unit normal (3,);
-    axis: unit direction of the segment (3,); half_length: [m] (0 for a point).
+    position: centre (3,) [m]; normal: outward unit normal (3,); axis: unit direction in
+    the patch (3,). The patch is the rectangle of ``half_length`` [m] along ``axis`` and
+    ``half_width`` [m] along ``normal × axis``, grown by ``radius`` [m] in its plane: a
+    point when all three are 0, a segment (a hook's inner edge) with ``half_length`` alone,
+    a disc (a pan's floor) with ``radius`` alone.
     """
 
     task: Task
@@ -46,21 +50,32 @@ class FunctionalRegion:
     normal: FloatArray
     axis: FloatArray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     half_length: float = 0.0
+    half_width: float = 0.0
+    radius: float = 0.0
+
+    @property
+    def side(self) -> FloatArray:
+        """The patch's second in-plane direction, ``normal × axis`` (3,)."""
+        return np.cross(self.normal, self.axis)
 
     def distance(self, points: FloatArray) -> FloatArray:
-        """Distance [m] from points (..., 3) to the region's segment."""
+        """Distance [m] from points (..., 3) to the region's patch."""
         rel = np.asarray(points, dtype=float) - self.position
-        s = np.clip(rel @ self.axis, -self.half_length, self.half_length)
-        return np.linalg.norm(rel - s[..., None] * self.axis, axis=-1)
+        along = np.clip(rel @ self.axis, -self.half_length, self.half_length)
+        across = np.clip(rel @ self.side, -self.half_width, self.half_width)
+        height = rel @ self.normal
+        in_plane = rel - height[..., None] * self.normal
+        in_plane -= along[..., None] * self.axis + across[..., None] * self.side
+        spread = np.maximum(np.linalg.norm(in_plane, axis=-1) - self.radius, 0.0)
+        return np.hypot(spread, height)
 
     def transformed(self, rotation: FloatArray, translation: FloatArray) -> FunctionalRegion:
         """The region expressed in another frame (``rotation`` (3, 3), ``translation`` (3,))."""
-        return FunctionalRegion(
-            self.task,
-            rotation @ self.position + translation,
-            rotation @ self.normal,
-            rotation @ self.axis,
-            self.half_length,
+        return dataclasses.replace(
+            self,
+            position=rotation @ self.position + translation,
+            normal=rotation @ self.normal,
+            axis=rotation @ self.axis,
         )
 
 
@@ -84,11 +99,19 @@ def _region(
     normal: list[float],
     axis: list[float] | None = None,
     half_length: float = 0.0,
+    half_width: float = 0.0,
+    radius: float = 0.0,
 ) -> FunctionalRegion:
     n = np.asarray(normal, dtype=float)
     a = np.asarray(axis if axis is not None else [1.0, 0.0, 0.0], dtype=float)
     return FunctionalRegion(
-        task, np.asarray(position, float), n / np.linalg.norm(n), a / np.linalg.norm(a), half_length
+        task,
+        np.asarray(position, float),
+        n / np.linalg.norm(n),
+        a / np.linalg.norm(a),
+        half_length,
+        half_width,
+        radius,
     )
 
 
@@ -106,7 +129,9 @@ def _l_tool(p: dict[str, float]) -> Built:
     regions = [
         _region("push", [0, 0, t / 2], [-1, 0, 0]),
         _region("push", [big - w / 2, w / 2 + short, t / 2], [0, 1, 0]),
-        _region("pull", [big - w, w / 2 + short / 2, t / 2], [-1, 0, 0], [0, 1, 0], short / 2),
+        _region(
+            "pull", [big - w, w / 2 + short / 2, t / 2], [-1, 0, 0], [0, 1, 0], short / 2, t / 2
+        ),
     ]
     return mesh, regions
 
@@ -173,7 +198,8 @@ def _hockey_stick(p: dict[str, float]) -> Built:
     regions = [
         _region("push", [0, 0, hs / 2], [-1, 0, 0]),
         _region("push", list(start + d * bl + [0, 0, bh / 2]), list(d)),
-        _region("pull", list(inner_mid), list(n_in), list(d), (bl - w / 2) / 2),
+        # the blade's whole inner face, along the blade and up its height
+        _region("pull", list(inner_mid), list(n_in), list(d), (bl - w / 2) / 2, bh / 2),
     ]
     return mesh, regions
 
@@ -198,8 +224,8 @@ def _t_tool(p: dict[str, float]) -> Built:
         _region("push", [0, 0, t / 2], [-1, 0, 0]),
         _region("push", [length + bw / 2, bar / 2, t / 2], [0, 1, 0]),
         _region("push", [length + bw / 2, -bar / 2, t / 2], [0, -1, 0]),
-        _region("pull", [length, mid, t / 2], [-1, 0, 0], [0, 1, 0], half),
-        _region("pull", [length, -mid, t / 2], [-1, 0, 0], [0, 1, 0], half),
+        _region("pull", [length, mid, t / 2], [-1, 0, 0], [0, 1, 0], half, t / 2),
+        _region("pull", [length, -mid, t / 2], [-1, 0, 0], [0, 1, 0], half, t / 2),
     ]
     return mesh, regions
 
@@ -220,8 +246,8 @@ def _rake(p: dict[str, float]) -> Built:
     regions = [
         _region("push", [length + hd / 2, hw / 2, z], [0, 1, 0]),
         _region("push", [length + hd / 2, -hw / 2, z], [0, -1, 0]),
-        _region("pull", [length, mid, z], [-1, 0, 0], [0, 1, 0], half),
-        _region("pull", [length, -mid, z], [-1, 0, 0], [0, 1, 0], half),
+        _region("pull", [length, mid, z], [-1, 0, 0], [0, 1, 0], half, hh / 2),
+        _region("pull", [length, -mid, z], [-1, 0, 0], [0, 1, 0], half, hh / 2),
     ]
     return shapes.merge(parts), regions
 
@@ -239,7 +265,9 @@ def _dustpan(p: dict[str, float], pitch: float) -> Built:
         shapes.box([depth, wt, sh], [depth / 2, -width / 2 + wt / 2, sh / 2]),
         shapes.sweep(shapes.circle_profile(hr, 16), [start, end]),
     ]
-    return shapes.merge(parts), [_region("lift", [depth / 2, 0, ft], [0, 0, 1])]
+    # the floor between the back wall and the side walls
+    floor = _region("lift", [depth / 2, 0, ft], [0, 0, 1], [1, 0, 0], depth / 2, width / 2 - wt)
+    return shapes.merge(parts), [floor]
 
 
 def _dustpan_a(p: dict[str, float]) -> Built:
@@ -258,7 +286,7 @@ def _frying_pan(p: dict[str, float]) -> Built:
         shapes.vertical_tube(r - wt, r, wh, [0, 0, 0]),
         shapes.box([hl, hw, ht], [-r - hl / 2 + wt, 0, wh * 0.75]),
     ]
-    return shapes.merge(parts), [_region("lift", [0, 0, bt], [0, 0, 1])]
+    return shapes.merge(parts), [_region("lift", [0, 0, bt], [0, 0, 1], radius=r - wt)]
 
 
 def _spatula(p: dict[str, float]) -> Built:
@@ -268,7 +296,8 @@ def _spatula(p: dict[str, float]) -> Built:
         shapes.box([hl, hw, ht], [hl / 2, 0, ht / 2]),
         shapes.box([bl, bw, bt], [hl + bl / 2, 0, bt / 2]),
     ]
-    return shapes.merge(parts), [_region("lift", [hl + bl / 2, 0, bt], [0, 0, 1])]
+    blade = _region("lift", [hl + bl / 2, 0, bt], [0, 0, 1], [1, 0, 0], bl / 2, bw / 2)
+    return shapes.merge(parts), [blade]
 
 
 def _ball(p: dict[str, float]) -> Built:

@@ -5,6 +5,7 @@ Every function here works in the cloud's own frame, metres.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -109,6 +110,22 @@ def estimate_normals(
         if np.mean(np.einsum("ij,ij->i", normals, outward) > 0) < 0.5:
             normals = -normals
     return np.asarray(normals, dtype=float)
+
+
+def fuse_views(
+    views: Sequence[tuple[FloatArray, FloatArray]], radius: float = 0.01
+) -> tuple[FloatArray, FloatArray]:
+    """One cloud from several views, each given as (points (N_k, 3) [m], its camera's
+    position (3,) [m]) in one frame: the stacked points and their unit normals (N, 3), each
+    view's estimated on its own and turned towards its camera, as a depth sensor's are."""
+    if not views:
+        raise ToolcogError("fusing views needs at least one view")
+    points, normals = [], []
+    for k, (view_points, viewpoint) in enumerate(views):
+        p = check_cloud(view_points, f"view {k}", min_points=3)
+        points.append(p)
+        normals.append(estimate_normals(p, radius, viewpoint=np.asarray(viewpoint, float)))
+    return np.vstack(points), np.vstack(normals)
 
 
 def read_cloud(path: str | Path) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:

@@ -8,6 +8,7 @@ lifted back to 3D at the height of the tool's points there.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +21,6 @@ from toolcog.perception.matching import (
     FunctionalityCandidate,
     MatchParams,
     detect_functionality,
-    params_for_template,
 )
 from toolcog.perception.outline2d import tool_outline
 from toolcog.perception.template import SurfaceTemplate, check_version
@@ -32,8 +32,8 @@ FloatArray = NDArray[np.float64]
 class DetectParams:
     """Parameters of :func:`detect`.
 
-    match: PPF matching parameters (None: those tuned for the template's name, see
-    :func:`toolcog.perception.matching.params_for_template`).
+    match: PPF matching parameters for every template (None: those tuned for each
+    template's name, see :func:`toolcog.perception.matching.params_for_template`).
     grasp_spacing: medial-axis grasp interval [m] (0.03 as in Sec. 4.6).
     T_cloud_plane: the plane of the 2D tool (z its normal), e.g. the table for a tool lying
     on it; the tool's own dominant plane when None.
@@ -79,6 +79,7 @@ class DetectionResult:
                     "position": [float(v) for v in c.position],
                     "direction": [float(v) for v in c.direction],
                     "score": float(c.score),
+                    "template": c.template,
                 }
                 for c in self.candidates
             ],
@@ -116,11 +117,12 @@ def grasps_from_tool2d(
 def detect(
     points: FloatArray,
     normals: FloatArray | None,
-    template: SurfaceTemplate,
+    templates: SurfaceTemplate | Sequence[SurfaceTemplate],
     params: DetectParams | None = None,
     name: str = "tool",
 ) -> DetectionResult:
-    """Functionality candidates of ``template`` and grasp candidates on a segmented tool cloud.
+    """Functionality candidates of a template (or of a task's template set: the union of
+    their candidates, best first) and grasp candidates on a segmented tool cloud.
 
     points (N, 3) [m] in any frame; normals (N, 3) or None (then estimated). Raises
     ToolcogError for an empty cloud, NaN/inf values, a template of another version, or a
@@ -129,10 +131,11 @@ def detect(
     from toolcog.planar.tool2d import Tool2D
 
     params = params or DetectParams()
-    check_version(template)
+    templates = [templates] if isinstance(templates, SurfaceTemplate) else list(templates)
+    for template in templates:
+        check_version(template)
     p = check_cloud(points, "point cloud", min_points=3)
-    match_params = params.match or params_for_template(template.name)
-    candidates = detect_functionality(p, normals, template, match_params, params.viewpoint)
+    candidates = detect_functionality(p, normals, templates, params.match, params.viewpoint)
     outline, frame = tool_outline(p, params.T_cloud_plane, resolution=params.outline_resolution)
     try:
         tool = Tool2D.from_outline(outline, name, grasp_spacing=params.grasp_spacing)

@@ -29,12 +29,14 @@ Axes stay those of the learnt template frame (the touching frame); metres.
 
 Names: ``push-forward``, ``push-sideways``, ``pull-back``, ``lift`` load the learnt
 template from the cache (``toolcog learn NAME`` makes it); ``example:NAME`` gives the
-synthetic hand-like stand-ins of :func:`toolcog.perception.template.example_templates`;
-any other string is a path to a template JSON file.
+synthetic hand-like stand-ins of :func:`toolcog.perception.template.example_template_sets`
+(``example:pull-back`` is that task's whole set, ``example:pull-back-crook`` one of its
+members); any other string is a path to a template JSON file.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -43,8 +45,8 @@ from toolcog.errors import ToolcogError
 from toolcog.perception.template import (
     TEMPLATE_VERSION,
     SurfaceTemplate,
+    example_template_sets,
     example_templates,
-    with_free_space,
 )
 
 FloatArray = np.ndarray
@@ -102,7 +104,13 @@ def task_free_space(template: SurfaceTemplate) -> SurfaceTemplate:
     if example is None or len(example.free) == 0:
         return template
     rotation = rotation_z_to(template.direction)
-    return with_free_space(template, example.free @ rotation.T, example.groups)
+    return dataclasses.replace(
+        template,
+        free_points=np.vstack([template.free, example.free @ rotation.T]),
+        free_groups=np.concatenate([template.groups, example.groups + len(template.groups)]),
+        free_sets=np.concatenate([template.sets, example.sets]),
+        free_tolerances=example.free_tolerances,
+    )
 
 
 def contact_origin(points: FloatArray, direction: FloatArray, radius: float) -> FloatArray:
@@ -177,7 +185,7 @@ def load_surface_template(
     from toolcog.functionality.template import load_template, template_path
 
     if name_or_path.startswith(EXAMPLE_PREFIX):
-        examples = example_templates()
+        examples = {t.name: t for ts in example_template_sets().values() for t in ts}
         key = name_or_path[len(EXAMPLE_PREFIX) :]
         if key not in examples:
             names = ", ".join(EXAMPLE_PREFIX + k for k in examples)
@@ -200,3 +208,17 @@ def load_surface_template(
         f"unknown template {name_or_path!r}: give a template name ({valid}) or a template "
         ".json file"
     )
+
+
+def load_surface_templates(
+    name_or_path: str, folder: str | Path | None = None, patch_radius: float | None = None
+) -> list[SurfaceTemplate]:
+    """The templates to match for ``name_or_path``: the whole example set of a task for
+    ``example:TASK`` (e.g. the three hooks of ``example:pull-back``), otherwise the one
+    template :func:`load_surface_template` gives."""
+    if name_or_path.startswith(EXAMPLE_PREFIX):
+        sets = example_template_sets()
+        key = name_or_path[len(EXAMPLE_PREFIX) :]
+        if key in sets:
+            return list(sets[key])
+    return [load_surface_template(name_or_path, folder, patch_radius)]

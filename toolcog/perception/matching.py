@@ -14,6 +14,7 @@ All positions in the cloud's frame [m].
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,7 @@ from toolcog.kinematics.poses import SE3
 from toolcog.perception.ppf import (
     PairTable,
     Quantisation,
+    RealArray,
     build_pair_table,
     local_alpha,
     point_pair_features,
@@ -63,7 +65,8 @@ class MatchParams:
     k_s: template scale of eq. 5-6 (an area ratio; 1 = as learnt).
     free_tolerance: largest fraction of the template's free-space groups that may be
         blocked (a group is blocked when a scene surfel lies within free_radius_ratio voxel
-        sizes of one of its samples); templates without free-space samples skip this check.
+        sizes of one of its samples), in each free-space set that names no tolerance of
+        its own; templates without free-space samples skip this check.
     """
 
     initial_voxel_size: float = INITIAL_VOXEL_SIZE
@@ -125,19 +128,22 @@ class FunctionalityCandidate:
 
     position (3,) [m]: the template origin placed on the cloud; direction (3,): the task
     direction there (unit); score: fraction of template surfels matched, in [0, 1];
-    T_cloud_template: the template's pose in the cloud.
+    T_cloud_template: the template's pose in the cloud; template: the matched template's
+    name (one of a task's template set).
     """
 
     position: FloatArray
     direction: FloatArray
     score: float
     T_cloud_template: SE3
+    template: str = ""
 
 
 @dataclass(frozen=True)
 class PreparedTemplate:
     """A template's global descriptors (Alg. 1) at the voxel size chosen for it, and its
-    free-space samples thinned to one per voxel (F, 3) [m]."""
+    free-space samples thinned to one per voxel (F, 3) [m], their groups (F,) numbered
+    0..G-1, the set of each group (G,) and each set's tolerance (S,)."""
 
     template: SurfaceTemplate
     table: PairTable
@@ -146,6 +152,10 @@ class PreparedTemplate:
     free_groups: NDArray[np.int64] = dataclasses.field(
         default_factory=lambda: np.zeros(0, dtype=np.int64)
     )
+    group_sets: NDArray[np.int64] = dataclasses.field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64)
+    )
+    set_tolerances: FloatArray = dataclasses.field(default_factory=lambda: np.zeros(1))
 
     @property
     def surfels(self) -> Surfels:
@@ -175,20 +185,69 @@ def prepare_template(template: SurfaceTemplate, params: MatchParams) -> Prepared
     cells = np.floor(scaled.free / cell).astype(np.int64)
     keep = np.unique(cells, axis=0, return_index=True)[1]
     keep = np.sort(keep)
-    _, groups = np.unique(scaled.groups[keep], return_inverse=True)
+    _, first, groups = np.unique(scaled.groups[keep], return_index=True, return_inverse=True)
+    group_sets = scaled.sets[keep][first]
+    tolerances = np.array(
+        [params.free_tolerance if t is None else t for t in scaled.free_tolerances or (None,)]
+    )
     table = build_pair_table(surfels, q)
-    return PreparedTemplate(scaled, table, diameter, scaled.free[keep], groups.astype(np.int64))
+    return PreparedTemplate(
+        scaled,
+        table,
+        diameter,
+        scaled.free[keep],
+        groups.astype(np.int64),
+        group_sets.astype(np.int64),
+        tolerances,
+    )
 
 
-def _scene_pairs(
-    scene: Surfels, radius: float, stride: int
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Ordered scene pairs (reference, other) closer than ``radius``, references every ``stride``-th."""
+@dataclass(frozen=True)
+class ScenePairs:
+    """Ordered scene surfel pairs (ref, other) closer than ``radius`` [m], references every
+    ``stride``-th surfel, with their lengths ``dist`` (P,) [m] and PPF keys (P,) under
+    ``quantisation``: computed once and shared by the templates matched at one voxel size."""
+
+    ref: NDArray[np.int64]
+    other: NDArray[np.int64]
+    dist: RealArray
+    keys: NDArray[np.int64]
+    radius: float
+    stride: int
+    quantisation: Quantisation
+
+    def serves(self, radius: float, stride: int, quantisation: Quantisation) -> bool:
+        """Whether these pairs hold every pair a template with these needs looks at."""
+        return (
+            self.radius >= radius
+            and stride % self.stride == 0
+            and self.quantisation == quantisation
+        )
+
+    def select(self, radius: float, stride: int) -> NDArray[np.int64]:
+        """Indices of the pairs closer than ``radius`` whose reference is every ``stride``-th."""
+        keep = self.dist < radius
+        if stride > self.stride:
+            keep &= self.ref % stride == 0
+        return np.flatnonzero(keep)
+
+
+def scene_pairs(scene: Surfels, radius: float, stride: int, q: Quantisation) -> ScenePairs:
+    """The :class:`ScenePairs` of ``scene`` closer than ``radius`` [m] (see there)."""
     pairs = cKDTree(scene.centroids).query_pairs(radius, output_type="ndarray")
-    both = np.vstack([pairs, pairs[:, ::-1]])
+    both = np.vstack([pairs, pairs[:, ::-1]]).astype(np.int64)
     if stride > 1:
         both = both[both[:, 0] % stride == 0]
-    return both[:, 0], both[:, 1]
+    ref, other = both[:, 0], both[:, 1]
+    # single precision is ample for 12° / voxel-sized cells and halves the memory traffic
+    c, n = scene.centroids.astype(np.float32), scene.normals.astype(np.float32)
+    features = point_pair_features(c[ref], n[ref], c[other], n[other])
+    return ScenePairs(ref, other, features[:, 0], quantise(features, q), radius, stride, q)
+
+
+def _pair_radius(prepared: PreparedTemplate) -> float:
+    """Scene pairs a template can match are at most its diameter and a distance cell long."""
+    return prepared.diameter + prepared.table.quantisation.distance_step
 
 
 def _rx(alpha: FloatArray) -> FloatArray:
@@ -200,28 +259,34 @@ def _rx(alpha: FloatArray) -> FloatArray:
 
 
 def vote(
-    scene: Surfels, prepared: PreparedTemplate, params: MatchParams
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    params: MatchParams,
+    pairs: ScenePairs | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, NDArray[np.int64]]:
     """Vote over (template reference surfel, α) for each scene reference surfel.
 
-    Returns, per scene reference with enough votes: its index, the winning template
-    reference, the winning α [rad] (cell centre) and the vote count.
+    ``pairs``: scene pairs computed for another template at this voxel size, used when they
+    serve this one (see :meth:`ScenePairs.serves`). Returns, per scene reference with
+    enough votes: its index, the winning template reference, the winning α [rad] (cell
+    centre) and the vote count.
     """
     table = prepared.table
-    q = table.quantisation
-    ref, other = _scene_pairs(scene, prepared.diameter + q.distance_step, params.reference_stride)
+    radius, stride = _pair_radius(prepared), params.reference_stride
+    if pairs is None or not pairs.serves(radius, stride, table.quantisation):
+        pairs = scene_pairs(scene, radius, stride, table.quantisation)
+    chosen = pairs.select(radius, stride)
+    ref, other, keys = pairs.ref[chosen], pairs.other[chosen], pairs.keys[chosen]
     empty = np.zeros(0, dtype=np.int64)
     if len(ref) == 0:
         return empty, empty, np.zeros(0), empty
-    # single precision is ample for 12° / voxel-sized cells and halves the memory traffic
-    c, n = scene.centroids.astype(np.float32), scene.normals.astype(np.float32)
-    keys = quantise(point_pair_features(c[ref], n[ref], c[other], n[other]), q)
+    c = scene.centroids.astype(np.float32)
     start, stop = table.lookup(keys)
     count = stop - start
     hit = count > 0
     total = int(count.sum())
     if total > params.max_votes:
-        hit &= (ref // params.reference_stride) % int(np.ceil(total / params.max_votes)) == 0
+        hit &= (ref // stride) % int(np.ceil(total / params.max_votes)) == 0
     ref, other, start, count = ref[hit], other[hit], start[hit], count[hit]
     if len(ref) == 0:
         return empty, empty, np.zeros(0), empty
@@ -327,9 +392,13 @@ def occupancy_grid(scene: Surfels, radius: float) -> OccupancyGrid:
     base = np.floor((scene.centroids - origin) / cell).astype(np.int64)
     r = np.arange(-reach, reach + 1)
     offsets = np.stack(np.meshgrid(r, r, r, indexing="ij"), axis=-1).reshape(-1, 3)
+    # only offsets whose cell centre can be within the radius of some point of the base cell
+    gap = np.maximum(np.abs(offsets + 0.5) - 0.5, 0.0) * cell
+    offsets = offsets[np.einsum("ij,ij->i", gap, gap) <= radius**2]
     cells = base[:, None, :] + offsets[None]
-    centres = origin + (cells + 0.5) * cell
-    near = np.linalg.norm(centres - scene.centroids[:, None, :], axis=2) <= radius
+    centres = (origin + (cells + 0.5) * cell).astype(np.float32)
+    rel = centres - scene.centroids.astype(np.float32)[:, None, :]
+    near = np.einsum("ijk,ijk->ij", rel, rel) <= np.float32(radius**2)
     cells = cells[near]
     grid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
     return OccupancyGrid(origin, cell, grid)
@@ -337,18 +406,27 @@ def occupancy_grid(scene: Surfels, radius: float) -> OccupancyGrid:
 
 def _blocked_fraction(
     grid: OccupancyGrid,
-    free: FloatArray,
-    groups: NDArray[np.int64],
-    n_groups: int,
+    prepared: PreparedTemplate,
+    take: slice | NDArray[np.int64],
     rot: FloatArray,
     trans: FloatArray,
 ) -> FloatArray:
+    """Per hypothesis and free-space set, the fraction (H, S) of the set's groups that the
+    samples ``take`` of the template block."""
+    free, groups = prepared.free[take], prepared.free_groups[take]
+    n_groups = len(prepared.group_sets)
     placed = free @ np.transpose(rot, (0, 2, 1)) + trans[:, None, :]
     hit = grid.lookup(placed.reshape(-1, 3)).reshape(len(rot), len(free))
     rows, cols = np.nonzero(hit)
     blocked = np.zeros((len(rot), n_groups), dtype=bool)
     blocked[rows, groups[cols]] = True
-    return blocked.mean(axis=1)
+    n_sets = len(prepared.set_tolerances)
+    per_set = np.zeros((len(rot), n_sets))
+    sizes = np.bincount(prepared.group_sets, minlength=n_sets)
+    for k in range(n_sets):
+        if sizes[k]:
+            per_set[:, k] = blocked[:, prepared.group_sets == k].mean(axis=1)
+    return per_set
 
 
 def free_space_occupancy(
@@ -358,28 +436,31 @@ def free_space_occupancy(
     trans: FloatArray,
     radius: float,
     grid: OccupancyGrid | None = None,
-    coarse_tolerance: float | None = None,
+    coarse: bool = False,
 ) -> FloatArray:
-    """Fraction (H,) of the template's free-space groups that each hypothesis blocks: puts
-    a sample of within about ``radius`` [m] of a scene surfel (see :func:`occupancy_grid`);
-    0 for a template without free space.
+    """Fraction (H, S) of the groups of each of the template's free-space sets that each
+    hypothesis blocks: puts a sample of within about ``radius`` [m] of a scene surfel (see
+    :func:`occupancy_grid`); zeros for a template without free space.
 
-    With ``coarse_tolerance``, every 6th sample is tried first and hypotheses already
-    blocking more than that fraction keep that (lower-bound) figure without the full test.
+    With ``coarse``, every 6th sample is tried first and hypotheses already blocking more
+    than a set's tolerance keep that (lower-bound) figure without the full test.
     """
-    free, groups = prepared.free, prepared.free_groups
-    if len(rot) == 0 or len(free) == 0:
-        return np.zeros(len(rot))
+    n_sets = len(prepared.set_tolerances)
+    if len(rot) == 0 or len(prepared.free) == 0:
+        return np.zeros((len(rot), n_sets))
     grid = grid or occupancy_grid(scene, radius)
-    n_groups = int(groups.max()) + 1
-    out = np.zeros(len(rot))
+    out = np.zeros((len(rot), n_sets))
     todo = np.arange(len(rot))
-    if coarse_tolerance is not None and len(free) >= 60:
-        sub = slice(0, None, 6)
-        out = _blocked_fraction(grid, free[sub], groups[sub], n_groups, rot, trans)
-        todo = np.nonzero(out <= coarse_tolerance)[0]
-    out[todo] = _blocked_fraction(grid, free, groups, n_groups, rot[todo], trans[todo])
+    if coarse and len(prepared.free) >= 60:
+        out = _blocked_fraction(grid, prepared, slice(0, None, 6), rot, trans)
+        todo = np.flatnonzero(free_space_clear(prepared, out))
+    out[todo] = _blocked_fraction(grid, prepared, slice(None), rot[todo], trans[todo])
     return out
+
+
+def free_space_clear(prepared: PreparedTemplate, blocked: FloatArray) -> NDArray[np.bool_]:
+    """Whether each hypothesis's blocked fractions (H, S) stay within every set's tolerance."""
+    return np.all(blocked <= prepared.set_tolerances[None, :] + 1e-12, axis=1)
 
 
 def non_maximum_suppression(
@@ -415,6 +496,7 @@ def _checked_suppression(
     direction: FloatArray,
     rank: FloatArray,
     params: MatchParams,
+    grids: dict[float, OccupancyGrid] | None = None,
     chunk: int = 96,
 ) -> list[int]:
     """Non-maximum suppression among the hypotheses whose free space is clear, best first.
@@ -422,12 +504,18 @@ def _checked_suppression(
     Equivalent to checking every hypothesis's free space and then suppressing, but a
     hypothesis already suppressed by a kept, better one is never checked (on a large flat
     object most are), so the check runs on chunks of the survivors in rank order.
+    ``grids``: occupancy grids of this scene by radius, shared between templates (filled
+    here when the one needed is missing).
     """
+    if len(rank) == 0:
+        return []
     order = np.argsort(-rank, kind="stable")
     radius = params.free_radius_ratio * scene.voxel_size
-    tol = params.free_tolerance
     cos_angle = np.cos(params.nms_angle)
-    grid = occupancy_grid(scene, radius)
+    grids = {} if grids is None else grids
+    if radius not in grids:
+        grids[radius] = occupancy_grid(scene, radius)
+    grid = grids[radius]
     kept: list[int] = []
     for start in range(0, len(order), chunk):
         idx = order[start : start + chunk]
@@ -438,8 +526,8 @@ def _checked_suppression(
             idx = idx[~np.any(near & same, axis=1)]
         if len(idx) == 0:
             continue
-        clear = free_space_occupancy(scene, prepared, rot[idx], trans[idx], radius, grid, tol)
-        for i in idx[clear <= tol]:
+        blocked = free_space_occupancy(scene, prepared, rot[idx], trans[idx], radius, grid, True)
+        for i in idx[free_space_clear(prepared, blocked)]:
             if kept:
                 k = np.asarray(kept)
                 near = np.linalg.norm(trans[k] - trans[i], axis=1) < params.nms_radius
@@ -452,15 +540,21 @@ def _checked_suppression(
 
 
 def match(
-    scene: Surfels, prepared: PreparedTemplate, params: MatchParams
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    params: MatchParams,
+    pairs: ScenePairs | None = None,
+    grids: dict[float, OccupancyGrid] | None = None,
 ) -> list[FunctionalityCandidate]:
-    """Alg. 2 on scene surfels cut at the template's voxel size: candidates, best first."""
+    """Alg. 2 on scene surfels cut at the template's voxel size: candidates, best first
+    (``pairs``, ``grids``: scene pairs and occupancy grids to share between templates, see
+    :func:`vote` and :func:`_checked_suppression`)."""
     if not np.isclose(scene.voxel_size, prepared.surfels.voxel_size):
         raise ToolcogError(
             f"scene surfels ({scene.voxel_size} m) and template surfels "
             f"({prepared.surfels.voxel_size} m) must share one voxel size"
         )
-    scene_ref, model_ref, alpha, votes = vote(scene, prepared, params)
+    scene_ref, model_ref, alpha, votes = vote(scene, prepared, params, pairs)
     rot, trans = hypotheses(scene, prepared, scene_ref, model_ref, alpha)
     score = verify(scene, prepared, rot, trans, params)
     ok = score >= params.acceptance
@@ -469,14 +563,15 @@ def match(
     # ties in the matched fraction are broken by the votes
     rank = score + 1e-6 * votes / max(1, int(votes.max(initial=1)))
     if len(prepared.free):
-        keep = _checked_suppression(scene, prepared, rot, trans, direction, rank, params)
+        keep = _checked_suppression(scene, prepared, rot, trans, direction, rank, params, grids)
     else:
         keep = non_maximum_suppression(
             trans, direction, rank, params.nms_radius, params.nms_angle, params.max_candidates
         )
+    name = prepared.template.name
     return [
         FunctionalityCandidate(
-            trans[i].copy(), direction[i].copy(), float(score[i]), SE3(rot[i], trans[i])
+            trans[i].copy(), direction[i].copy(), float(score[i]), SE3(rot[i], trans[i]), name
         )
         for i in keep
     ]
@@ -485,45 +580,97 @@ def match(
 def detect_functionality(
     points: FloatArray,
     normals: FloatArray | None,
-    template: SurfaceTemplate,
-    params: MatchParams,
+    templates: SurfaceTemplate | Sequence[SurfaceTemplate],
+    params: MatchParams | None = None,
     viewpoint: FloatArray | None = None,
 ) -> list[FunctionalityCandidate]:
-    """Functionality candidates of ``template`` on a cloud (N, 3) [m], normals optional
-    (estimated ones face ``viewpoint`` (3,) [m] when it is given)."""
-    prepared = prepare_template(template, params)
-    scene = compute_surfels(points, normals, prepared.surfels.voxel_size, viewpoint=viewpoint)
-    return match(scene, prepared, params)
+    """Functionality candidates of a template, or of a task's template set (the union of
+    each one's candidates, best score first), on a cloud (N, 3) [m], normals optional
+    (estimated ones face ``viewpoint`` (3,) [m] when it is given).
+
+    ``params`` applies to every template; None: :func:`params_for_template` of each.
+    """
+    if isinstance(templates, SurfaceTemplate):
+        templates = [templates]
+    if not templates:
+        raise ToolcogError("detection needs at least one template")
+    chosen = [params or params_for_template(t.name) for t in templates]
+    prepared = [prepare_template(t, p) for t, p in zip(templates, chosen, strict=True)]
+    return match_templates(points, normals, prepared, chosen, viewpoint)
+
+
+def match_templates(
+    points: FloatArray,
+    normals: FloatArray | None,
+    prepared: Sequence[PreparedTemplate],
+    params: Sequence[MatchParams],
+    viewpoint: FloatArray | None = None,
+) -> list[FunctionalityCandidate]:
+    """The union of the candidates of prepared templates (with their ``params``) on a cloud
+    (N, 3) [m], best score first. The cloud is cut into surfels once per voxel size, and
+    templates of one voxel size and quantisation share its scene pairs (computed out to the
+    largest of their radii) and occupancy grids."""
+    scenes: dict[float, Surfels] = {}
+    shared: dict[tuple[float, Quantisation], ScenePairs] = {}
+    for prep in prepared:
+        size = prep.surfels.voxel_size
+        if size not in scenes:
+            scenes[size] = compute_surfels(points, normals, size, viewpoint=viewpoint)
+        q = prep.table.quantisation
+        if (size, q) not in shared:
+            group = [
+                (p, m)
+                for p, m in zip(prepared, params, strict=True)
+                if p.surfels.voxel_size == size and p.table.quantisation == q
+            ]
+            stride = int(np.gcd.reduce([m.reference_stride for _, m in group]))
+            radius = max(_pair_radius(p) for p, _ in group)
+            shared[(size, q)] = scene_pairs(scenes[size], radius, stride, q)
+    grids: dict[float, dict[float, OccupancyGrid]] = {size: {} for size in scenes}
+    found: list[FunctionalityCandidate] = []
+    for prep, par in zip(prepared, params, strict=True):
+        size, q = prep.surfels.voxel_size, prep.table.quantisation
+        found += match(scenes[size], prep, par, shared[(size, q)], grids[size])
+    return sorted(found, key=lambda c: -c.score)
 
 
 def params_for_template(name: str) -> MatchParams:
     """Detection parameters tuned on the object library (benchmarks/perception_ppf.py) for
-    a template name: flat push patches check normals within 12°; the curved pull hook gets
-    finer voxels (≥ 20 template surfels), a 20° normal check and a 0.7 acceptance; flat lift
-    patches and hooks use every scene surfel as a reference. Push templates tolerate 5 of
-    the 16 angular free-space sectors of :func:`~toolcog.perception.template.example_templates`
-    blocked (others one blocked sample in 50); the large open hook (``pull-back-open``) uses
-    every other scene surfel as a reference. Unknown names get the defaults.
+    a template name: flat push patches check normals within 12°; the hooks get finer voxels
+    (≥ 20 template surfels; ≥ 14 for the smooth crook) and a 20° normal check, and accept
+    70% (right-angled hook), 80% (open hook) or 85% (crook) of their surfels matched; flat
+    lift patches and the right-angled hook and crook use every scene surfel as a reference,
+    the open hook every other one. Push templates tolerate 5 of the 16 angular free-space
+    sectors of :func:`~toolcog.perception.template.example_templates` blocked near the end
+    (the deep ring has its own tolerance), others one blocked sample in 50. Unknown names
+    get the defaults.
     """
     if name.startswith("push"):
         return MatchParams(inlier_angle=float(np.deg2rad(12.0)), free_tolerance=5 / 16)
     if name.startswith("pull-back-open"):
-        # the open hook is large (39 surfels): every other scene reference finds its long legs
-        return MatchParams(
-            min_template_surfels=20,
-            inlier_angle=float(np.deg2rad(20.0)),
-            acceptance=0.7,
-            reference_stride=2,
-            max_votes=500_000,
-        )
+        # every other scene reference finds the open hook's long legs; a bottle's neck on
+        # its shoulder fits up to 75% of it
+        return _hook_params(acceptance=0.8, stride=2, max_votes=500_000)
+    if name.startswith("pull-back-crook"):
+        # the round crook is smooth: 1 cm voxels hold its 20 surfels; a bottle's neck on
+        # its shoulder fits 70-80% of them, a crook 85-100%
+        return _hook_params(acceptance=0.85, min_surfels=14)
     if name.startswith("pull"):
-        return MatchParams(
-            min_template_surfels=20,
-            inlier_angle=float(np.deg2rad(20.0)),
-            acceptance=0.7,
-            reference_stride=1,
-            max_votes=1_000_000,
-        )
+        return _hook_params(acceptance=0.7)
     if name.startswith("lift"):
         return MatchParams(reference_stride=1)
     return MatchParams()
+
+
+def _hook_params(
+    acceptance: float, min_surfels: int = 20, stride: int = 1, max_votes: int = 1_000_000
+) -> MatchParams:
+    """A hook's parameters: voxels fine enough for ``min_surfels`` template surfels on its
+    curve, normals within 20°, every ``stride``-th scene surfel a reference."""
+    return MatchParams(
+        min_template_surfels=min_surfels,
+        inlier_angle=float(np.deg2rad(20.0)),
+        acceptance=acceptance,
+        reference_stride=stride,
+        max_votes=max_votes,
+    )

@@ -103,15 +103,21 @@ class PairTable:
     surfels: Surfels
     quantisation: Quantisation
 
+    def __post_init__(self) -> None:
+        # keys are small integers (distance cell x 16^3 angle cells), so a dense table of
+        # the entries' [start, stop) per key answers a lookup in one indexing step
+        size = int(self.keys.max(initial=-1)) + 2
+        bounds = np.searchsorted(self.keys, np.arange(size + 1))
+        object.__setattr__(self, "_start", bounds[:-1])
+        object.__setattr__(self, "_stop", bounds[1:])
+
     def lookup(self, keys: IntArray) -> tuple[IntArray, IntArray]:
         """For each query key (Q,), the [start, stop) range of entries sharing it (empty
         when none does)."""
-        distinct, first = np.unique(self.keys, return_index=True)
-        last = np.append(first[1:], len(self.keys))
-        idx = np.minimum(np.searchsorted(distinct, keys), len(distinct) - 1)
-        found = distinct[idx] == keys
-        start = np.where(found, first[idx], 0)
-        return start, np.where(found, last[idx], 0)
+        start: IntArray = object.__getattribute__(self, "_start")
+        stop: IntArray = object.__getattribute__(self, "_stop")
+        idx = np.clip(keys, 0, len(start) - 1)  # the last key has no entries
+        return start[idx], stop[idx]
 
 
 def build_pair_table(surfels: Surfels, q: Quantisation, spread: bool = True) -> PairTable:

@@ -25,6 +25,7 @@ FloatArray = NDArray[np.float64]
 
 TEMPLATE_VERSION = 1
 PUSH_SECTORS = 16  # angular sectors of the example push template's free space
+PUSH_DEEP_TOLERANCE = 10 / 16  # blocked fraction allowed of the push template's deep sectors
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,11 @@ class SurfaceTemplate:
     samples of the volume that must hold no scene surface (none when empty or None);
     free_groups (F,): a group label per sample (e.g. the angular sector round the task
     direction); matching counts blocked groups, a group being blocked when any of its
-    samples is. None: each sample is its own group.
+    samples is. None: each sample is its own group. free_sets (F,): the set of each
+    sample (None: all in set 0; a group's samples share one set), and free_tolerances: per
+    set, the largest fraction of its groups that may be blocked (None, or a None entry:
+    the matcher's ``free_tolerance``); a pose is refused when any set is blocked beyond
+    its tolerance.
     """
 
     points: FloatArray
@@ -47,6 +52,8 @@ class SurfaceTemplate:
     version: int = TEMPLATE_VERSION
     free_points: FloatArray | None = None
     free_groups: NDArray[np.int64] | None = None
+    free_sets: NDArray[np.int64] | None = None
+    free_tolerances: tuple[float | None, ...] | None = None
 
     def __post_init__(self) -> None:
         p = check_cloud(self.points, f"template {self.name!r} points", min_points=3)
@@ -74,6 +81,27 @@ class SurfaceTemplate:
                 )
         object.__setattr__(self, "free_points", free)
         object.__setattr__(self, "free_groups", groups.astype(np.int64))
+        sets = np.zeros(len(free), dtype=np.int64) if self.free_sets is None else self.free_sets
+        sets = np.asarray(sets).reshape(-1)
+        if len(sets) != len(free) or (len(sets) and not np.issubdtype(sets.dtype, np.integer)):
+            raise ToolcogError(
+                f"template {self.name!r}: free_sets must hold one integer per free-space "
+                f"point ({len(free)}), got {sets.shape} {sets.dtype}"
+            )
+        n_sets = int(sets.max()) + 1 if len(sets) else 1
+        tolerances = self.free_tolerances or (None,) * n_sets
+        if len(tolerances) < n_sets or sets.min(initial=0) < 0:
+            raise ToolcogError(
+                f"template {self.name!r}: free_tolerances needs an entry for each of its "
+                f"{n_sets} free-space sets, got {len(tolerances)}"
+            )
+        for tol in tolerances:
+            if tol is not None and not 0.0 <= tol <= 1.0:
+                raise ToolcogError(
+                    f"template {self.name!r}: free-space tolerances must be in [0, 1], got {tol}"
+                )
+        object.__setattr__(self, "free_sets", sets.astype(np.int64))
+        object.__setattr__(self, "free_tolerances", tuple(tolerances))
 
     @property
     def free(self) -> FloatArray:
@@ -86,6 +114,12 @@ class SurfaceTemplate:
         """The group label (F,) of each free-space sample."""
         assert self.free_groups is not None  # set by __post_init__
         return self.free_groups
+
+    @property
+    def sets(self) -> NDArray[np.int64]:
+        """The free-space set (F,) of each free-space sample."""
+        assert self.free_sets is not None  # set by __post_init__
+        return self.free_sets
 
     @property
     def diameter(self) -> float:
@@ -133,11 +167,12 @@ def hook_template(
     width: float = 0.015,
     spacing: float = 0.001,
     wall_angle: float = np.pi / 2,
+    wall_width: float | None = None,
 ) -> SurfaceTemplate:
     """The inside of a curled hand (a hook): a flat contact strip (the finger pads, normal +z
     = the pull direction) joined by a concave round fillet to a wall (the palm) that makes
-    ``wall_angle`` [rad] with the strip (π/2: normal +x); ``width`` [m] along y. Origin at
-    the middle of the contact strip.
+    ``wall_angle`` [rad] with the strip (π/2: normal +x); ``width`` [m] along y (the fillet
+    and wall ``wall_width``, None: the same). Origin at the middle of the contact strip.
 
     Contact strip: z = 0, x in [r, r + contact_length]; fillet: centre (r, r), radius r,
     turning by π − wall_angle; then the straight wall of ``wall_length``, r = ``fillet_radius``.
@@ -146,24 +181,61 @@ def hook_template(
         raise ToolcogError(f"hook wall angle must be within 60-170°, got {np.degrees(wall_angle)}")
     r = fillet_radius
     turn = np.pi - wall_angle
-    ys = np.arange(spacing / 2, width, spacing) - width / 2
     xs = np.arange(r, r + contact_length, spacing)
     angles = np.arange(0.0, turn, spacing / max(r, 1e-9))
     walls = np.arange(0.0, wall_length, spacing)
-    curve = [np.column_stack([xs, np.zeros_like(xs)])]
-    curve_n = [np.tile([0.0, 1.0], (len(xs), 1))]
+    strip = np.column_stack([xs, np.zeros_like(xs)])
+    strip_n = np.tile([0.0, 1.0], (len(xs), 1))
     # fillet from the contact strip (angle 0 at (r, 0)) round the centre (r, r)
-    curve.append(np.column_stack([r - r * np.sin(angles), r - r * np.cos(angles)]))
-    curve_n.append(np.column_stack([np.sin(angles), np.cos(angles)]))
+    fillet = np.column_stack([r - r * np.sin(angles), r - r * np.cos(angles)])
+    fillet_n = np.column_stack([np.sin(angles), np.cos(angles)])
     end = np.array([r - r * np.sin(turn), r - r * np.cos(turn)])
     tangent = np.array([-np.cos(turn), np.sin(turn)])
-    curve.append(end + walls[:, None] * tangent)
-    curve_n.append(np.tile([np.sin(turn), np.cos(turn)], (len(walls), 1)))
-    xz, nxz = np.vstack(curve), np.vstack(curve_n)
-    pts = np.array([[x, y, z] for x, z in xz for y in ys])
-    nrm = np.array([[nx, 0.0, nz] for nx, nz in nxz for _ in ys])
+    wall = end + walls[:, None] * tangent
+    wall_n = np.tile([np.sin(turn), np.cos(turn)], (len(walls), 1))
+    parts = [
+        (strip, strip_n, width),
+        (np.vstack([fillet, wall]), np.vstack([fillet_n, wall_n]), wall_width or width),
+    ]
+    pts, nrm = [], []
+    for xz, nxz, across in parts:
+        ys = np.arange(spacing / 2, across, spacing) - across / 2
+        pts.append(np.array([[x, y, z] for x, z in xz for y in ys]))
+        nrm.append(np.array([[nx, 0.0, nz] for nx, nz in nxz for _ in ys]))
     origin = np.array([r + contact_length / 2, 0.0, 0.0])
-    return SurfaceTemplate(pts - origin, nrm, np.array([0.0, 0.0, 1.0]), name)
+    return SurfaceTemplate(np.vstack(pts) - origin, np.vstack(nrm), np.array([0.0, 0.0, 1.0]), name)
+
+
+def crook_template(
+    name: str = "pull-back-crook",
+    radius: float = 0.035,
+    half_angle: float = np.deg2rad(55.0),
+    tube_radius: float = 0.013,
+    width: float = 0.012,
+    spacing: float = 0.001,
+) -> SurfaceTemplate:
+    """The inside of a round crook (a finger curled round a bar): the inner face of a bent
+    tube of ``tube_radius`` [m] whose inside runs round a circle of ``radius`` [m], spanning
+    ±``half_angle`` [rad] along the bend and ``width`` [m] across it. Origin at the deepest
+    point, where the normal is +z (the pull direction); the bend's centre is (0, 0,
+    ``radius``), the width along y.
+    """
+    if not (0.005 <= radius <= 0.2 and 0.0 < half_angle < np.pi / 2):
+        raise ToolcogError(
+            f"bad crook: radius {radius} m, half angle {np.degrees(half_angle):.0f}°"
+        )
+    if not 0.0 < width < 2.0 * tube_radius:
+        raise ToolcogError(f"crook width {width} m must be within its tube's {2 * tube_radius} m")
+    theta = np.arange(-half_angle, half_angle + 1e-12, spacing / radius)
+    psi_max = np.arcsin(0.5 * width / tube_radius)
+    psi = np.arange(-psi_max, psi_max + 1e-12, spacing / tube_radius)
+    tt, pp = np.meshgrid(theta, psi, indexing="ij")
+    tt, pp = tt.ravel(), pp.ravel()
+    inward = np.column_stack([-np.sin(tt), np.zeros_like(tt), np.cos(tt)])
+    centre_line = np.array([0.0, 0.0, radius]) - (radius + tube_radius) * inward
+    normals = np.cos(pp)[:, None] * inward + np.sin(pp)[:, None] * np.array([0.0, 1.0, 0.0])
+    points = centre_line + tube_radius * normals
+    return SurfaceTemplate(points, normals, np.array([0.0, 0.0, 1.0]), name)
 
 
 def cylinder_samples(
@@ -191,13 +263,26 @@ def sectors(points: FloatArray, n: int) -> NDArray[np.int64]:
 
 
 def with_free_space(
-    template: SurfaceTemplate, free_points: FloatArray, groups: NDArray[np.int64] | None = None
+    template: SurfaceTemplate,
+    free_points: FloatArray,
+    groups: NDArray[np.int64] | None = None,
+    tolerance: float | None = None,
+    new_set: bool = False,
 ) -> SurfaceTemplate:
     """``template`` carrying the free-space samples ``free_points`` (K, 3) [m] as well, in
-    ``groups`` (K,) (None: one group per sample), numbered after the template's own groups."""
+    ``groups`` (K,) (None: one group per sample), numbered after the template's own groups.
+    With ``new_set`` they form a free-space set of their own, of which at most a
+    ``tolerance`` fraction of groups may be blocked (None: the matcher's); otherwise they
+    join the template's last set."""
     new = np.asarray(free_points, dtype=float).reshape(-1, 3)
     first = int(template.groups.max()) + 1 if len(template.groups) else 0
     labels = np.arange(len(new)) if groups is None else np.asarray(groups, dtype=np.int64)
+    tolerances = template.free_tolerances or (None,)
+    last = len(tolerances) - 1
+    if new_set and len(template.free):
+        tolerances, last = (*tolerances, tolerance), last + 1
+    elif new_set:
+        tolerances = (tolerance,)
     return SurfaceTemplate(
         template.points,
         template.normals,
@@ -206,6 +291,8 @@ def with_free_space(
         template.version,
         np.vstack([template.free, new]),
         np.concatenate([template.groups, labels + first]),
+        np.concatenate([template.sets, np.full(len(new), last, dtype=np.int64)]),
+        tolerances,
     )
 
 
@@ -241,6 +328,8 @@ def scale_template(template: SurfaceTemplate, k_s: float) -> SurfaceTemplate:
         template.version,
         template.free * s,
         template.groups,
+        template.sets,
+        template.free_tolerances,
     )
 
 
@@ -253,25 +342,33 @@ def example_templates() -> dict[str, SurfaceTemplate]:
     room in front of it (r < 2 cm, 0.6-2.5 cm ahead) and the tool narrow behind it: a ring
     3.4-4.5 cm out from 0.5 cm ahead to 4 cm behind, and 2.8-4.5 cm out from 4 to 6.5 cm
     behind, in PUSH_SECTORS angular sectors of which matching lets a few be blocked (a
-    handle or a tine leaving the end sideways). A pushing end is an extremity, not a patch
-    in the middle of a larger face or on a round body.
+    handle or a tine leaving the end sideways); and the same ring from 6.5 to 9 cm behind,
+    a free-space set of its own, in PUSH_SECTORS sectors of which up to
+    PUSH_DEEP_TOLERANCE may be blocked. A pushing end is an extremity, not a patch in the
+    middle of a larger face, on a round body or on a bottle's short neck.
     ``pull-back`` the inside of a curled finger (:func:`hook_template`, a right angle, 5 mm
     wide) with room for the pulled object in front of the contact (r < 1 cm, 1.2-9 cm
-    ahead: not the gap behind a mug's handle) and beside it across the hook's width
-    (r < 0.75 cm round y = ±3.25 cm, 1-4 cm ahead: not the inside of a cup).
+    ahead: not the gap behind a mug's handle), beside it across the hook's width
+    (r < 0.75 cm round y = ±3.25 cm, 1-4 cm ahead) and on its own surface continued
+    across the width (y = ±3 and ±3.5 cm, :func:`with_bar_free_space`): not the inside of a
+    cup.
     ``lift`` a 5 cm flat disc (the palm facing up) with room above it (r < 4.5 cm, 1.5-5 cm
     up) and none of the tool below it (1-4 cm down): a lifting blade is thin.
     """
     push = flat_patch_template("push-forward", 0.02, 0.02, disc=True)
-    push_free = np.vstack(
+    near = np.vstack(
         [
             cylinder_samples(0.0, 0.02, 0.006, 0.025, 0.006),
             cylinder_samples(0.034, 0.045, -0.04, 0.005, 0.006),
             cylinder_samples(0.028, 0.045, -0.065, -0.04, 0.006),
         ]
     )
-    push = with_free_space(push, push_free, sectors(push_free, PUSH_SECTORS))
-    pull = _example_hook("pull-back", np.deg2rad(90.0), 0.005)
+    push = with_free_space(push, near, sectors(near, PUSH_SECTORS))
+    # deeper behind, a set of its own: a bottle's body round its short neck blocks all of
+    # its sectors, a rake's tines and handle or a T's shaft only a few
+    deep = cylinder_samples(0.028, 0.045, -0.09, -0.065, 0.006)
+    push = with_free_space(push, deep, sectors(deep, PUSH_SECTORS), PUSH_DEEP_TOLERANCE, True)
+    pull = with_bar_free_space(_example_hook("pull-back", np.deg2rad(90.0), 0.005), (0.03, 0.035))
     lift = flat_patch_template("lift", 0.05, 0.05, disc=True)
     lift = with_free_space(
         lift,
@@ -292,6 +389,8 @@ def _example_hook(
     contact_length: float = 0.015,
     wall_length: float = 0.02,
     fillet_radius: float = 0.02,
+    beside: bool = True,
+    wall_width: float | None = None,
 ) -> SurfaceTemplate:
     hook = hook_template(
         name,
@@ -300,21 +399,62 @@ def _example_hook(
         fillet_radius=fillet_radius,
         width=width,
         wall_angle=wall_angle,
+        wall_width=wall_width,
     )
-    front = cylinder_samples(0.0, 0.01, 0.012, 0.09, 0.005)
-    # beside the bay, across the hook's width: a hook is a finger, not the inside of a cup
-    side = cylinder_samples(0.0, 0.0075, 0.01, 0.04, 0.005)
-    sides = [side + np.array([0.0, y, 0.0]) for y in (-0.0325, 0.0325)]
-    return with_free_space(hook, np.vstack([front, *sides]))
+    return with_pull_free_space(hook, beside)
+
+
+def with_pull_free_space(template: SurfaceTemplate, beside: bool = True) -> SurfaceTemplate:
+    """``template`` with the room a pull needs: in front of the contact for the pulled
+    object (r < 1 cm, 1.2-9 cm ahead) and, with ``beside``, next to that room across the
+    hook's width (r < 0.75 cm round y = ±3.25 cm, 1-4 cm ahead)."""
+    room = [cylinder_samples(0.0, 0.01, 0.012, 0.09, 0.005)]
+    if beside:
+        # a hook is a finger, not the inside of a cup
+        side = cylinder_samples(0.0, 0.0075, 0.01, 0.04, 0.005)
+        room += [side + np.array([0.0, y, 0.0]) for y in (-0.0325, 0.0325)]
+    return with_free_space(template, np.vstack(room))
+
+
+def _example_crook(name: str, radius: float) -> SurfaceTemplate:
+    """A round crook with the pull's free space, kept clear across its width."""
+    crook = crook_template(name, radius)
+    return with_bar_free_space(with_pull_free_space(crook), (0.025, 0.0325))
+
+
+def with_bar_free_space(
+    template: SurfaceTemplate, offsets: tuple[float, ...], behind: float = 0.005
+) -> SurfaceTemplate:
+    """``template`` (a hook whose width runs along y) with its own cross-section at y = 0
+    continued across the width, at y = ±``offsets`` [m], on the surface and ``behind`` [m]
+    behind it, as free space: a hook is a bar bent round, not the inside of a cup or a pipe,
+    whose surface goes on across the width."""
+    section = np.abs(template.points[:, 1]) < 1e-3
+    points, normals = template.points[section], template.normals[section]
+    # one sample per 5 mm of the cross-section is enough for voxel-sized occupancy
+    keep = np.unique(np.floor(points / 0.005).astype(np.int64), axis=0, return_index=True)[1]
+    points, normals = points[keep], normals[keep]
+    layers = np.vstack([points, points - behind * normals])
+    bar = [layers + np.array([0.0, y, 0.0]) for o in offsets for y in (-o, o)]
+    return with_free_space(template, np.vstack(bar))
 
 
 def example_template_sets() -> dict[str, list[SurfaceTemplate]]:
-    """The example templates by task name, with a second pull template: an open hook (120°,
-    2 cm wide, 2.5 cm straight legs round a 1.5 cm fillet: a flat blade bent back from a flat
-    shaft, as on a hockey stick) next to the right-angled one; a cloud's candidates for a
-    task are those of all its templates."""
+    """The example templates by task name, with two more pull templates next to the
+    right-angled hook; a cloud's candidates for a task are those of all its templates.
+
+    ``pull-back-open`` an open hook (120°, 2.5 cm straight legs round a 1.5 cm fillet): a
+    flat blade bent back from a flat shaft, as on a hockey stick. Its contact leg is 3 cm
+    wide, which a bottle's neck (under 3 cm across) cannot hold, its wall 1 cm, which fits
+    on a shaft's side at many heights; room in front of the contact only.
+    ``pull-back-crook`` the inside of a round crook (:func:`crook_template`: 3.5 cm bend,
+    ±55°, on a 1.3 cm tube, 1.2 cm wide), as on a cane or an umbrella, with the pull's free
+    space and its own surface continued across its width kept clear
+    (:func:`with_bar_free_space`, ±2.5 and ±3.25 cm): not a cup's inner wall.
+    """
     sets = {name: [t] for name, t in example_templates().items()}
     sets["pull-back"].append(
-        _example_hook("pull-back-open", np.deg2rad(120.0), 0.02, 0.025, 0.025, 0.015)
+        _example_hook("pull-back-open", np.deg2rad(120.0), 0.03, 0.025, 0.025, 0.015, False, 0.01)
     )
+    sets["pull-back"].append(_example_crook("pull-back-crook", 0.035))
     return sets

@@ -53,13 +53,32 @@ def board_front_y(layout: WorldLayout) -> float:
 
 
 def rack_cameras(
-    layout: WorldLayout, width: int = 640, height: int = 480, fovy: float = np.deg2rad(45.0)
+    layout: WorldLayout,
+    width: int = 640,
+    height: int = 480,
+    fovy: float = np.deg2rad(45.0),
+    views: int = 2,
 ) -> tuple[CameraSpec, ...]:
-    """The camera facing the rack (pose of :func:`toolcog.sim.world.default_cameras`), with
-    its own image size [px] and vertical field of view [rad]."""
+    """The cameras facing the rack, with their own image size [px] and vertical field of
+    view [rad]: ``rack`` from the left and above the tools (the pose of
+    :func:`toolcog.sim.world.default_cameras`) and, with ``views`` = 2, ``rack-low`` from
+    the right and below them, a second look such as a robot turning its head takes: a
+    hook opening downwards is hidden from the first."""
+    if views not in (1, 2):
+        raise ToolcogError(f"the rack has 1 or 2 camera views, not {views}")
     rx, ry = layout.rack_center
-    pose = look_at((rx - 0.7, ry + 0.7, 1.6), (rx, ry, layout.rack_z + 0.2))
-    return (CameraSpec("rack", width=width, height=height, fovy=fovy, pose=pose),)
+    target = (rx, ry, layout.rack_z + 0.2)
+    poses = [look_at((rx - 0.7, ry + 0.7, 1.6), target)]
+    names = ["rack"]
+    if views == 2:
+        poses.append(
+            look_at((rx + 0.6, ry + 0.75, layout.rack_z + 0.15), (rx, ry, layout.rack_z + 0.35))
+        )
+        names.append("rack-low")
+    return tuple(
+        CameraSpec(name, width=width, height=height, fovy=fovy, pose=pose)
+        for name, pose in zip(names, poses, strict=True)
+    )
 
 
 def table_cameras(
@@ -245,19 +264,29 @@ def hang_on_rack(world: World, model: ObjectModel, rng: np.random.Generator) -> 
     return placed
 
 
+def render_rack_views(
+    world: World, rng: np.random.Generator, depth_noise: float = 0.001
+) -> list[RenderedCloud]:
+    """Every rack camera's view (``rack``, ``rack-low``; see :func:`rack_cameras`) cut to
+    the rack's volume, world frame."""
+    names = [name for name in world.cameras if name.startswith("rack")]
+    if not names:
+        raise ToolcogError("the world has no rack camera")
+    return [rack_region(render_cloud(world, n, rng, depth_noise), world.layout) for n in names]
+
+
 def render_rack_object(
     model: ObjectModel,
     rng: np.random.Generator,
     depth_noise: float = 0.001,
     layout: WorldLayout | None = None,
     cameras: tuple[CameraSpec, ...] | None = None,
-) -> tuple[RenderedCloud, PlacedMesh]:
-    """``model`` hung on the rack and seen by the rack camera: the rack region's cloud
-    (world frame) and where the object was placed."""
+) -> tuple[list[RenderedCloud], PlacedMesh]:
+    """``model`` hung on the rack and seen by the rack cameras: each view's cloud of the
+    rack region (world frame) and where the object was placed."""
     layout = layout or WorldLayout()
     world, placed = rack_scene(model, rng, layout, cameras)
-    cloud = rack_region(render_cloud(world, "rack", rng, depth_noise), layout)
-    return cloud, placed
+    return render_rack_views(world, rng, depth_noise), placed
 
 
 @dataclass(frozen=True)
