@@ -17,7 +17,8 @@ candidates for a task are the union over its templates, and its time the sum):
 OpenCV returns clustered poses ranked by votes and has no acceptance score; its poses are
 reported raw (recall: all poses) and after our hypothesis check (matched fraction ≥ the
 acceptance and the template's free space clear), which is the one that counts for
-distractors. Prints figures, asserts nothing.
+distractors. OpenCV runs on the first ``--opencv-variants`` + 1 clouds of each object
+(it is slow); ``ours@cv`` is ours on those same clouds. Prints figures, asserts nothing.
 
 Run: OMP_NUM_THREADS=1 python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
 """
@@ -217,11 +218,15 @@ def main() -> None:
                 pos, dirs, dt = ours(cloud, prepared[task])
                 times[("ours", task)].append(dt)
                 obj_times[(name, task)].append(dt)
-                s = stats[(name, task, "ours")]
-                s[0] += hits(cloud.regions[task], pos, dirs)
-                s[1] += len(cloud.regions[task])
-                s[2] += len(pos) > 0
-                s[3] += 1
+                labels = ["ours"] + (["ours@cv"] if k <= args.opencv_variants else [])
+                for label in labels:  # ours@cv: on OpenCV's clouds only
+                    s = stats[(name, task, label)]
+                    s[0] += hits(cloud.regions[task], pos, dirs)
+                    s[1] += len(cloud.regions[task])
+                    s[2] += len(pos) > 0
+                    s[3] += 1
+                if k <= args.opencv_variants:
+                    times[("ours@cv", task)].append(dt)
                 if task == "lift":
                     # a lift patch is only of use facing up (world +z)
                     lift_up[name] += bool(
@@ -270,6 +275,10 @@ def main() -> None:
             obj_ms = 1e3 * np.asarray(obj_times[(name, task)])
             spread = f"{obj_ms.mean():.0f}/{obj_ms.max():.0f}"
             row = f"{name:<13}{task:<6}{spread:>12}"
+            for method in ("ours@cv",):
+                h, v, pos_clouds, n = stats[(name, task, method)]
+                t = totals[(method, task, distractor)]
+                t[0], t[1], t[2], t[3] = t[0] + h, t[1] + v, t[2] + pos_clouds, t[3] + n
             for method in ("ours", "opencv", "opencv+check"):
                 h, v, pos_clouds, n = stats[(name, task, method)]
                 t = totals[(method, task, distractor)]
@@ -285,12 +294,12 @@ def main() -> None:
     )
     print("\nsummary")
     for task in TASKS:
-        for method in ("ours", "opencv", "opencv+check"):
+        for method in ("ours", "ours@cv", "opencv", "opencv+check"):
             h, v, _, _ = totals[(method, task, False)]
             _, _, fp, n = totals[(method, task, True)]
             rec = f"{h / v:.1%}" if v else "n/a"
             fpr = f"{fp / n:.1%}" if n else "n/a"
-            t = times.get((method.split("+")[0], task), [])
+            t = times.get((method.split("+")[0], task), [])  # opencv+check: opencv's time
             ms = (
                 f"mean {1e3 * np.mean(t):.0f} ms, p95 {1e3 * np.percentile(t, 95):.0f} ms, max {1e3 * np.max(t):.0f} ms"
                 if t

@@ -30,7 +30,7 @@ default). A Fig. 3 PNG per object and template goes to ``--out`` (default
 runs/perception-sim/). Prints figures, asserts nothing.
 
 ``--variants N`` adds N seeded variants of every object (sizes drawn by
-``toolcog.objects.library.draw_variant``).
+``toolcog.objects.library.draw_variant``), pictured only with ``--variant-pictures``.
 
 Run: OMP_NUM_THREADS=1 python benchmarks/perception_sim.py [--examples] [--variants N] [--seed 0]
 """
@@ -104,6 +104,24 @@ def found(region: FunctionalRegion, positions: np.ndarray, directions: np.ndarra
     return bool(np.any(near & (directions @ region.normal > np.cos(ANG_TOL))))
 
 
+def print_per_object(rows: list[tuple], keys: list[str]) -> None:
+    """Per object (its variants together) and template: hits / true regions seen for a
+    tool, clouds with a candidate / clouds for a distractor."""
+    names = list(dict.fromkeys(r[0].split("#")[0] for r in rows))
+    print(f"\n{'object':<13}" + "".join(f"{k:>22}" for k in keys))
+    for name in names:
+        cells = []
+        for key in keys:
+            mine = [r for r in rows if r[0].split("#")[0] == name and r[1] == key]
+            if not mine:
+                cells.append("-")
+            elif mine[0][2]:
+                cells.append(f"any {sum(r[5] > 0 for r in mine)}/{len(mine)}")
+            else:
+                cells.append(f"{sum(r[4] for r in mine)}/{sum(r[3] for r in mine)}")
+        print(f"{name:<13}" + "".join(f"{c:>22}" for c in cells))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
@@ -121,6 +139,9 @@ def main() -> None:
     )
     parser.add_argument(
         "--max-points", type=int, default=20000, help="tool clouds thinned to this many points"
+    )
+    parser.add_argument(
+        "--variant-pictures", action="store_true", help="a picture for every variant too"
     )
     args = parser.parse_args()
 
@@ -186,6 +207,8 @@ def main() -> None:
                     f"{obj_name:<13} {key:<22} {len(tool_points):>6} {len(pos):>5} "
                     f"{recall:>7} {ms:>6.0f}"
                 )
+                if "#" in obj_name and not args.variant_pictures:
+                    continue
                 save_detection_figure(
                     args.out
                     / f"{obj_name.replace('#', '-v')}_{key.replace(':', '-').replace(WHOLE, '-whole')}.png",
@@ -196,6 +219,7 @@ def main() -> None:
                     normals=tool_normals,
                     title=f"{obj_name} / {key}",
                 )
+    print_per_object(rows, list(sets))
     print()
     for key in sets:
         mine = [r for r in rows if r[1] == key]

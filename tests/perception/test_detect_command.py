@@ -114,3 +114,29 @@ def test_library_object_rendered_on_the_rack(capsys):
     # world frame: the stick hangs in front of the rack board (y about -1.05 m)
     for g in out["grasps"]:
         assert -1.1 < g["position"][1] < -0.95
+
+
+def test_a_task_set_unites_its_templates(stick_file, capsys):
+    path, _ = stick_file
+    assert main(["detect", "--cloud", str(path), "--template", "example:pull-back"]) == 0
+    out = capsys.readouterr()
+    assert "example:pull-back candidates" in out.out
+    assert out.err == ""  # the example hooks are curved: no flatness warning
+    for name in ("pull-back", "pull-back-open", "pull-back-crook"):
+        assert main(["detect", "--cloud", str(path), "--template", f"example:{name}"]) == 0
+    capsys.readouterr()
+
+
+def test_a_flat_pull_template_is_flagged(stick_file, capsys, tmp_path, monkeypatch):
+    from toolcog.functionality.config import load_acquisition_config
+    from toolcog.functionality.learn import acquire
+    from toolcog.functionality.template import save_template, template_path
+
+    monkeypatch.setenv("TOOLCOG_CACHE", str(tmp_path))
+    learnt = acquire("pull-back", load_acquisition_config(), seed=1, trials=3).template
+    save_template(learnt, template_path("pull-back"))
+    path, _ = stick_file
+    assert main(["detect", "--cloud", str(path), "--template", "pull-back", "--json"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["candidates"] is not None
+    assert "warning: template pull-back is flat" in out.err

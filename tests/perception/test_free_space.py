@@ -266,6 +266,7 @@ def test_a_hook_wall_may_be_narrower_than_its_contact() -> None:
     contact = np.isclose(t.normals @ np.array([0.0, 0.0, 1.0]), 1.0)
     assert np.ptp(t.points[contact, 1]) == pytest.approx(0.029, abs=1e-9)
     assert np.ptp(t.points[~contact, 1]) == pytest.approx(0.009, abs=1e-9)
+    assert not t.is_flat() and flat_patch_template("x").is_flat()
 
 
 def test_free_space_sets_are_checked_each_against_its_tolerance() -> None:

@@ -54,10 +54,14 @@ def test_tool_on_the_rack_is_segmented_where_it_was_put():
     assert len(rack.tool.points) > 300
 
 
-def test_table_scene_positions_within_a_centimetre():
-    world = World(LAYOUT, table_cameras(LAYOUT, 320, 240))
+# the spatula's blade is 4 mm thin: found by its colour, in a 640x480 image
+@pytest.mark.parametrize(
+    ("obstacle", "width", "height"), [("box", 320, 240), ("spatula", 640, 480)]
+)
+def test_table_scene_positions_within_a_centimetre(obstacle: str, width: int, height: int):
+    world = World(LAYOUT, table_cameras(LAYOUT, width, height))
     rng = np.random.default_rng(7)
-    truth = table_scene(world, rng, obstacle_models=(make_object("box"),))
+    truth = table_scene(world, rng, obstacle_models=(make_object(obstacle),))
     cloud = render_cloud(world, "table", rng, 0.001)
     scene = segment_table_scene(cloud.points, cloud.colours)
     assert scene.object is not None and scene.goal is not None

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -98,6 +99,13 @@ def run(args: argparse.Namespace) -> int:
 
     templates = load_surface_templates(args.template)
     template = templates[0]
+    if template.name.startswith("pull") and all(t.is_flat() for t in templates):
+        # the Panda hand has no curled fingers: what it learnt to pull with is a flat face
+        print(
+            f"warning: template {template.name} is flat, so it fits any flat or gently "
+            "curved face, hook or not; example:pull-back matches hook shapes",
+            file=sys.stderr,
+        )
     data = load_input(args.cloud, args.seed, args.depth_noise)
     result = detect(
         data["points"], data["normals"], templates, DetectParams(viewpoint=data["viewpoint"])

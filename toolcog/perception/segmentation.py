@@ -158,6 +158,7 @@ def segment_table_scene(
     object_colour: ArrayLike = (1.0, 1.0, 0.0),
     goal_colour: ArrayLike = (1.0, 0.0, 0.0),
     colour_tolerance: float = 0.3,
+    table_colour_tolerance: float = 0.1,
     plane_distance: float = 0.005,
     min_height: float = 0.008,
     cluster_eps: float = 0.02,
@@ -167,8 +168,9 @@ def segment_table_scene(
     ``up_hint``), DBSCAN clusters of the points above it, the object and goal as the largest
     clusters whose mean colour matches ``object_colour`` / ``goal_colour``, the rest obstacles.
 
-    The flat goal disc lies within ``plane_distance`` of the table, so goal-coloured points
-    are kept whatever their height.
+    The flat goal disc and thin things (a spatula's blade) lie within ``plane_distance`` of
+    the table, so goal-coloured points and points more than ``table_colour_tolerance`` from
+    the table's median colour are kept whatever their height.
     """
     p = check_cloud(points, min_points=3)
     c = _check_colours(colours, len(p))
@@ -181,7 +183,11 @@ def segment_table_scene(
     if table.normal @ up < 0:
         table = Plane(-table.normal, -table.offset, table.inliers)
     height = table.signed_distance(p)
-    candidate = np.flatnonzero((height > min_height) | (is_goal & (height > -plane_distance)))
+    # a thin blade lies within the plane's band, but unlike the table in colour
+    table_rgb = np.median(c[table.inliers], axis=0)
+    unlike_table = np.linalg.norm(c - table_rgb, axis=1) > table_colour_tolerance
+    low = (is_goal | unlike_table) & (height > -plane_distance)
+    candidate = np.flatnonzero((height > min_height) | low)
     clusters = [
         _cluster(candidate[g], p, c, table)
         for g in euclidean_clusters(p[candidate], cluster_eps, min_cluster_points)

@@ -121,6 +121,12 @@ class SurfaceTemplate:
         assert self.free_sets is not None  # set by __post_init__
         return self.free_sets
 
+    def is_flat(self, tolerance: float = np.deg2rad(10.0)) -> bool:
+        """Whether every normal lies within ``tolerance`` [rad] of the mean normal."""
+        mean = self.normals.mean(axis=0)
+        mean /= max(float(np.linalg.norm(mean)), 1e-12)
+        return bool(np.all(self.normals @ mean >= np.cos(tolerance)))
+
     @property
     def diameter(self) -> float:
         """Largest distance [m] between two template points (bounding-box diagonal)."""

@@ -306,23 +306,32 @@ def table_scene(
     obstacle_models: tuple[ObjectModel, ...] = (),
     goal_radius: float = 0.04,
     min_separation: float = 0.15,
+    clearance: float = 0.03,
 ) -> TableTruth:
     """Put on ``world``'s table: the object (yellow; ``object_model`` or a 5 cm cube), a
-    red goal disc and the obstacles, at seeded positions at least ``min_separation`` [m]
-    apart on the table's central part."""
+    red goal disc and the obstacles, at seeded positions on the table's central part, their
+    centres at least ``min_separation`` [m] apart and their footprints (the circles round
+    their bounding boxes) ``clearance`` [m] apart."""
     from toolcog.functionality.objects import ObjectSpec
 
     layout = world.layout
-    n = 2 + len(obstacle_models)
+    radii = [_footprint_radius(object_model) if object_model else 0.025 * np.sqrt(2), goal_radius]
+    radii += [_footprint_radius(m) for m in obstacle_models]
     spots: list[FloatArray] = []
     for _ in range(1000):
-        if len(spots) == n:
+        if len(spots) == len(radii):
             break
         xy = np.array(layout.table_center) + rng.uniform([-0.3, -0.5], [0.3, 0.5])
-        if all(np.linalg.norm(xy - s) >= min_separation for s in spots):
+        r = radii[len(spots)]
+        if all(
+            np.linalg.norm(xy - s) >= max(min_separation, r + r_s + clearance)
+            for s, r_s in zip(spots, radii, strict=False)
+        ):
             spots.append(xy)
-    if len(spots) < n:
-        raise ToolcogError(f"cannot place {n} things {min_separation} m apart on the table")
+    if len(spots) < len(radii):
+        raise ToolcogError(
+            f"cannot place {len(radii)} things {min_separation} m apart on the table"
+        )
     z = layout.table_z
     if object_model is None:
         cube = PlacedObject(
@@ -347,3 +356,9 @@ def table_scene(
         )
         obstacles.append(np.array([*spot, z]))
     return TableTruth(object_centre, np.array([*spots[1], z]), tuple(obstacles))
+
+
+def _footprint_radius(model: ObjectModel) -> float:
+    """Radius [m] of the circle round the xy bounding box of ``model``'s mesh (any yaw)."""
+    lo, hi = model.mesh.bounds
+    return 0.5 * float(np.hypot(hi[0] - lo[0], hi[1] - lo[1]))
