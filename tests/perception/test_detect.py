@@ -100,3 +100,31 @@ def test_single_view_without_normals_uses_the_viewpoint() -> None:
         and c.direction @ centre.normal > np.cos(np.deg2rad(20))
         for c in result.candidates
     )
+
+
+def test_the_perceived_2d_tool_feeds_the_planar_search_unchanged() -> None:
+    from shapely.geometry import Polygon
+
+    from toolcog.planar.solve import solve
+    from toolcog.planar.task import load_task
+    from toolcog.planar.tool2d import Tool2D
+
+    # an L tool of the planar tool 1's size, seen by three cameras, lying on the table
+    obj = make_object("l_tool", {"long_length": 0.26, "short_length": 0.12, "width": 0.04})
+    rng = np.random.default_rng(0)
+    centre = obj.mesh.bounds.mean(axis=0)
+    cams = [look_at_camera(centre, 0.7, az, 1.2, width=640, height=480) for az in (0.3, 2.4, 4.5)]
+    points = np.vstack([cast_view(obj.mesh, SE3.identity(), c, rng).points for c in cams])
+    table = plane_frame([0.0, 0.0, 1.0], [0.0, 0.0, 0.0])
+    result = detect(
+        points, None, example_templates()["pull-back"], DetectParams(T_cloud_plane=table)
+    )
+    # task 1 draws the object back towards the arm: every solution pushes with the hook's
+    # inner face, so only an outline that kept the hook solves it
+    for name in ("task1", "task3"):
+        planar = solve(load_task(f"config/planar/{name}.yaml"), result.tool2d, "exhaustive")
+        assert planar.feasible and planar.n_solutions > 0, name
+    # the paper's convex hull of the same points fills the hook in: task 1 has no solution
+    hull = np.asarray(Polygon(result.outline).convex_hull.exterior.coords)[:-1][::-1]
+    hull_tool = Tool2D.from_outline(hull, "hull")
+    assert solve(load_task("config/planar/task1.yaml"), hull_tool, "exhaustive").n_solutions == 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +25,9 @@ from toolcog.perception.matching import (
 )
 from toolcog.perception.outline2d import tool_outline
 from toolcog.perception.template import SurfaceTemplate, check_version
+
+if TYPE_CHECKING:
+    from toolcog.planar.tool2d import Tool2D
 
 FloatArray = NDArray[np.float64]
 
@@ -69,7 +73,7 @@ class DetectionResult:
     grasps: tuple[GraspCandidate, ...]
     outline: FloatArray
     T_cloud_plane: SE3
-    tool2d: object
+    tool2d: Tool2D
 
     def to_json(self) -> dict[str, list[dict[str, object]]]:
         """The ``toolcog detect --json`` object of DESIGN.md."""
