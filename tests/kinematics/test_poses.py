@@ -6,7 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from toolcog.kinematics.poses import SE2, SE3, wrap_angle
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE2, SE3, plane_axes, unit_vector, wrap_angle
 
 SEEDS = list(range(8))
 
@@ -96,3 +97,25 @@ def test_se3_rejects_bad_input() -> None:
         SE3.from_matrix(np.eye(3))
     with pytest.raises(ValueError, match="3, 3"):
         SE2.from_matrix(np.eye(4))
+
+
+def test_plane_axes_span_the_plane_across_each_normal() -> None:
+    rng = np.random.default_rng(4)
+    normals = rng.normal(size=(200, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    normals[:2] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]  # the helper axis itself
+    u, v = plane_axes(normals)
+    for a, b in ((u, v), (u, normals), (v, normals)):
+        np.testing.assert_allclose(np.einsum("ij,ij->i", a, b), 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(u, axis=1), 1.0)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", np.cross(u, v), normals), 1.0)
+    one_u, one_v = plane_axes(normals[5])
+    np.testing.assert_allclose(one_u, u[5])
+    np.testing.assert_allclose(one_v, v[5])
+
+
+def test_unit_vector_names_a_bad_direction() -> None:
+    np.testing.assert_allclose(unit_vector([0.0, 3.0, 4.0]), [0.0, 0.6, 0.8])
+    for bad in ([0.0, 0.0, 0.0], [np.nan, 1.0, 0.0], [1.0, 2.0]):
+        with pytest.raises(ToolcogError, match="push direction"):
+            unit_vector(bad, "push direction")

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from scipy.spatial import ConvexHull
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import FloatArray
+from toolcog.kinematics.poses import FloatArray, plane_axes, unit_vector
 
 Shape = Literal["box", "cylinder"]
 
@@ -92,19 +92,10 @@ def projected_area(
         direction: F_t, in the world frame (need not be unit).
         rotation: R_world_object (3, 3); identity when omitted.
     """
-    d = np.asarray(direction, dtype=float)
-    norm = np.linalg.norm(d)
-    if not norm > 0 or not np.all(np.isfinite(d)):
-        raise ToolcogError(
-            f"projection direction must be finite and non-zero, got {np.asarray(direction).tolist()}"
-        )
-    d = d / norm
+    d = unit_vector(direction, "projection direction")
     r = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
     pts = spec.boundary_points(256) @ r.T
-    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(d, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(d, u)
+    u, v = plane_axes(d)
     flat = np.stack([pts @ u, pts @ v], axis=1)
     return float(ConvexHull(flat).volume)  # in 2-D, "volume" is the area
 

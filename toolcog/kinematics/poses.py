@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from toolcog.errors import ToolcogError
+
 FloatArray = NDArray[np.float64]
 
 
@@ -19,6 +21,27 @@ def wrap_angle(angle: ArrayLike) -> FloatArray:
     """Wrap angles [rad] to [-pi, pi)."""
     a = np.asarray(angle, dtype=float)
     return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def unit_vector(vector: ArrayLike, what: str = "direction") -> FloatArray:
+    """``vector`` (3,) scaled to unit length; a ToolcogError naming ``what`` when it is zero
+    or not finite."""
+    v = np.asarray(vector, dtype=float).reshape(-1)
+    norm = float(np.linalg.norm(v))
+    if v.shape != (3,) or not norm > 0 or not np.all(np.isfinite(v)):
+        raise ToolcogError(f"{what} must be a finite non-zero 3-vector, got {v.tolist()}")
+    return v / norm
+
+
+def plane_axes(normals: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Two unit vectors u, v (..., 3) spanning the plane across each unit normal (..., 3):
+    u = n × x (n × y when n is near x), v = n × u, so (u, v, n) is right-handed."""
+    n = np.asarray(normals, dtype=float)
+    near_x = (np.abs(n[..., 0]) >= 0.9)[..., None]
+    helper = np.where(near_x, np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]))
+    u = np.cross(n, helper)
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    return u, np.cross(n, u)
 
 
 def rot2(theta: float) -> FloatArray:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.poses import SE3, FloatArray, unit_vector
 
 #: Task name -> unit direction of the object's motion in the world frame.
 TASK_DIRECTIONS: dict[str, tuple[float, float, float]] = {
@@ -109,13 +109,7 @@ def touch_rotation(direction: ArrayLike) -> FloatArray:
 
     For a vertical direction (lifting), x points along world +x (away from the robot).
     """
-    z = np.asarray(direction, dtype=float)
-    norm = np.linalg.norm(z)
-    if not norm > 0 or not np.all(np.isfinite(z)):
-        raise ToolcogError(
-            f"task direction must be a finite non-zero vector, got {np.asarray(direction).tolist()}"
-        )
-    z = z / norm
+    z = unit_vector(direction, "task direction")
     hint = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
     x = hint - (hint @ z) * z
     x /= np.linalg.norm(x)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from toolcog.kinematics.poses import plane_axes
 from toolcog.perception.detect import DetectionResult
 from toolcog.perception.template import SurfaceTemplate
 
@@ -44,10 +45,7 @@ def _equal_axes(ax: Any, points: FloatArray) -> None:
 
 def _disc(centre: FloatArray, normal: FloatArray, radius: float, n: int = 24) -> FloatArray:
     """Points (n + 1, 3) on a circle of ``radius`` [m] about ``centre``, across ``normal``."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(normal, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(normal, u)
+    u, v = plane_axes(normal)
     t = np.linspace(0.0, 2 * np.pi, n + 1)
     return centre + radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
 

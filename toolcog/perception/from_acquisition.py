@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import plane_axes
 from toolcog.perception.template import (
     TEMPLATE_VERSION,
     SurfaceTemplate,
@@ -57,16 +58,6 @@ LEARNT_NAMES = ("push-forward", "push-sideways", "pull-back", "lift")
 PATCH_RADIUS = {"push-forward": 0.010, "push-sideways": 0.010, "pull-back": 0.012, "lift": 0.025}
 
 
-def _tangent_axes(normals: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Two unit tangents (N, 3) each, perpendicular to the unit ``normals`` (N, 3)."""
-    helper = np.where(
-        (np.abs(normals[:, 0]) < 0.9)[:, None], np.array([1.0, 0.0, 0.0]), np.array([0, 1.0, 0])
-    )
-    u = np.cross(normals, helper)
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    return u, np.cross(normals, u)
-
-
 def splat(
     points: FloatArray, normals: FloatArray, radius: float, spacing: float
 ) -> tuple[FloatArray, FloatArray]:
@@ -77,7 +68,7 @@ def splat(
     a, b = np.meshgrid(offsets, offsets)
     inside = a**2 + b**2 <= radius**2 + 1e-12
     a, b = a[inside], b[inside]
-    u, v = _tangent_axes(normals)
+    u, v = plane_axes(normals)
     out = points[:, None, :] + a[None, :, None] * u[:, None, :] + b[None, :, None] * v[:, None, :]
     return out.reshape(-1, 3), np.repeat(normals, len(a), axis=0)
 

@@ -10,7 +10,7 @@ The local transformation of Drost et al. (2010) (paper eq. 9): R_g(Î·_i) turns Î
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -102,11 +102,13 @@ class PairTable:
     alpha: FloatArray
     surfels: Surfels
     quantisation: Quantisation
+    # keys are small integers (distance cell x 16^3 angle cells), so a dense table of the
+    # entries' [start, stop) per key answers a lookup in one indexing step
+    _start: IntArray = field(init=False, repr=False, compare=False)
+    _stop: IntArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        # keys are small integers (distance cell x 16^3 angle cells), so a dense table of
-        # the entries' [start, stop) per key answers a lookup in one indexing step
-        size = int(self.keys.max(initial=-1)) + 2
+        size = int(self.keys.max(initial=-1)) + 2  # the last key has no entries
         bounds = np.searchsorted(self.keys, np.arange(size + 1))
         object.__setattr__(self, "_start", bounds[:-1])
         object.__setattr__(self, "_stop", bounds[1:])
@@ -114,10 +116,8 @@ class PairTable:
     def lookup(self, keys: IntArray) -> tuple[IntArray, IntArray]:
         """For each query key (Q,), the [start, stop) range of entries sharing it (empty
         when none does)."""
-        start: IntArray = object.__getattribute__(self, "_start")
-        stop: IntArray = object.__getattribute__(self, "_stop")
-        idx = np.clip(keys, 0, len(start) - 1)  # the last key has no entries
-        return start[idx], stop[idx]
+        idx = np.clip(keys, 0, len(self._start) - 1)
+        return self._start[idx], self._stop[idx]
 
 
 def build_pair_table(surfels: Surfels, q: Quantisation, spread: bool = True) -> PairTable:

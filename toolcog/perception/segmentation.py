@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import plane_axes
 from toolcog.perception.cloud import check_cloud
 
 FloatArray = NDArray[np.float64]
@@ -115,16 +116,9 @@ def _oriented(plane: Plane, towards: FloatArray) -> Plane:
     return Plane(-plane.normal, -plane.offset, plane.inliers)
 
 
-def _in_plane_axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(normal, helper)
-    u /= np.linalg.norm(u)
-    return u, np.cross(normal, u)
-
-
 def _cluster(indices: IntArray, points: FloatArray, colours: FloatArray, plane: Plane) -> Cluster:
     p = points[indices]
-    u, v = _in_plane_axes(plane.normal)
+    u, v = plane_axes(plane.normal)
     pu, pv = p @ u, p @ v
     foot_centre = u * (pu.min() + pu.max()) / 2 + v * (pv.min() + pv.max()) / 2
     centre = plane.project((foot_centre + plane.normal * (p @ plane.normal).mean())[None])[0]

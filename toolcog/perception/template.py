@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
 from toolcog.functionality.objects import length_scale, size_scale
+from toolcog.kinematics.poses import plane_axes, unit_vector
 from toolcog.perception.cloud import check_cloud, check_normals
 
 FloatArray = NDArray[np.float64]
@@ -307,11 +308,7 @@ def projected_area(points: FloatArray, direction: FloatArray, cell: float = 0.00
     (A⊥ of eq. 6), by counting occupied ``cell`` x ``cell`` squares.
     """
     p = check_cloud(points)
-    d = np.asarray(direction, float) / np.linalg.norm(direction)
-    helper = np.array([1.0, 0, 0]) if abs(d[0]) < 0.9 else np.array([0, 1.0, 0])
-    u = np.cross(d, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(d, u)
+    u, v = plane_axes(unit_vector(direction, "projection direction"))
     uv = np.floor(np.column_stack([p @ u, p @ v]) / cell).astype(np.int64)
     return float(len(np.unique(uv, axis=0)) * cell**2)
 
