@@ -7,6 +7,7 @@ is an error naming the file and the field path. Every failure raises ``ConfigErr
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -16,6 +17,16 @@ from pydantic import BaseModel, ValidationError
 from toolcog.errors import ConfigError
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
+
+
+def did_you_mean(name: str, valid: Iterable[str], what: str = "keys") -> str:
+    """The end of an "unknown ``name``" message: "; did you mean 'x'?" with the closest of
+    ``valid``, or "; valid <what>: a, b, ..." when none is close."""
+    options = list(valid)
+    close = difflib.get_close_matches(name, options, n=1)
+    if close:
+        return f"; did you mean '{close[0]}'?"
+    return f"; valid {what}: {', '.join(options) or 'none'}"
 
 
 def read_mapping(path: str | Path) -> dict[str, Any]:
@@ -32,7 +43,7 @@ def read_yaml(path: str | Path) -> Any:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
+        raise ConfigError(f"{path}: cannot read (no such file)") from None
     except OSError as error:
         raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
     try:
@@ -65,9 +76,7 @@ def _describe(model: type[BaseModel], error: ValidationError) -> str:
     location = ".".join(str(part) for part in first["loc"]) or "(top level)"
     if first["type"] == "extra_forbidden":
         valid = _valid_keys(model, first["loc"][:-1])
-        close = difflib.get_close_matches(str(first["loc"][-1]), valid, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else f"; valid keys: {', '.join(valid)}"
-        return f"unknown field '{location}'{hint}"
+        return f"unknown field '{location}'{did_you_mean(str(first['loc'][-1]), valid)}"
     if first["type"] == "missing":
         return f"missing field '{location}'"
     return f"field '{location}': {first['msg']}"

@@ -7,7 +7,21 @@ import pinocchio as pin
 import pytest
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE2, SE3, plane_axes, unit_vector, wrap_angle
+from toolcog.kinematics.poses import (
+    SE2,
+    SE3,
+    plane_axes,
+    rotation_with_z,
+    rotation_x,
+    rotation_y,
+    rotation_z,
+    rotations_about,
+    rotations_between,
+    skew,
+    unit_vector,
+    unit_vectors,
+    wrap_angle,
+)
 
 SEEDS = list(range(8))
 
@@ -119,3 +133,53 @@ def test_unit_vector_names_a_bad_direction() -> None:
     for bad in ([0.0, 0.0, 0.0], [np.nan, 1.0, 0.0], [1.0, 2.0]):
         with pytest.raises(ToolcogError, match="push direction"):
             unit_vector(bad, "push direction")
+
+
+def test_unit_vectors_normalise_rows_and_refuse_a_zero_row() -> None:
+    rows = np.array([[3.0, 4.0], [0.0, 2.0]])
+    np.testing.assert_allclose(unit_vectors(rows), [[0.6, 0.8], [0.0, 1.0]])
+    with pytest.raises(ToolcogError, match="every normal"):
+        unit_vectors([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]], "normal")
+
+
+def test_axis_rotations_match_pinocchio_and_scipy_conventions() -> None:
+    rng = np.random.default_rng(5)
+    for angle in rng.uniform(-4.0, 4.0, 5):
+        for axis, rotation in zip(np.eye(3), (rotation_x, rotation_y, rotation_z), strict=True):
+            expected = pin.exp3(axis * angle)
+            np.testing.assert_allclose(rotation(angle), expected, atol=1e-12)
+    axes = rng.normal(size=(50, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = rng.uniform(-np.pi, np.pi, 50)
+    batch = rotations_about(axes, angles)
+    for a, t, r in zip(axes, angles, batch, strict=True):
+        np.testing.assert_allclose(r, pin.exp3(a * t), atol=1e-12)
+    b = rng.normal(size=3)
+    np.testing.assert_allclose(skew(axes[0]) @ b, np.cross(axes[0], b), atol=1e-12)
+
+
+def test_rotations_between_turn_each_source_onto_its_target() -> None:
+    rng = np.random.default_rng(6)
+    sources = rng.normal(size=(100, 3))
+    sources /= np.linalg.norm(sources, axis=1, keepdims=True)
+    sources[:2] = [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]  # along and against the target
+    target = np.array([0.0, 0.0, 1.0])
+    r = rotations_between(sources, target, half_turn_axis=(1.0, 0.0, 0.0))
+    np.testing.assert_allclose(
+        np.einsum("mab,mb->ma", r, sources), np.tile(target, (100, 1)), atol=1e-9
+    )
+    np.testing.assert_allclose(np.linalg.det(r), 1.0)
+    np.testing.assert_allclose(r[0], np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(r[1], np.diag([1.0, -1.0, -1.0]), atol=1e-12)
+    # the shortest arc: the rotation axis is perpendicular to both vectors
+    angle = np.arccos(np.clip(sources[5] @ target, -1, 1))
+    assert np.isclose(np.arccos((np.trace(r[5]) - 1) / 2), angle)
+    default = rotations_between([0.0, 0.0, -1.0], target)
+    np.testing.assert_allclose(default @ [0.0, 0.0, -1.0], target, atol=1e-12)
+
+
+def test_rotation_with_z_keeps_the_hint_in_the_xz_plane() -> None:
+    r = rotation_with_z([0.0, 1.0, 0.0], [1.0, 1.0, 0.0])
+    np.testing.assert_allclose(r, [[1, 0, 0], [0, 0, 1], [0, -1, 0]], atol=1e-12)
+    with pytest.raises(ToolcogError, match="x hint"):
+        rotation_with_z([0.0, 0.0, 1.0], [0.0, 0.0, 2.0])

@@ -56,7 +56,10 @@ def test_yaml_disables_pairs(tmp_path: Path) -> None:
     assert ("link1", "link3") in robot.ignored_pairs
     bad = tmp_path / "bad.yaml"
     bad.write_text("- [link1]\n")
-    with pytest.raises(ToolcogError, match="pairs"):
+    with pytest.raises(ToolcogError, match=r"bad\.yaml: missing field 'disabled_collisions\.0\.1'"):
+        read_disabled_pairs(bad)
+    bad.write_text("disabled_colisions: []\n")
+    with pytest.raises(ToolcogError, match="did you mean 'disabled_collisions'"):
         read_disabled_pairs(bad)
 
 

@@ -126,3 +126,12 @@ def test_bad_config_file_is_refused(tmp_path: Path) -> None:
         make_object("ball", config_dir=tmp_path)
     with pytest.raises(ConfigError, match="cannot read"):
         make_object("box", config_dir=tmp_path)
+    (tmp_path / "ball.yaml").write_text("params:\n  radius: true\n")
+    with pytest.raises(ConfigError, match=r"params\.radius"):
+        make_object("ball", config_dir=tmp_path)
+    (tmp_path / "ball.yaml").write_text("params:\n  radius: 0.0\n")
+    with pytest.raises(ConfigError, match="greater than 0"):
+        make_object("ball", config_dir=tmp_path)
+    (tmp_path / "ball.yaml").write_text("parms:\n  radius: 0.04\n")
+    with pytest.raises(ConfigError, match="did you mean 'params'"):
+        make_object("ball", config_dir=tmp_path)

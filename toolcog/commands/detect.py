@@ -74,6 +74,7 @@ def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
 def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
     """The tool cloud to detect on: a file's points (and normals), or a rendered object's
     segmented points with the camera as viewpoint."""
+    from toolcog.config import did_you_mean
     from toolcog.errors import ToolcogError
     from toolcog.objects.library import OBJECT_NAMES
     from toolcog.perception.cloud import read_cloud
@@ -86,10 +87,7 @@ def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
         if not (depth_noise >= 0 and depth_noise < 0.05):
             raise ToolcogError(f"--depth-noise must be in [0, 0.05) m, got {depth_noise}")
         return _rendered(cloud, seed, depth_noise)
-    import difflib
-
-    close = difflib.get_close_matches(cloud, OBJECT_NAMES, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else f" (objects: {', '.join(OBJECT_NAMES)})"
+    hint = did_you_mean(cloud, OBJECT_NAMES, "objects")
     raise ToolcogError(f"{cloud}: no such point cloud file, nor a library object{hint}")
 
 

@@ -33,14 +33,85 @@ def unit_vector(vector: ArrayLike, what: str = "direction") -> FloatArray:
     return v / norm
 
 
+def unit_vectors(vectors: ArrayLike, what: str = "direction") -> FloatArray:
+    """Each row of ``vectors`` (..., d) scaled to unit length; a ToolcogError naming ``what``
+    when one is zero or not finite."""
+    v = np.asarray(vectors, dtype=float)
+    norms = np.linalg.norm(v, axis=-1, keepdims=True)
+    if not (np.all(norms > 0) and np.all(np.isfinite(v))):
+        raise ToolcogError(f"every {what} must be finite and non-zero")
+    return v / norms
+
+
+def skew(vectors: ArrayLike) -> FloatArray:
+    """The cross-product matrices (..., 3, 3) of ``vectors`` (..., 3): skew(a) @ b = a × b."""
+    v = np.asarray(vectors, dtype=float)
+    k = np.zeros((*v.shape[:-1], 3, 3))
+    k[..., 0, 1], k[..., 0, 2] = -v[..., 2], v[..., 1]
+    k[..., 1, 0], k[..., 1, 2] = v[..., 2], -v[..., 0]
+    k[..., 2, 0], k[..., 2, 1] = -v[..., 1], v[..., 0]
+    return k
+
+
+def rotations_about(axes: ArrayLike, angles: ArrayLike) -> FloatArray:
+    """Rotations (..., 3, 3) by ``angles`` (...,) [rad] about the unit ``axes`` (..., 3),
+    right-handed (Rodrigues' formula); axes and angles broadcast against each other."""
+    angle = np.asarray(angles, dtype=float)
+    axis = np.broadcast_to(np.asarray(axes, dtype=float), (*angle.shape, 3))
+    angle = np.broadcast_to(angle, axis.shape[:-1])
+    k = skew(axis)
+    sin, one_minus_cos = np.sin(angle)[..., None, None], (1.0 - np.cos(angle))[..., None, None]
+    return np.eye(3) + sin * k + one_minus_cos * (k @ k)
+
+
+def rotation_x(angle: float) -> FloatArray:
+    """The (3, 3) rotation by ``angle`` [rad] about x."""
+    return rotations_about((1.0, 0.0, 0.0), angle)
+
+
+def rotation_y(angle: float) -> FloatArray:
+    """The (3, 3) rotation by ``angle`` [rad] about y."""
+    return rotations_about((0.0, 1.0, 0.0), angle)
+
+
+def rotation_z(angle: float) -> FloatArray:
+    """The (3, 3) rotation by ``angle`` [rad] about z."""
+    return rotations_about((0.0, 0.0, 1.0), angle)
+
+
+def rotation_with_z(z_axis: ArrayLike, x_hint: ArrayLike) -> FloatArray:
+    """The rotation (3, 3) whose z column is the unit ``z_axis`` (3,) and whose x column is
+    the part of ``x_hint`` (3,) across it, made unit; y completes a right-handed frame."""
+    z = np.asarray(z_axis, dtype=float)
+    hint = np.asarray(x_hint, dtype=float)
+    x = unit_vector(hint - (hint @ z) * z, "x hint across the z axis")
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def rotations_between(
+    sources: ArrayLike, targets: ArrayLike, half_turn_axis: ArrayLike | None = None
+) -> FloatArray:
+    """Shortest-arc rotations (..., 3, 3) turning each unit ``sources`` (..., 3) onto the unit
+    ``targets`` (..., 3) (they broadcast). Where the two are opposite the arc is not unique:
+    half a turn about ``half_turn_axis`` (3,), a unit vector perpendicular to both (default:
+    the first of :func:`plane_axes` of the source)."""
+    a, b = np.broadcast_arrays(np.asarray(sources, dtype=float), np.asarray(targets, dtype=float))
+    cross = np.cross(a, b)
+    s = np.linalg.norm(cross, axis=-1)
+    c = np.einsum("...i,...i->...", a, b)
+    parallel = s < 1e-9
+    fallback = plane_axes(a)[0] if half_turn_axis is None else np.asarray(half_turn_axis, float)
+    axis = np.where(parallel[..., None], fallback, cross / np.maximum(s, 1e-12)[..., None])
+    return rotations_about(axis, np.arctan2(np.where(parallel, 0.0, s), c))
+
+
 def plane_axes(normals: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Two unit vectors u, v (..., 3) spanning the plane across each unit normal (..., 3):
     u = n × x (n × y when n is near x), v = n × u, so (u, v, n) is right-handed."""
     n = np.asarray(normals, dtype=float)
     near_x = (np.abs(n[..., 0]) >= 0.9)[..., None]
     helper = np.where(near_x, np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]))
-    u = np.cross(n, helper)
-    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    u = unit_vectors(np.cross(n, helper), "plane axis")
     return u, np.cross(n, u)
 
 

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
+from pydantic import BaseModel, ConfigDict, StrictStr
 
-from toolcog.errors import ToolcogError
+from toolcog.config import parse_model, read_yaml
+from toolcog.errors import ConfigError, ToolcogError
 from toolcog.kinematics.poses import FloatArray
 
 #: Folder holding one sub-folder per robot: ``robots/<name>/<name>.urdf``.
@@ -185,23 +186,29 @@ def _pair(a: str, b: str) -> LinkPair:
     return (a, b) if a <= b else (b, a)
 
 
+class DisabledCollisions(BaseModel):
+    """A YAML file of link pairs whose collisions are not checked."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    disabled_collisions: list[tuple[StrictStr, StrictStr]] = []
+
+
 def read_disabled_pairs(path: str | Path) -> set[LinkPair]:
     """Link pairs disabled by an SRDF file or a YAML file (see the module docstring)."""
     p = Path(path)
     if not p.is_file():
         raise ToolcogError(f"collision-pair file not found: {p}")
     if p.suffix.lower() in (".yaml", ".yml"):
-        raw = yaml.safe_load(p.read_text())
-        if isinstance(raw, dict):
-            raw = raw.get("disabled_collisions", [])
-        if not isinstance(raw, list) or not all(
-            isinstance(e, list | tuple) and len(e) == 2 and all(isinstance(s, str) for s in e)
-            for e in raw
-        ):
-            raise ToolcogError(
-                f"{p}: disabled_collisions must be a list of [link_a, link_b] pairs of names"
-            )
-        return {_pair(a, b) for a, b in raw}
+        raw = read_yaml(p)
+        data = {"disabled_collisions": raw} if isinstance(raw, list) else raw
+        try:
+            listed = parse_model(DisabledCollisions, data, str(p)).disabled_collisions
+        except ConfigError as error:
+            raise ConfigError(
+                f"{error} (disabled_collisions is a list of [link_a, link_b] pairs of names)"
+            ) from None
+        return {_pair(a, b) for a, b in listed}
     try:
         root = ET.parse(p).getroot()
     except ET.ParseError as exc:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3, FloatArray, unit_vector
+from toolcog.kinematics.poses import SE3, FloatArray, rotation_with_z, unit_vector
 
 #: Task name -> unit direction of the object's motion in the world frame.
 TASK_DIRECTIONS: dict[str, tuple[float, float, float]] = {
@@ -111,9 +111,7 @@ def touch_rotation(direction: ArrayLike) -> FloatArray:
     """
     z = unit_vector(direction, "task direction")
     hint = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = hint - (hint @ z) * z
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    return rotation_with_z(z, hint)
 
 
 def clear_height(body_points_touch: ArrayLike, rotation: FloatArray, clearance: float) -> float:

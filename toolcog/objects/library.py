@@ -13,18 +13,19 @@ whole flat floor of a pan or dustpan, or a spatula's blade, facing up.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 import trimesh
-import yaml
 from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field
 
+from toolcog.config import did_you_mean, load_model
 from toolcog.errors import ConfigError
+from toolcog.kinematics.poses import unit_vector
 from toolcog.objects import shapes
 
 FloatArray = NDArray[np.float64]
@@ -107,8 +108,8 @@ def _region(
     return FunctionalRegion(
         task,
         np.asarray(position, float),
-        n / np.linalg.norm(n),
-        a / np.linalg.norm(a),
+        unit_vector(n, f"{task} region normal"),
+        unit_vector(a, f"{task} region axis"),
         half_length,
         half_width,
         radius,
@@ -358,30 +359,23 @@ TOOL_NAMES = tuple(n for n, (c, _) in BUILDERS.items() if c == "tool")
 DISTRACTOR_NAMES = tuple(n for n, (c, _) in BUILDERS.items() if c == "distractor")
 
 
-def _closest(name: str, valid: list[str]) -> str:
-    match = difflib.get_close_matches(name, valid, n=1)
-    return f" (did you mean {match[0]!r}?)" if match else f" (valid: {', '.join(valid)})"
+PositiveSize = Annotated[float, Field(strict=True, gt=0)]
+
+
+class ObjectFile(BaseModel):
+    """``config/objects/<name>.yaml``: the object's default parameters [m, rad], each > 0."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    params: dict[str, PositiveSize]
 
 
 def load_params(name: str, config_dir: Path | None = None) -> dict[str, float]:
     """Default parameters of object ``name`` from ``<config_dir>/<name>.yaml`` [m, rad]."""
     if name not in BUILDERS:
-        raise ConfigError(f"unknown object {name!r}{_closest(name, list(BUILDERS))}")
+        raise ConfigError(f"unknown object {name!r}{did_you_mean(name, BUILDERS, 'objects')}")
     path = (config_dir or CONFIG_DIR) / f"{name}.yaml"
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read object config ({exc.strerror})") from exc
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
-    if not isinstance(data, dict) or not isinstance(data.get("params"), dict):
-        raise ConfigError(f"{path}: needs a mapping with a 'params' mapping")
-    params: dict[str, float] = {}
-    for key, value in data["params"].items():
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-            raise ConfigError(f"{path}: params.{key} must be a positive number, got {value!r}")
-        params[str(key)] = float(value)
-    return params
+    return {key: float(value) for key, value in load_model(ObjectFile, path).params.items()}
 
 
 def make_object(
@@ -392,7 +386,7 @@ def make_object(
     for key, value in (overrides or {}).items():
         if key not in params:
             raise ConfigError(
-                f"object {name!r} has no parameter {key!r}{_closest(key, list(params))}"
+                f"object {name!r} has no parameter {key!r}{did_you_mean(key, params, 'parameters')}"
             )
         if not np.isfinite(value) or value <= 0:
             raise ConfigError(f"object {name!r}: parameter {key} must be positive, got {value!r}")

@@ -14,7 +14,8 @@ import trimesh
 from numpy.typing import NDArray
 
 from toolcog.errors import GeometryError
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.pinhole import Pinhole, look_at_optical
+from toolcog.kinematics.poses import SE3, unit_vector
 
 FloatArray = NDArray[np.float64]
 
@@ -58,20 +59,22 @@ class Camera:
     fov_y: float = 1.0
     noise_sigma: float = 0.001
 
+    @property
+    def pinhole(self) -> Pinhole:
+        """The intrinsics: square pixels, principal point at the image centre."""
+        return Pinhole.from_fov(self.width, self.height, self.fov_y)
+
+    @property
+    def T_world_optical(self) -> SE3:
+        """The optical frame (x right, y down, z towards the target) in the world; "up" is
+        world z, or world x when the camera looks (nearly) straight up or down."""
+        forward = unit_vector(np.asarray(self.target, float) - np.asarray(self.position, float))
+        up = (0.0, 0.0, 1.0) if abs(forward[2]) < 0.99 else (1.0, 0.0, 0.0)
+        return look_at_optical(self.position, self.target, up)
+
     def ray_directions(self) -> FloatArray:
         """Unit ray directions (height * width, 3) in the world frame."""
-        forward = np.asarray(self.target, float) - np.asarray(self.position, float)
-        forward /= np.linalg.norm(forward)
-        up_hint = np.array([0.0, 0.0, 1.0]) if abs(forward[2]) < 0.99 else np.array([1.0, 0, 0])
-        right = np.cross(forward, up_hint)
-        right /= np.linalg.norm(right)
-        down = np.cross(forward, right)
-        f = 0.5 * self.height / np.tan(0.5 * self.fov_y)
-        u = (np.arange(self.width) + 0.5 - 0.5 * self.width) / f
-        v = (np.arange(self.height) + 0.5 - 0.5 * self.height) / f
-        uu, vv = np.meshgrid(u, v)
-        dirs = forward + uu.reshape(-1, 1) * right + vv.reshape(-1, 1) * down
-        return dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+        return self.T_world_optical.apply_direction(self.pinhole.pixel_rays())
 
 
 def look_at_camera(
@@ -130,19 +133,10 @@ def cast_view(
 
 def in_view(camera: Camera, point: FloatArray) -> bool:
     """True if the world ``point`` (3,) falls inside the camera's image."""
-    forward = np.asarray(camera.target, float) - np.asarray(camera.position, float)
-    forward /= np.linalg.norm(forward)
-    up_hint = np.array([0.0, 0.0, 1.0]) if abs(forward[2]) < 0.99 else np.array([1.0, 0, 0])
-    right = np.cross(forward, up_hint)
-    right /= np.linalg.norm(right)
-    down = np.cross(forward, right)
-    rel = np.asarray(point, float) - np.asarray(camera.position, float)
-    depth = float(rel @ forward)
-    if depth <= 0:
+    p_optical = camera.T_world_optical.inverse().apply(np.asarray(point, float))
+    if p_optical[2] <= 0:
         return False
-    f = 0.5 * camera.height / np.tan(0.5 * camera.fov_y)
-    u, v = f * float(rel @ right) / depth, f * float(rel @ down) / depth
-    return abs(u) < 0.5 * camera.width and abs(v) < 0.5 * camera.height
+    return bool(camera.pinhole.in_image(camera.pinhole.project(p_optical))[0])
 
 
 def region_visible(

@@ -10,6 +10,8 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
 
+from toolcog.kinematics.poses import unit_vectors
+
 FloatArray = NDArray[np.float64]
 
 
@@ -42,10 +44,8 @@ def sweep(profile: ArrayLike, path: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) 
     prof = np.asarray(profile, dtype=float)
     pts = np.asarray(path, dtype=float)
     up_v = np.asarray(up, dtype=float)
-    tangents = np.gradient(pts, axis=0)
-    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
-    u_axes = np.cross(up_v, tangents)
-    u_axes /= np.linalg.norm(u_axes, axis=1, keepdims=True)
+    tangents = unit_vectors(np.gradient(pts, axis=0), "path tangent")
+    u_axes = unit_vectors(np.cross(up_v, tangents), "sweep axis (a tangent along up?)")
     v_axes = np.cross(tangents, u_axes)
     rings = pts[:, None, :] + prof[None, :, 0, None] * u_axes[:, None, :]
     rings = rings + prof[None, :, 1, None] * v_axes[:, None, :]

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.poses import SE3, unit_vector
 from toolcog.perception.cloud import check_cloud
 from toolcog.perception.matching import (
     FunctionalityCandidate,
@@ -114,7 +114,7 @@ def grasps_from_tool2d(
             z = 0.5 * (low + local[near, 2].max())
         position = T_cloud_plane.apply(np.array([p2[0], p2[1], z]))
         axis = T_cloud_plane.apply_direction(np.array([a2[0], a2[1], 0.0]))
-        out.append(GraspCandidate(position, axis / np.linalg.norm(axis)))
+        out.append(GraspCandidate(position, unit_vector(axis, "grasp axis")))
     return tuple(out)
 
 

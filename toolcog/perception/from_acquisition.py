@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import plane_axes
+from toolcog.kinematics.poses import plane_axes, rotations_between
 from toolcog.perception.template import (
     TEMPLATE_VERSION,
     SurfaceTemplate,
@@ -74,14 +74,9 @@ def splat(
 
 
 def rotation_z_to(direction: FloatArray) -> FloatArray:
-    """The rotation (3, 3) turning +z onto the unit ``direction`` (3,) (shortest arc)."""
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(z, direction)
-    s, c = float(np.linalg.norm(axis)), float(z @ direction)
-    if s < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    return np.eye(3) + k + k @ k * ((1.0 - c) / s**2)
+    """The rotation (3, 3) turning +z onto the unit ``direction`` (3,) (shortest arc; half
+    a turn about x for -z)."""
+    return rotations_between((0.0, 0.0, 1.0), direction, half_turn_axis=(1.0, 0.0, 0.0))
 
 
 FREE_SPACE_OF = {"push-sideways": "push-forward"}

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.poses import SE3, rotations_about
 from toolcog.perception.ppf import (
     PairTable,
     Quantisation,
@@ -250,14 +250,6 @@ def _pair_radius(prepared: PreparedTemplate) -> float:
     return prepared.diameter + prepared.table.quantisation.distance_step
 
 
-def _rx(alpha: FloatArray) -> FloatArray:
-    c, s = np.cos(alpha), np.sin(alpha)
-    r = np.zeros((len(alpha), 3, 3))
-    r[:, 0, 0] = 1.0
-    r[:, 1, 1], r[:, 1, 2], r[:, 2, 1], r[:, 2, 2] = c, -s, s, c
-    return r
-
-
 def vote(
     scene: Surfels,
     prepared: PreparedTemplate,
@@ -330,7 +322,7 @@ def hypotheses(
     m = prepared.surfels
     r_s = rotations_to_x(scene.normals[scene_ref])
     r_m = rotations_to_x(m.normals[model_ref])
-    rot = np.transpose(r_s, (0, 2, 1)) @ _rx(alpha) @ r_m
+    rot = np.transpose(r_s, (0, 2, 1)) @ rotations_about((1.0, 0.0, 0.0), alpha) @ r_m
     trans = scene.centroids[scene_ref] - np.einsum("hab,hb->ha", rot, m.centroids[model_ref])
     return rot, trans
 

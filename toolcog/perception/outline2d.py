@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from toolcog.errors import GeometryError
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.poses import SE3, rotation_with_z, unit_vector
 from toolcog.perception.cloud import check_cloud
 
 FloatArray = NDArray[np.float64]
@@ -22,14 +22,11 @@ FloatArray = NDArray[np.float64]
 def plane_frame(normal: ArrayLike, origin: ArrayLike, x_hint: ArrayLike | None = None) -> SE3:
     """T_cloud_plane: origin (3,) on the plane, z along ``normal``, x along ``x_hint``'s
     in-plane part (any in-plane direction when None)."""
-    z = np.asarray(normal, float)
-    z = z / np.linalg.norm(z)
+    z = unit_vector(normal, "plane normal")
     hint = np.asarray(x_hint, float) if x_hint is not None else None
     if hint is None or np.linalg.norm(np.cross(hint, z)) < 1e-6:
         hint = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = hint - (hint @ z) * z
-    x /= np.linalg.norm(x)
-    return SE3(np.column_stack([x, np.cross(z, x), z]), np.asarray(origin, float))
+    return SE3(rotation_with_z(z, hint), np.asarray(origin, float))
 
 
 def dominant_plane_frame(points: ArrayLike) -> SE3:

@@ -17,11 +17,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import rotations_between, unit_vectors
 from toolcog.perception.surfels import Surfels
 
 FloatArray = NDArray[np.float64]
 RealArray = NDArray[np.floating[Any]]  # float32 or float64
 IntArray = NDArray[np.int64]
+
+_X, _Z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -66,22 +69,9 @@ def quantise(features: RealArray, q: Quantisation) -> IntArray:
 
 
 def rotations_to_x(normals: FloatArray) -> FloatArray:
-    """Rotations (M, 3, 3) that take each unit normal (M, 3) onto +x (Rodrigues' formula)."""
-    n = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-    axis = np.column_stack([np.zeros(len(n)), n[:, 2], -n[:, 1]])  # n × e_x
-    s = np.linalg.norm(axis, axis=1)
-    c = n[:, 0]
-    flipped = s < 1e-9
-    axis[flipped] = [0.0, 0.0, 1.0]
-    s = np.where(flipped, 0.0, s)
-    k = axis / np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-12)
-    kx = np.zeros((len(n), 3, 3))
-    kx[:, 0, 1], kx[:, 0, 2] = -k[:, 2], k[:, 1]
-    kx[:, 1, 0], kx[:, 1, 2] = k[:, 2], -k[:, 0]
-    kx[:, 2, 0], kx[:, 2, 1] = -k[:, 1], k[:, 0]
-    angle = np.arctan2(s, c)
-    sin, one_minus_cos = np.sin(angle), 1.0 - np.cos(angle)
-    return np.eye(3) + sin[:, None, None] * kx + one_minus_cos[:, None, None] * (kx @ kx)
+    """Rotations (M, 3, 3) that take each normal (M, 3) onto +x (shortest arc; half a turn
+    about z for a normal along -x)."""
+    return rotations_between(unit_vectors(normals, "normal"), _X, half_turn_axis=_Z)
 
 
 def local_alpha(r_i: RealArray, p_i: RealArray, p_j: RealArray) -> FloatArray:

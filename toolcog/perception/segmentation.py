@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import plane_axes
+from toolcog.kinematics.poses import plane_axes, unit_vector
 from toolcog.perception.cloud import check_cloud
 
 FloatArray = NDArray[np.float64]
@@ -168,7 +168,7 @@ def segment_table_scene(
     """
     p = check_cloud(points, min_points=3)
     c = _check_colours(colours, len(p))
-    up = np.asarray(up_hint, float) / np.linalg.norm(up_hint)
+    up = unit_vector(up_hint, "up hint")
     goal_rgb, object_rgb = np.asarray(goal_colour, float), np.asarray(object_colour, float)
     is_goal = colour_match(c, goal_rgb, colour_tolerance)
     table = fit_plane(p, plane_distance, allowed=~is_goal)
@@ -214,7 +214,7 @@ def segment_rack_tool(
     """
     p = check_cloud(points, min_points=3)
     c = np.zeros_like(p) if colours is None else _check_colours(colours, len(p))
-    up = np.asarray(up_hint, float) / np.linalg.norm(up_hint)
+    up = unit_vector(up_hint, "up hint")
     view = np.asarray(viewpoint, float)
     allowed = np.ones(len(p), dtype=bool)
     for attempt in range(4):

@@ -17,6 +17,7 @@ import trimesh
 from numpy.typing import ArrayLike, NDArray
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import unit_vectors
 from toolcog.perception.cloud import (
     check_cloud,
     check_normals,
@@ -27,8 +28,7 @@ from toolcog.perception.cloud import (
 FloatArray = NDArray[np.float64]
 
 INITIAL_VOXEL_SIZE = 0.01  # 1 cm cubes to start (paper Sec. 4.6)
-_BIN_DIRECTIONS = np.asarray(trimesh.creation.icosphere(subdivisions=1).vertices, dtype=float)
-_BIN_DIRECTIONS /= np.linalg.norm(_BIN_DIRECTIONS, axis=1, keepdims=True)
+_BIN_DIRECTIONS = unit_vectors(trimesh.creation.icosphere(subdivisions=1).vertices)
 _DOMINANT_COS = np.cos(np.deg2rad(35.0))
 
 

@@ -59,18 +59,14 @@ class SurfaceTemplate:
     def __post_init__(self) -> None:
         p = check_cloud(self.points, f"template {self.name!r} points", min_points=3)
         n = check_normals(self.normals, len(p), f"template {self.name!r} normals")
-        d = np.asarray(self.direction, dtype=float).reshape(-1)
-        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
-            raise ToolcogError(
-                f"template {self.name!r}: direction must be a finite non-zero 3-vector"
-            )
+        d = unit_vector(self.direction, f"template {self.name!r}: direction")
         free = np.zeros((0, 3)) if self.free_points is None else self.free_points
         free = np.asarray(free, dtype=float).reshape(-1, 3) if np.size(free) else np.zeros((0, 3))
         if not np.all(np.isfinite(free)):
             raise ToolcogError(f"template {self.name!r}: free-space points must be finite")
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "normals", n)
-        object.__setattr__(self, "direction", d / np.linalg.norm(d))
+        object.__setattr__(self, "direction", d)
         if self.free_groups is None:
             groups = np.arange(len(free), dtype=np.int64)
         else:

@@ -19,6 +19,8 @@ from scipy.sparse.csgraph import dijkstra
 from skimage.draw import polygon2mask
 from skimage.morphology import skeletonize
 
+from toolcog.kinematics.poses import unit_vectors
+
 FloatArray = NDArray[np.float64]
 
 _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
@@ -201,4 +203,4 @@ def _local_tangent(skeleton_xy: FloatArray, point: FloatArray, window: float) ->
     # A fixed sign convention keeps the two grasp orientations in a stable order.
     if t[0] < -1e-9 or (abs(t[0]) <= 1e-9 and t[1] < 0):
         t = -t
-    return t / np.linalg.norm(t)
+    return unit_vectors(t, "skeleton tangent")

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.errors import GeometryError
-from toolcog.kinematics.poses import FloatArray
+from toolcog.kinematics.poses import FloatArray, unit_vectors
 from toolcog.planar import geometry2d as g2
 from toolcog.planar.task import PlanarTask
 
@@ -27,8 +27,7 @@ class Leg:
 
     @property
     def direction(self) -> FloatArray:
-        e = self.end - self.start
-        return e / np.linalg.norm(e)
+        return unit_vectors(self.end - self.start, "leg")
 
     def desired_contacts(self, object_radius: float, n: int) -> FloatArray:
         """Eq. 21 along the leg: n contact points (n, 2) behind the object, start to end."""
@@ -48,7 +47,7 @@ class Route:
 def via_points(task: PlanarTask, obstacle: int, distance: float) -> FloatArray:
     """Eq. 22 with N_c = 1: two via points (2, 2) flanking ``obstacle`` across the path [m]."""
     e = task.target - task.object.centre
-    perp = np.array([-e[1], e[0]]) / np.linalg.norm(e)
+    perp = unit_vectors(np.array([-e[1], e[0]]), "path to the target")
     obs = task.obstacles[obstacle]
     offset = distance * (task.object.radius + obs.radius) * perp
     return np.stack([obs.centre - offset, obs.centre + offset])  # sgn(j - 1.5), j = 1, 2

@@ -14,6 +14,7 @@ import sapien
 from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.pinhole import Pinhole, look_at_optical
 from toolcog.kinematics.poses import SE3, FloatArray
 
 # Optical axes (x right, y down, z forward) expressed in the body frame (x fwd, y left, z up).
@@ -52,16 +53,7 @@ class CameraSpec:
 
 def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> SE3:
     """Body pose (x forward, y left, z up) of a camera at ``eye`` looking at ``target``."""
-    e, t, u = (np.asarray(v, dtype=float) for v in (eye, target, up))
-    x = t - e
-    if np.linalg.norm(x) < 1e-9:
-        raise ToolcogError("look_at: eye and target coincide")
-    x /= np.linalg.norm(x)
-    y = np.cross(u, x)
-    if np.linalg.norm(y) < 1e-9:
-        raise ToolcogError("look_at: the up vector is parallel to the view direction")
-    y /= np.linalg.norm(y)
-    return SE3(np.column_stack([x, y, np.cross(x, y)]), e)
+    return look_at_optical(eye, target, up) @ SE3(R_BODY_OPTICAL.T, np.zeros(3))
 
 
 @dataclass(frozen=True)
@@ -82,6 +74,12 @@ class CameraFrame:
     K: FloatArray
     T_world_camera: SE3
 
+    @property
+    def pinhole(self) -> Pinhole:
+        """The camera's intrinsics and image size."""
+        height, width = self.depth.shape
+        return Pinhole.from_matrix(self.K, width, height)
+
     def point_cloud(
         self, rng: np.random.Generator | None = None, depth_noise: float = 0.0
     ) -> tuple[FloatArray, np.ndarray]:
@@ -91,18 +89,14 @@ class CameraFrame:
             rng: generator for the depth noise (needed when ``depth_noise`` > 0).
             depth_noise: standard deviation of Gaussian noise added to the depth [m].
         """
-        depth = self.depth.astype(float)
-        valid = depth > 0
+        points, v, u = self.pinhole.depth_to_points(self.depth)
         if depth_noise > 0:
             if rng is None:
                 raise ToolcogError("depth noise needs a random generator")
-            depth = depth + rng.normal(0.0, depth_noise, size=depth.shape)
-        v, u = np.nonzero(valid)
-        z = depth[v, u]
-        fx, fy, cx, cy = self.K[0, 0], self.K[1, 1], self.K[0, 2], self.K[1, 2]
-        # Pixel centres: pixel (u, v) covers [u, u+1) x [v, v+1).
-        pts = np.stack([(u + 0.5 - cx) / fx * z, (v + 0.5 - cy) / fy * z, z], axis=1)
-        return self.T_world_camera.apply(pts), self.rgb[v, u]
+            noise = rng.normal(0.0, depth_noise, size=self.depth.shape)[v, u]
+            # a point moves along its pixel's ray, in proportion to its depth
+            points = points * ((points[:, 2] + noise) / points[:, 2])[:, None]
+        return self.T_world_camera.apply(points), self.rgb[v, u]
 
 
 def capture(camera: sapien.render.RenderCameraComponent) -> CameraFrame:

@@ -18,7 +18,7 @@ import sapien
 import trimesh
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.poses import SE3, FloatArray, rotation_x, rotation_y, rotation_z
 from toolcog.objects.library import FunctionalRegion, ObjectModel
 from toolcog.sim.cameras import CameraFrame, CameraSpec, look_at
 from toolcog.sim.world import PlacedObject, World, WorldLayout
@@ -90,16 +90,6 @@ def table_cameras(
     return (CameraSpec("table", width=width, height=height, pose=pose),)
 
 
-def _rotation_x(angle: float) -> FloatArray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rotation_y(angle: float) -> FloatArray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 # object x -> world x (along the rack), object z (its lying plane's normal) -> world +y
 # (towards the room), object y -> world -z
 R_RACK_OBJECT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -121,7 +111,7 @@ def rack_pose(
     turn = float(rng.uniform(-max_turn, max_turn))
     lean = float(rng.uniform(-max_lean, max_lean))
     # turn about the board normal (world y), lean about the rack's long axis (world x)
-    R = _rotation_x(lean) @ _rotation_y(turn) @ R_RACK_OBJECT
+    R = rotation_x(lean) @ rotation_y(turn) @ R_RACK_OBJECT
     v = np.asarray(model.mesh.vertices, dtype=float) @ R.T
     lo, hi = v.min(axis=0), v.max(axis=0)
     middle = np.array(
@@ -142,8 +132,7 @@ def table_pose(
 ) -> SE3:
     """``T_world_object`` of ``model`` lying on the table at ``xy`` (its bounding-box centre,
     world [m]) turned by ``yaw`` [rad] about z."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    R = rotation_z(yaw)
     v = np.asarray(model.mesh.vertices, dtype=float) @ R.T
     lo, hi = v.min(axis=0), v.max(axis=0)
     t = np.array([xy[0], xy[1], 0.0]) - 0.5 * (lo + hi)
