@@ -117,21 +117,22 @@ def test_unknown_or_bad_parameter_is_refused() -> None:
         make_object("l_tool", {"width": -0.01})
 
 
-def test_bad_config_file_is_refused(tmp_path: Path) -> None:
-    (tmp_path / "ball.yaml").write_text("params:\n  radius: big\n")
-    with pytest.raises(ConfigError, match="radius"):
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("params:\n  radius: big\n", "radius"),
+        ("[1, 2", "YAML"),
+        ("params:\n  radius: true\n", r"params\.radius"),
+        ("params:\n  radius: 0.0\n", "greater than 0"),
+        ("parms:\n  radius: 0.04\n", "did you mean 'params'"),
+    ],
+)
+def test_bad_config_file_is_refused(tmp_path: Path, text: str, message: str) -> None:
+    (tmp_path / "ball.yaml").write_text(text)
+    with pytest.raises(ConfigError, match=message):
         make_object("ball", config_dir=tmp_path)
-    (tmp_path / "ball.yaml").write_text("[1, 2")
-    with pytest.raises(ConfigError, match="YAML"):
-        make_object("ball", config_dir=tmp_path)
+
+
+def test_missing_config_file_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="cannot read"):
         make_object("box", config_dir=tmp_path)
-    (tmp_path / "ball.yaml").write_text("params:\n  radius: true\n")
-    with pytest.raises(ConfigError, match=r"params\.radius"):
-        make_object("ball", config_dir=tmp_path)
-    (tmp_path / "ball.yaml").write_text("params:\n  radius: 0.0\n")
-    with pytest.raises(ConfigError, match="greater than 0"):
-        make_object("ball", config_dir=tmp_path)
-    (tmp_path / "ball.yaml").write_text("parms:\n  radius: 0.04\n")
-    with pytest.raises(ConfigError, match="did you mean 'params'"):
-        make_object("ball", config_dir=tmp_path)
