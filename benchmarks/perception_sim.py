@@ -4,9 +4,8 @@ For every library object (default parameters): hung in front of the rack board (
 turn, lean and position), seen by the two rack cameras (``rack`` from above on the left,
 ``rack-low`` from below on the right; 640x480, 45° vertical field of view, Gaussian depth
 noise), each view cut to the rack's volume with its normals estimated facing its camera
-(``fuse_views``), the fused cloud segmented from the rack (``segment_rack_tool``, 3 cm
-clusters, as ``toolcog detect`` does: with 2 cm the self-occluded strip between a pan and
-its handle splits them) and given to ``toolcog.perception.detect.detect``. Templates per
+and the fused cloud segmented from the rack (``toolcog.perception.rack.perceive_rack_tool``,
+as ``toolcog detect`` does) and given to ``toolcog.perception.detect.detect``. Templates per
 object: push-forward and pull-back for objects with push or pull regions (hook tools,
 sticks), lift for those with a lift region (pans, dustpans, spatula), all four for the
 distractors (ball, mug, bottle, box).
@@ -47,15 +46,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
-from toolcog.commands.detect import RACK_CLUSTER_EPS
 from toolcog.objects.library import OBJECT_NAMES, FunctionalRegion, draw_variant, make_object
-from toolcog.perception.cloud import fuse_views
 from toolcog.perception.detect import detect
 from toolcog.perception.figures import save_detection_figure
 from toolcog.perception.from_acquisition import EXAMPLE_PREFIX, load_surface_templates
-from toolcog.perception.segmentation import segment_rack_tool
+from toolcog.perception.rack import perceive_rack_tool
+from toolcog.sim.layout import WorldLayout
 from toolcog.sim.object_scene import hang_on_rack, rack_cameras, render_rack_views
-from toolcog.sim.world import World, WorldLayout
+from toolcog.sim.world import World
 
 POS_TOL, ANG_TOL = 0.015, np.deg2rad(20.0)
 REGION_TASK = {"push-forward": "push", "push-sideways": "push", "pull-back": "pull", "lift": "lift"}
@@ -167,17 +165,11 @@ def main() -> None:
         placed = hang_on_rack(world, model, rng)
         views = render_rack_views(world, rng, args.depth_noise)
         world.remove_object(model.name)
-        points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
-        view_of = np.repeat(np.arange(len(views)), [len(v.points) for v in views])
-        colours = np.vstack([v.colours for v in views])
-        middle = np.mean([v.viewpoint for v in views], axis=0)
-        tool = segment_rack_tool(
-            points, colours, viewpoint=middle, cluster_eps=RACK_CLUSTER_EPS
-        ).tool
-        keep = tool.indices
+        rack = perceive_rack_tool(views)
+        points, keep = rack.points, rack.tool
         if len(keep) > args.max_points:  # as benchmarks/perception_ppf.py: at most 20k points
             keep = np.sort(rng.choice(keep, args.max_points, replace=False))
-        tool_points, tool_normals, tool_view = points[keep], normals[keep], view_of[keep]
+        tool_points, tool_normals, tool_view = points[keep], rack.normals[keep], rack.view_of[keep]
         render_ms = 1e3 * (time.perf_counter() - t0)
         regions = placed.regions()
         distractor = model.category == "distractor"

@@ -15,8 +15,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-RACK_CLUSTER_EPS = 0.03  # [m] DBSCAN radius of the rack tool's cluster
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -52,22 +50,16 @@ def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
     import numpy as np
 
     from toolcog.objects.library import make_object
-    from toolcog.perception.cloud import fuse_views
-    from toolcog.perception.segmentation import segment_rack_tool
+    from toolcog.perception.rack import perceive_rack_tool
     from toolcog.sim.object_scene import render_rack_object
 
-    rng = np.random.default_rng(seed)
-    views, _ = render_rack_object(make_object(name), rng, depth_noise)
-    points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
-    colours = np.vstack([v.colours for v in views])
-    viewpoint = np.mean([v.viewpoint for v in views], axis=0)
-    # 3 cm clusters: seen from the rack camera, a pan's rim hides a strip of its handle
-    rack = segment_rack_tool(points, colours, viewpoint=viewpoint, cluster_eps=RACK_CLUSTER_EPS)
+    views, _ = render_rack_object(make_object(name), np.random.default_rng(seed), depth_noise)
+    rack = perceive_rack_tool(views)
     return {
-        "points": rack.tool.points,
-        "normals": normals[rack.tool.indices],
+        "points": rack.tool_points,
+        "normals": rack.tool_normals,
         "viewpoint": None,
-        "scene": points,
+        "scene": rack.points,
     }
 
 
