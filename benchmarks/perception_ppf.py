@@ -46,18 +46,13 @@ from toolcog.objects.library import (
 )
 from toolcog.objects.sampling import cast_view, look_at_camera, region_visible
 from toolcog.perception.cloud import estimate_normals
-from toolcog.perception.matching import (
-    MatchParams,
-    PreparedTemplate,
-    free_space_clear,
-    free_space_occupancy,
-    match_templates,
-    params_for_template,
-    prepare_template,
-    verify,
-)
+from toolcog.perception.free_space import free_space_clear, free_space_occupancy
+from toolcog.perception.match_params import MatchParams, params_for_template
+from toolcog.perception.matching import match_templates
+from toolcog.perception.prepared_template import PreparedTemplate, prepare_template
 from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import example_template_sets
+from toolcog.perception.verification import verify
 
 TASKS = {"push": "push-forward", "pull": "pull-back", "lift": "lift"}
 POS_TOL, ANG_TOL = 0.015, np.deg2rad(20.0)

@@ -13,7 +13,7 @@ from toolcog.kinematics.poses import SE3
 from toolcog.objects.library import make_object
 from toolcog.objects.sampling import cast_view, look_at_camera
 from toolcog.perception.detect import DetectParams, detect
-from toolcog.perception.matching import MatchParams
+from toolcog.perception.match_params import MatchParams
 from toolcog.perception.outline2d import plane_frame
 from toolcog.perception.template import example_templates
 

@@ -11,14 +11,10 @@ from scipy.spatial import cKDTree
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
-from toolcog.perception.matching import (
-    detect_functionality,
-    free_space_clear,
-    free_space_occupancy,
-    occupancy_grid,
-    params_for_template,
-    prepare_template,
-)
+from toolcog.perception.free_space import free_space_clear, free_space_occupancy, occupancy_grid
+from toolcog.perception.match_params import params_for_template
+from toolcog.perception.matching import detect_functionality
+from toolcog.perception.prepared_template import prepare_template
 from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import (
     PUSH_DEEP_TOLERANCE,

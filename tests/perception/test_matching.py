@@ -11,15 +11,11 @@ from scipy.spatial.transform import Rotation
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
-from toolcog.perception.matching import (
-    MatchParams,
-    detect_functionality,
-    non_maximum_suppression,
-    params_for_template,
-    prepare_template,
-    scene_pairs,
-)
+from toolcog.perception.match_params import MatchParams, params_for_template
+from toolcog.perception.matching import detect_functionality
 from toolcog.perception.ppf import Quantisation
+from toolcog.perception.prepared_template import prepare_template
+from toolcog.perception.suppression import non_maximum_suppression
 from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import (
     SurfaceTemplate,
@@ -30,6 +26,7 @@ from toolcog.perception.template import (
     scale_factor,
     scale_template,
 )
+from toolcog.perception.voting import scene_pairs
 
 
 def _dense(template: SurfaceTemplate, rng: np.random.Generator, noise: float = 0.0003):

@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_with_z, unit_vector
+from toolcog.validation import require_non_negative, require_positive
 
 #: Task name -> unit direction of the object's motion in the world frame.
 TASK_DIRECTIONS: dict[str, tuple[float, float, float]] = {
@@ -56,12 +57,14 @@ class MotionParams:
     settle: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("speed",):
-            if not getattr(self, name) > 0:
-                raise ToolcogError(f"motion {name} must be positive, got {getattr(self, name)}")
-        for name in ("approach_clearance", "table_clearance", "hold", "settle"):
-            if not getattr(self, name) >= 0:
-                raise ToolcogError(f"motion {name} must be >= 0, got {getattr(self, name)}")
+        require_positive("motion", speed=self.speed)
+        require_non_negative(
+            "motion",
+            approach_clearance=self.approach_clearance,
+            table_clearance=self.table_clearance,
+            hold=self.hold,
+            settle=self.settle,
+        )
 
 
 @dataclass(frozen=True)

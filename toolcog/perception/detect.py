@@ -18,11 +18,8 @@ from numpy.typing import NDArray
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, unit_vector
 from toolcog.perception.cloud import check_cloud
-from toolcog.perception.matching import (
-    FunctionalityCandidate,
-    MatchParams,
-    detect_functionality,
-)
+from toolcog.perception.match_params import MatchParams
+from toolcog.perception.matching import FunctionalityCandidate, detect_functionality
 from toolcog.perception.outline2d import tool_outline
 from toolcog.perception.template import SurfaceTemplate, check_version
 
@@ -37,7 +34,7 @@ class DetectParams:
     """Parameters of :func:`detect`.
 
     match: PPF matching parameters for every template (None: those tuned for each
-    template's name, see :func:`toolcog.perception.matching.params_for_template`).
+    template's name, see :func:`toolcog.perception.match_params.params_for_template`).
     grasp_spacing: medial-axis grasp interval [m] (0.03 as in Sec. 4.6).
     T_cloud_plane: the plane of the 2D tool (z its normal), e.g. the table for a tool lying
     on it; the tool's own dominant plane when None.

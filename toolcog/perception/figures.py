@@ -67,7 +67,8 @@ def detection_figure(
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from toolcog.perception.matching import params_for_template, prepare_template
+    from toolcog.perception.match_params import params_for_template
+    from toolcog.perception.prepared_template import prepare_template
     from toolcog.perception.surfels import compute_surfels
 
     fig = Figure(figsize=(13, 3.6), dpi=110)
