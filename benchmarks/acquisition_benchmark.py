@@ -77,7 +77,7 @@ def main() -> None:
                 f"(the largest snapshot both reached, not {IOU_AT}): {voxel_iou(a, b):.3f}"
             )
     if not args.no_render:
-        from toolcog.sim.world import tabletop_scene
+        from toolcog.sim.scenes import tabletop_scene
 
         world = tabletop_scene(np.random.default_rng(0), 2)
         for name in world.cameras:

@@ -21,7 +21,8 @@ from toolcog.kinematics.ik import solve_ik
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import load_robot
 from toolcog.motion.task_controllers import clear_height, touch_rotation
-from toolcog.sim.world import OLIVIA_HOME, WorldLayout
+from toolcog.sim.layout import WorldLayout
+from toolcog.sim.world import OLIVIA_HOME
 
 
 def main() -> None:

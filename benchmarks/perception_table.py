@@ -25,8 +25,9 @@ from tqdm import tqdm
 
 from toolcog.objects.library import draw_variant
 from toolcog.perception.segmentation import segment_table_scene
+from toolcog.sim.layout import WorldLayout
 from toolcog.sim.object_scene import render_cloud, table_cameras, table_scene
-from toolcog.sim.world import World, WorldLayout
+from toolcog.sim.world import World
 
 OBSTACLES = ("box", "ball", "mug", "bottle", "stick", "spatula")
 

@@ -12,7 +12,8 @@ from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import load_robot
 from toolcog.motion.cartesian_tracking import track_motion
 from toolcog.motion.task_controllers import MotionParams, plan_push
-from toolcog.sim.world import OLIVIA_HOME, PlacedObject, World
+from toolcog.sim.layout import PlacedObject
+from toolcog.sim.world import OLIVIA_HOME, World
 
 
 @pytest.mark.slow

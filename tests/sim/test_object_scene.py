@@ -9,6 +9,7 @@ from toolcog.errors import ToolcogError
 from toolcog.objects.library import make_object
 from toolcog.perception.cloud import fuse_views
 from toolcog.perception.segmentation import segment_rack_tool, segment_table_scene
+from toolcog.sim.layout import WorldLayout
 from toolcog.sim.object_scene import (
     add_mesh_object,
     board_front_y,
@@ -19,7 +20,7 @@ from toolcog.sim.object_scene import (
     table_cameras,
     table_scene,
 )
-from toolcog.sim.world import World, WorldLayout
+from toolcog.sim.world import World
 
 LAYOUT = WorldLayout()
 

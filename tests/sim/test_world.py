@@ -7,7 +7,8 @@ import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.sim.cameras import CameraSpec, look_at
-from toolcog.sim.world import WorldLayout, tabletop_scene
+from toolcog.sim.layout import WorldLayout
+from toolcog.sim.scenes import reset_tabletop, tabletop_scene
 
 LAYOUT = WorldLayout()
 SMALL = (
@@ -88,13 +89,13 @@ def test_bad_input_is_rejected(world):
 
 
 def test_reset_of_one_world_reproduces_the_observation(world):
-    world.reset(np.random.default_rng(11), 3)
+    reset_tabletop(world, np.random.default_rng(11), 3)
     first = world.capture("table")
     q = world.joint_positions()
     q[1] -= 0.4
     world.set_joint_targets(q)
     world.step(30)
-    world.reset(np.random.default_rng(11), 3)
+    reset_tabletop(world, np.random.default_rng(11), 3)
     again = world.capture("table")
     np.testing.assert_array_equal(first.depth, again.depth)
     np.testing.assert_array_equal(first.rgb, again.rgb)
@@ -141,7 +142,7 @@ def test_a_goal_marker_is_seen_but_not_felt():
 
 def test_random_table_objects_are_cubes_and_cylinders_of_the_configured_sizes():
     from toolcog.functionality.config import load_acquisition_config
-    from toolcog.sim.world import random_table_objects
+    from toolcog.sim.scenes import random_table_objects
 
     o = load_acquisition_config().objects
     objects = random_table_objects(np.random.default_rng(2), WorldLayout(), 30)

@@ -5,6 +5,8 @@ The robot is the ``olivia`` articulation with stiff joint PD drives and gravity 
 on its links, so it tracks joint targets closely (a position-controlled robot); its links
 do not collide with each other (self-collision is the planner's job), only with the world. World frame:
 origin on the floor under the robot, x towards the table, y left, z up; metres, seconds.
+Where the table and rack stand is a :class:`~toolcog.sim.layout.WorldLayout` (plain data);
+scenes to start from are made in :mod:`toolcog.sim.scenes`.
 """
 
 from __future__ import annotations
@@ -16,10 +18,10 @@ import sapien
 from scipy.spatial import ConvexHull
 
 from toolcog.errors import ToolcogError
-from toolcog.functionality.objects import ObjectSpec, Shape
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.sim.assets import ensure_runtime_dir, robot_files, sapien_urdf
 from toolcog.sim.cameras import CameraFrame, CameraSpec, capture, look_at
+from toolcog.sim.layout import PlacedObject, WorldLayout
 from toolcog.sim.sapien_pose import sapien_from_se3, se3_from_sapien
 
 # Shapes sharing a bit of collision group 2 (and group 3) never collide (SAPIEN's filter).
@@ -27,36 +29,6 @@ _ROBOT_SELF_BIT = 1 << 31
 
 #: Home configuration of olivia (12 joints, see robots/olivia/olivia.urdf).
 OLIVIA_HOME = np.array([0.1, 0.0, 0.0, 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.0, 0.0])
-
-
-@dataclass(frozen=True)
-class WorldLayout:
-    """Where things are.
-
-    Fields:
-        table_center: centre of the table top (x, y) [m]; table_size: (depth x, width y) [m].
-        table_z: table-top height [m]; table_thickness: of the top [m].
-        rack_center: centre of the tool rack's shelf (x, y) [m]; rack_size: shelf (x, y) [m];
-        rack_z: height of the shelf [m]; the rack's back board stands on its -y edge.
-        timestep: physics step [s].
-        stiffness, damping: joint PD gains [N/m or Nm/rad, N s/m or Nm s/rad].
-    """
-
-    table_center: tuple[float, float] = (0.85, 0.0)
-    table_size: tuple[float, float] = (1.0, 2.0)
-    table_z: float = 0.72
-    table_thickness: float = 0.05
-    rack_center: tuple[float, float] = (0.15, -0.95)
-    rack_size: tuple[float, float] = (0.6, 0.25)
-    rack_z: float = 0.8
-    timestep: float = 1.0 / 250.0
-    stiffness: float = 1.0e5
-    damping: float = 2.0e3
-
-    def table_top(self) -> tuple[FloatArray, FloatArray]:
-        """The table top as a box: half extents (3,) and centre (3,), world [m]."""
-        half = np.array([self.table_size[0] / 2, self.table_size[1] / 2, self.table_thickness / 2])
-        return half, np.array([*self.table_center, self.table_z - half[2]])
 
 
 def upright_cylinder_pose() -> sapien.Pose:
@@ -73,16 +45,6 @@ def default_cameras(layout: WorldLayout) -> tuple[CameraSpec, ...]:
         CameraSpec("table", pose=look_at((tx, ty, 2.2), (tx, ty, layout.table_z), up=(1, 0, 0))),
         CameraSpec("rack", pose=look_at((rx - 0.7, ry + 0.7, 1.6), (rx, ry, layout.rack_z + 0.2))),
     )
-
-
-@dataclass(frozen=True)
-class PlacedObject:
-    """An object of the scene: its shape, start pose (world) and colour (RGBA)."""
-
-    name: str
-    spec: ObjectSpec
-    pose: SE3
-    color: tuple[float, float, float, float] = (0.9, 0.8, 0.1, 1.0)
 
 
 @dataclass
@@ -380,17 +342,12 @@ class World:
         self.object_pose(name)
         self.scene.remove_entity(self.objects.pop(name))
 
-    def reset(self, rng: np.random.Generator, n_objects: int = 2) -> None:
-        """Robot home, clock at 0, and ``n_objects`` fresh random objects on the table.
-
-        Seeded through ``rng``: the same generator state reproduces the same observation.
-        """
+    def clear(self) -> None:
+        """Robot home, clock at 0, and no objects."""
         for name in list(self.objects):
             self.remove_object(name)
         self.time = 0.0
         self.set_joint_positions(self.home)
-        for obj in random_table_objects(rng, self.layout, n_objects):
-            self.add_object(obj)
 
     def _body(self, name: str) -> sapien.physx.PhysxRigidBodyComponent:
         return self.objects[name].find_component_by_type(sapien.physx.PhysxRigidBodyComponent)
@@ -446,61 +403,3 @@ class World:
             raise ToolcogError(f"no camera {name!r}; cameras: {', '.join(self.cameras)}")
         self.scene.update_render()
         return capture(self.cameras[name])
-
-
-OBJECT_COLORS = (
-    (0.9, 0.8, 0.1, 1.0),
-    (0.85, 0.15, 0.1, 1.0),
-    (0.2, 0.4, 0.85, 1.0),
-    (0.2, 0.7, 0.3, 1.0),
-)
-
-
-def random_table_objects(
-    rng: np.random.Generator,
-    layout: WorldLayout,
-    n_objects: int,
-    size_range: tuple[float, float] | None = None,
-) -> list[PlacedObject]:
-    """``n_objects`` cubes/upright cylinders resting on the table's central part.
-
-    Args:
-        size_range: (min, max) of a cube's side and a cylinder's diameter and height [m];
-            default: ``objects.min_size``/``max_size`` of the acquisition config (2-8 cm).
-    """
-    if n_objects < 0:
-        raise ToolcogError(f"the number of objects must be >= 0, got {n_objects}")
-    if size_range is None:
-        from toolcog.functionality.config import load_acquisition_config
-
-        o = load_acquisition_config().objects
-        size_range = (o.min_size, o.max_size)
-    lo_size, hi_size = size_range
-    if not 0 < lo_size <= hi_size:
-        raise ToolcogError(f"object size range must be 0 < min <= max [m], got {size_range}")
-    objects = []
-    for i in range(n_objects):
-        shape: Shape = "box" if rng.random() < 0.5 else "cylinder"
-        w, h = rng.uniform(lo_size, hi_size, size=2)
-        x = rng.uniform(layout.table_center[0] - 0.3, layout.table_center[0] + 0.3)
-        y = rng.uniform(layout.table_center[1] - 0.6, layout.table_center[1] + 0.6)
-        if shape == "box":
-            h = w  # a cube
-        spec = ObjectSpec(shape, (float(w), float(w), float(h)))
-        pose = SE3.from_translation([x, y, layout.table_z + h / 2 + 1e-4])
-        objects.append(
-            PlacedObject(f"object{i}", spec, pose, OBJECT_COLORS[i % len(OBJECT_COLORS)])
-        )
-    return objects
-
-
-def tabletop_scene(
-    rng: np.random.Generator,
-    n_objects: int = 2,
-    layout: WorldLayout | None = None,
-    cameras: tuple[CameraSpec, ...] | None = None,
-) -> World:
-    """A world reset with ``n_objects`` random objects on the table (see :meth:`World.reset`)."""
-    world = World(layout, cameras)
-    world.reset(rng, n_objects)
-    return world
