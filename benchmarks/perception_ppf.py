@@ -35,7 +35,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.poses import SE3, rotation_z
 from toolcog.objects.library import (
     DISTRACTOR_NAMES,
     OBJECT_NAMES,
@@ -69,8 +69,7 @@ class Cloud:
 
 def make_cloud(obj: ObjectModel, rng: np.random.Generator, max_points: int = 20000) -> Cloud:
     yaw = rng.uniform(-np.pi, np.pi)
-    c, s = np.cos(yaw), np.sin(yaw)
-    T_world_object = SE3(np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]), np.zeros(3))
+    T_world_object = SE3(rotation_z(yaw), np.zeros(3))
     centre = T_world_object.apply(obj.mesh.bounds.mean(axis=0))
     offset = rng.uniform(0, 2 * np.pi)
     cams = [

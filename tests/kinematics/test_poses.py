@@ -11,6 +11,7 @@ from toolcog.kinematics.poses import (
     SE2,
     SE3,
     plane_axes,
+    rot2,
     rotation_with_z,
     rotation_x,
     rotation_y,
@@ -183,3 +184,12 @@ def test_rotation_with_z_keeps_the_hint_in_the_xz_plane() -> None:
     np.testing.assert_allclose(r, [[1, 0, 0], [0, 0, 1], [0, -1, 0]], atol=1e-12)
     with pytest.raises(ToolcogError, match="x hint"):
         rotation_with_z([0.0, 0.0, 1.0], [0.0, 0.0, 2.0])
+
+
+def test_rot2_takes_a_batch_of_angles() -> None:
+    angles = np.array([0.0, 0.5, -2.0])
+    batch = rot2(angles)
+    assert batch.shape == (3, 2, 2)
+    for a, r in zip(angles, batch, strict=True):
+        np.testing.assert_allclose(r, SE2(0.0, 0.0, a).rotation)
+        np.testing.assert_allclose(r @ [1.0, 0.0], [np.cos(a), np.sin(a)])

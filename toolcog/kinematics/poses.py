@@ -115,10 +115,10 @@ def plane_axes(normals: ArrayLike) -> tuple[FloatArray, FloatArray]:
     return u, np.cross(n, u)
 
 
-def rot2(theta: float) -> FloatArray:
-    """2x2 rotation matrix of angle ``theta`` [rad]."""
+def rot2(theta: ArrayLike) -> FloatArray:
+    """2x2 rotation matrices (..., 2, 2) of angles ``theta`` (...,) [rad]."""
     c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
 
 @dataclass(frozen=True)

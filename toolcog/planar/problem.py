@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.kinematics.planar_ik import planar3_ik, planar3_manipulability
-from toolcog.kinematics.poses import FloatArray, wrap_angle
+from toolcog.kinematics.poses import FloatArray, rot2, wrap_angle
 from toolcog.planar import geometry2d as g2
 from toolcog.planar.arm import PlanarArm, joint_positions
 from toolcog.planar.params import PlanarParams
@@ -129,7 +129,7 @@ class PlanarProblem:
         # C1: the functionality frame (x along the outward normal) meets X_task; eq. 12.
         normal = tool.push_normals[p]
         psi = heading - np.arctan2(normal[:, 1], normal[:, 0])  # tool heading (M,)
-        rot = _rotations(psi)  # (M, 2, 2)
+        rot = rot2(psi)  # (M, 2, 2)
         push_world = np.einsum("mij,mj->mi", rot, tool.push_points[p])
         tool_origin = contacts[None, :, :] - push_world[:, None, :]  # (M, K, 2)
         # The hand: X_g = T_w->t theta_g, eq. 19.
@@ -309,9 +309,3 @@ class PushPoses:
 def _in_limits(q: FloatArray, arm: PlanarArm) -> BoolArray:
     """(...) whether configurations q (..., 3) respect the joint limits."""
     return np.all((q >= arm.lower) & (q <= arm.upper), axis=-1)
-
-
-def _rotations(angles: FloatArray) -> FloatArray:
-    """Rotation matrices (M, 2, 2) of angles (M,) [rad]."""
-    c, s = np.cos(angles), np.sin(angles)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
