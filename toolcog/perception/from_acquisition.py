@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import plane_axes, rotations_between
+from toolcog.kinematics.poses import plane_axes, rotations_between, unit_vector, unit_vectors
 from toolcog.perception.template import (
     TEMPLATE_VERSION,
     SurfaceTemplate,
@@ -135,12 +135,10 @@ def surface_template(
     normals = np.asarray(template.normals, dtype=float)
     if len(points) == 0:
         raise ToolcogError(f"learnt template {template.task!r} has no contact points")
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    if np.any(length < 1e-9):
+    if np.any(np.linalg.norm(normals, axis=1) < 1e-9):
         raise ToolcogError(f"learnt template {template.task!r} has zero-length normals")
-    normals = normals / length
-    direction = np.asarray(template.direction, dtype=float)
-    direction = direction / np.linalg.norm(direction)
+    normals = unit_vectors(normals, "template normal")
+    direction = unit_vector(template.direction, f"learnt template {template.task!r} direction")
     origin = contact_origin(points, direction, template.voxel_size)
     radius = PATCH_RADIUS.get(template.task, np.inf) if patch_radius is None else patch_radius
     if not radius > 0:
