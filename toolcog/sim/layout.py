@@ -16,6 +16,16 @@ from toolcog.kinematics.poses import SE3, FloatArray
 
 
 @dataclass(frozen=True)
+class StaticBox:
+    """A fixed box of the world (table top, leg, rack part): half extents (3,) and centre
+    (3,), world frame, axis-aligned [m]."""
+
+    name: str
+    half: FloatArray
+    centre: FloatArray
+
+
+@dataclass(frozen=True)
 class WorldLayout:
     """Where things are.
 
@@ -43,6 +53,40 @@ class WorldLayout:
         """The table top as a box: half extents (3,) and centre (3,), world [m]."""
         half = np.array([self.table_size[0] / 2, self.table_size[1] / 2, self.table_thickness / 2])
         return half, np.array([*self.table_center, self.table_z - half[2]])
+
+    def table_boxes(self) -> tuple[StaticBox, ...]:
+        """The table: its top and four 5 cm legs standing on the floor, 5 cm in from the
+        corners."""
+        top, centre = self.table_top()
+        boxes = [StaticBox("table", top, centre)]
+        leg = np.array([0.025, 0.025, (self.table_z - self.table_thickness) / 2])
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                c = np.array(self.table_center) + np.array(
+                    [sx * (top[0] - 0.05), sy * (top[1] - 0.05)]
+                )
+                boxes.append(StaticBox("table_leg", leg, np.array([*c, leg[2]])))
+        return tuple(boxes)
+
+    def rack_boxes(self) -> tuple[StaticBox, ...]:
+        """The rack: a 2 cm shelf on a base reaching the floor, and a 70 cm high, 2 cm thick
+        back board standing on the shelf's -y edge (its front face at y = centre - depth/2)."""
+        half = np.array([self.rack_size[0] / 2, self.rack_size[1] / 2, 0.01])
+        shelf = StaticBox("rack_shelf", half, np.array([*self.rack_center, self.rack_z - 0.01]))
+        board = StaticBox(
+            "rack_board",
+            np.array([half[0], 0.01, 0.35]),
+            np.array(
+                [self.rack_center[0], self.rack_center[1] - half[1] - 0.01, self.rack_z + 0.35]
+            ),
+        )
+        post = np.array([half[0], half[1], (self.rack_z - 0.02) / 2])
+        base = StaticBox("rack_base", post, np.array([*self.rack_center, post[2]]))
+        return shelf, board, base
+
+    def static_boxes(self) -> tuple[StaticBox, ...]:
+        """Every fixed box of the world: the table's, then the rack's."""
+        return self.table_boxes() + self.rack_boxes()
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,14 @@ from toolcog.sim.sapien_pose import sapien_from_se3, se3_from_sapien
 # Shapes sharing a bit of collision group 2 (and group 3) never collide (SAPIEN's filter).
 _ROBOT_SELF_BIT = 1 << 31
 
+_STATIC_COLOURS = {
+    "table": (0.55, 0.45, 0.35, 1.0),
+    "table_leg": (0.3, 0.3, 0.3, 1.0),
+    "rack_shelf": (0.4, 0.4, 0.45, 1.0),
+    "rack_board": (0.95, 0.95, 0.95, 1.0),
+    "rack_base": (0.3, 0.3, 0.35, 1.0),
+}
+
 #: Home configuration of olivia (12 joints, see robots/olivia/olivia.urdf).
 OLIVIA_HOME = np.array([0.1, 0.0, 0.0, 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.0, 0.0])
 
@@ -75,8 +83,8 @@ class World:
         self.scene.set_ambient_light([0.45, 0.45, 0.45])
         self.scene.add_directional_light([0.3, 0.2, -1.0], [0.8, 0.8, 0.8])
         self.time = 0.0
-        self._build_table()
-        self._build_rack()
+        for box in self.layout.static_boxes():
+            self._box(box.name, box.half, box.centre, _STATIC_COLOURS[box.name])
         self.robot = self._load_robot(robot)
         self.joint_names = [j.name for j in self.robot.get_active_joints()]
         self.objects: dict[str, sapien.Entity] = {}
@@ -97,30 +105,6 @@ class World:
         )
         builder.set_initial_pose(sapien.Pose(p=center))
         builder.build_static(name=name)
-
-    def _build_table(self) -> None:
-        lo = self.layout
-        top, center = lo.table_top()
-        self._box("table", top, center, (0.55, 0.45, 0.35, 1.0))
-        leg = np.array([0.025, 0.025, (lo.table_z - lo.table_thickness) / 2])
-        for sx in (-1, 1):
-            for sy in (-1, 1):
-                c = np.array(lo.table_center) + np.array(
-                    [sx * (top[0] - 0.05), sy * (top[1] - 0.05)]
-                )
-                self._box("table_leg", leg, np.array([*c, leg[2]]), (0.3, 0.3, 0.3, 1.0))
-
-    def _build_rack(self) -> None:
-        lo = self.layout
-        half = np.array([lo.rack_size[0] / 2, lo.rack_size[1] / 2, 0.01])
-        self._box(
-            "rack_shelf", half, np.array([*lo.rack_center, lo.rack_z - 0.01]), (0.4, 0.4, 0.45, 1.0)
-        )
-        board = np.array([half[0], 0.01, 0.35])
-        c = np.array([lo.rack_center[0], lo.rack_center[1] - half[1] - 0.01, lo.rack_z + 0.35])
-        self._box("rack_board", board, c, (0.95, 0.95, 0.95, 1.0))
-        post = np.array([half[0], half[1], (lo.rack_z - 0.02) / 2])
-        self._box("rack_base", post, np.array([*lo.rack_center, post[2]]), (0.3, 0.3, 0.35, 1.0))
 
     def _load_robot(self, name: str) -> sapien.physx.PhysxArticulation:
         urdf, srdf = robot_files(name)
