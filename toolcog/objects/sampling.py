@@ -1,7 +1,8 @@
 """Point clouds of an object as a depth camera sees it (visible side only), by ray casting.
 
 Frames: the mesh is given in its object frame and placed in the world by ``T_world_object``;
-the camera is described in the world frame; the returned cloud is in the world frame [m].
+the camera is described in the world frame (a :class:`~toolcog.kinematics.pinhole.Pinhole`
+at an optical frame looking at a target); the returned cloud is in the world frame [m].
 """
 
 from __future__ import annotations

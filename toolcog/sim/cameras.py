@@ -2,7 +2,8 @@
 
 Conventions: a camera *body* frame (SAPIEN's) has x forward along the view axis, y left,
 z up. ``CameraFrame.T_world_camera`` is the *optical* frame (OpenCV: x right, y down,
-z forward), which goes with the pinhole intrinsics ``K``.
+z forward), which goes with the pinhole intrinsics ``K`` (the model, and the back-projection
+of depth to points, are :mod:`toolcog.kinematics.pinhole`'s).
 """
 
 from __future__ import annotations
