@@ -56,8 +56,14 @@ def test_state_round_trip_restores_the_scene(world):
 
 def test_point_cloud_is_in_the_world_frame(world):
     frame = world.capture("table")
+    # one pinhole model: the renderer's intrinsics are the spec's (to float32 precision)
+    np.testing.assert_allclose(frame.K, SMALL[0].pinhole.K, rtol=1e-6)
     points, colors = frame.point_cloud()
     assert points.shape[1] == 3 and colors.shape == points.shape
+    # every point projects back into the image, at its depth
+    T_optical_world = frame.T_world_camera.inverse()
+    in_camera = T_optical_world.apply(points)
+    assert frame.pinhole.in_image(frame.pinhole.project(in_camera)).all()
     on_table = points[(np.abs(points[:, 2] - LAYOUT.table_z) < 0.01)]
     assert len(on_table) > 0.3 * len(points)
     assert abs(np.median(on_table[:, 2]) - LAYOUT.table_z) < 1e-3

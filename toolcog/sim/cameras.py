@@ -51,6 +51,11 @@ class CameraSpec:
                 f"camera {self.name!r}: bad image size, field of view or clip planes"
             )
 
+    @property
+    def pinhole(self) -> Pinhole:
+        """The intrinsics this camera renders with (square pixels, centred)."""
+        return Pinhole.from_fov(self.width, self.height, self.fovy)
+
 
 def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> SE3:
     """Body pose (x forward, y left, z up) of a camera at ``eye`` looking at ``target``."""
