@@ -19,6 +19,7 @@ from toolcog.functionality.acquisition import voxel_iou
 from toolcog.functionality.config import load_acquisition_config
 from toolcog.functionality.learn import Acquisition, acquire
 from toolcog.motion.task_controllers import TASKS
+from toolcog.sim.contact_trial import sapien_trial_scene
 
 #: The issue's stability figure: IoU of two seeds' templates after this many successes.
 IOU_AT = 40
@@ -41,7 +42,7 @@ def main() -> None:
         runs = []
         for seed in args.seeds:
             t0, c0 = time.perf_counter(), time.process_time()
-            acq = acquire(task, config, seed, args.trials)
+            acq = acquire(task, config, seed, args.trials, scenes=sapien_trial_scene)
             elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
             runs.append(acq)
             t = acq.template.trials

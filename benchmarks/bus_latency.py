@@ -29,16 +29,16 @@ import numpy as np
 import yaml
 from bus_peer import frames_key, stats_key
 
-from services import control
-from services.augmentation.client import request_plan
-from services.augmentation.service import AugmentationService
-from services.local_bus import LocalBus
-from services.run_dir import RunDir
-from services.zenoh_bus import ZenohBus
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
 from toolcog.messages.common import Health
 from toolcog.messages.sensors import RgbdFrame
+from toolcog_services import control
+from toolcog_services.augmentation.client import request_plan
+from toolcog_services.augmentation.service import AugmentationService
+from toolcog_services.local_bus import LocalBus
+from toolcog_services.run_dir import RunDir
+from toolcog_services.zenoh_bus import ZenohBus
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -11,10 +11,10 @@ import sys
 import threading
 import time
 
-from services.bus import Query
-from services.runtime import endpoints, service_arguments, stop_event
 from toolcog.messages import Keys, MessageError, decode
 from toolcog.messages.sensors import RgbdFrame
+from toolcog_services.bus import Query
+from toolcog_services.runtime import endpoints, service_arguments, stop_event
 
 SERVICE = "bench"
 
@@ -70,7 +70,7 @@ class Counter:
 def main() -> int:
     args = service_arguments("Benchmark peer: counts RGBD frames.").parse_args()
     stop = stop_event()
-    from services.zenoh_bus import ZenohBus
+    from toolcog_services.zenoh_bus import ZenohBus
 
     keys = Keys(args.namespace)
     bus = ZenohBus.connect(endpoints(args))

@@ -68,13 +68,14 @@ def ensure_templates(names: tuple[str, ...]) -> None:
     from toolcog.functionality.config import load_acquisition_config
     from toolcog.functionality.learn import acquire
     from toolcog.functionality.template import save_template, template_path
+    from toolcog.sim.contact_trial import sapien_trial_scene
 
     for name in names:
         path = template_path(name)
         if path.is_file():
             continue
         print(f"no learnt {name} template at {path}: learning it now (toolcog.functionality.learn)")
-        acq = acquire(name, load_acquisition_config(), seed=0)
+        acq = acquire(name, load_acquisition_config(), seed=0, scenes=sapien_trial_scene)
         save_template(acq.template, path)
 
 

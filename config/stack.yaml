@@ -15,7 +15,7 @@ supervisor:
 services:
   augmentation:
     # started through services/orphan_guard.py, in its own process group (see docs/distributed.md)
-    command: ["python", "-m", "services.augmentation"]
+    command: ["python", "-m", "toolcog_services.augmentation"]
     instances: 1               # more instances split multi-tool requests between them
     ready_timeout_s: 60.0      # wait for the liveliness token after each start [s]
     restart:

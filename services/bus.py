@@ -1,7 +1,7 @@
 """The bus a service talks through: publish, subscribe, query, answer, liveliness.
 
-Services depend on this interface only. ``services.zenoh_bus.ZenohBus`` is the real one;
-``services.local_bus.LocalBus`` runs in one process and lets a test feed scripted inputs
+Services depend on this interface only. ``toolcog_services.zenoh_bus.ZenohBus`` is the real one;
+``toolcog_services.local_bus.LocalBus`` runs in one process and lets a test feed scripted inputs
 and read what a service sent.
 """
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from services.run_dir import RunDir, leftovers, pid_alive, started_by
-from services.supervisor import ALREADY_RUNNING_EXIT, signal_group
 from toolcog.errors import ToolcogError
+from toolcog_services.run_dir import RunDir, leftovers, pid_alive, started_by
+from toolcog_services.supervisor import ALREADY_RUNNING_EXIT, signal_group
 
 
 class AlreadyRunning(ToolcogError):
@@ -59,7 +59,7 @@ def up(
     command = [
         sys.executable,
         "-m",
-        "services.supervisor",
+        "toolcog_services.supervisor",
         "--config",
         str(Path(config_path).resolve()),
         "--run-dir",

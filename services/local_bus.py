@@ -11,7 +11,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 
-from services.bus import (
+from toolcog_services.bus import (
     AliveHandler,
     Bus,
     Closeable,

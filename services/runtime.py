@@ -1,7 +1,7 @@
 """What every service process does around its loop: options and signals.
 
 Binding a service to its supervisor's life is not the service's job: the supervisor starts
-each one through ``services.orphan_guard``, so a service need not cooperate (see there).
+each one through ``toolcog_services.orphan_guard``, so a service need not cooperate (see there).
 """
 
 from __future__ import annotations

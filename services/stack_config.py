@@ -10,10 +10,10 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from services.runtime import DEFAULT_ENDPOINT
 from toolcog.config import load_model, parse_model
 from toolcog.errors import ConfigError
 from toolcog.messages.keys import DEFAULT_NAMESPACE, check_chunk
+from toolcog_services.runtime import DEFAULT_ENDPOINT
 
 
 class _Strict(BaseModel):

@@ -1,10 +1,10 @@
 """The supervisor: the stack's Zenoh router, and the parent of every service process.
 
-``python -m services.supervisor --config config/stack.yaml --run-dir .toolcog-run`` runs in
-the foreground until SIGTERM or SIGINT (``toolcog up`` starts it in the background). It
-opens the router, starts each service instance as its own process, waits for each
-liveliness token, restarts a process that dies (exponential backoff, a limit), keeps
-``state.json`` up to date, and on a signal stops the services first, then the router.
+``python -m toolcog_services.supervisor --config config/stack.yaml --run-dir .toolcog-run``
+runs in the foreground until SIGTERM or SIGINT (``toolcog up`` starts it in the
+background). It opens the router, starts each service instance as its own process, waits
+for each liveliness token, restarts a process that dies (exponential backoff, a limit),
+keeps ``state.json`` up to date, and on a signal stops the services first, then the router.
 """
 
 from __future__ import annotations
@@ -21,17 +21,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from services.bus import Closeable
-from services.run_dir import RunDir
-from services.runtime import (
+from toolcog.errors import ConfigError, ToolcogError
+from toolcog.messages import Keys
+from toolcog_services.bus import Closeable
+from toolcog_services.run_dir import RunDir
+from toolcog_services.runtime import (
     ENV_CONNECT,
     ENV_INSTANCE,
     ENV_NAMESPACE,
     ENV_SUPERVISOR_PID,
 )
-from services.stack_config import ServiceConfig, StackConfig, load_stack
-from toolcog.errors import ConfigError, ToolcogError
-from toolcog.messages import Keys
+from toolcog_services.stack_config import ServiceConfig, StackConfig, load_stack
 
 ALREADY_RUNNING_EXIT = 3
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -279,7 +279,7 @@ class Supervisor:
 
     def run(self) -> int:
         """Serve until a stop is requested; returns the exit status."""
-        from services.zenoh_bus import ZenohBus, open_session, router_config
+        from toolcog_services.zenoh_bus import ZenohBus, open_session, router_config
 
         self.run_dir.create()
         lock = self.run_dir.try_lock()

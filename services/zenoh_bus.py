@@ -10,7 +10,8 @@ import threading
 
 import zenoh
 
-from services.bus import (
+from toolcog.errors import ConfigError
+from toolcog_services.bus import (
     AliveHandler,
     Bus,
     Closeable,
@@ -19,8 +20,7 @@ from services.bus import (
     Reply,
     SampleHandler,
 )
-from services.runtime import DEFAULT_ENDPOINT
-from toolcog.errors import ConfigError
+from toolcog_services.runtime import DEFAULT_ENDPOINT
 
 # Error replies of our answerers carry this encoding; Zenoh's own (a timeout) do not.
 SERVICE_ERROR_ENCODING = "application/x-toolcog-error"

@@ -1,10 +1,10 @@
-"""``python -m services.augmentation``: one augmentation instance, until SIGTERM/SIGINT."""
+"""``python -m toolcog_services.augmentation``: one augmentation instance, until SIGTERM/SIGINT."""
 
 from __future__ import annotations
 
 import sys
 
-from services.runtime import endpoints, service_arguments, stop_event
+from toolcog_services.runtime import endpoints, service_arguments, stop_event
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -21,10 +21,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     stop = stop_event()
 
-    from services.augmentation.service import AugmentationService
-    from services.zenoh_bus import ZenohBus
     from toolcog.errors import ToolcogError
     from toolcog.messages import Keys
+    from toolcog_services.augmentation.service import AugmentationService
+    from toolcog_services.zenoh_bus import ZenohBus
 
     try:
         keys = Keys(args.namespace)

@@ -6,13 +6,13 @@ from pathlib import Path
 
 import pydantic
 
-from services.bus import Bus
 from toolcog.config import read_mapping
 from toolcog.errors import ConfigError, ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
 from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
 from toolcog.messages.codec import describe_errors
 from toolcog.messages.common import ErrorReport
+from toolcog_services.bus import Bus
 
 
 def request_from_files(

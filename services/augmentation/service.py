@@ -26,9 +26,6 @@ import time
 import traceback
 from collections.abc import Callable
 
-from services.augmentation.merge import merge
-from services.augmentation.solver import ToolCache, parse_request_task, solve_tool
-from services.bus import Bus, Closeable, Query
 from toolcog import __version__
 from toolcog.errors import ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
@@ -42,6 +39,9 @@ from toolcog.messages.augmentation import (
 from toolcog.messages.common import ErrorReport, Health, HealthRequest
 from toolcog.planar.solve import METHODS
 from toolcog.planar.task import PlanarTask
+from toolcog_services.augmentation.merge import merge
+from toolcog_services.augmentation.solver import ToolCache, parse_request_task, solve_tool
+from toolcog_services.bus import Bus, Closeable, Query
 
 SERVICE = "augmentation"
 NAME_FREE_WAIT_S = 3.0  # a restarted instance's old token can take a moment to vanish

@@ -11,12 +11,14 @@ from toolcog.errors import ConfigError, ToolcogError
 from toolcog.functionality.config import config_digest, load_acquisition_config
 from toolcog.functionality.learn import TaskWorld, acquire, build_template
 from toolcog.functionality.template import load_template, save_template, template_path
-from toolcog.sim.contact_trial import PhysicsParams
+from toolcog.sim.contact_trial import PhysicsParams, sapien_trial_scene
 
 
 @pytest.fixture(scope="module")
 def acquisition():
-    return acquire("push-sideways", load_acquisition_config(), seed=5, trials=4)
+    return acquire(
+        "push-sideways", load_acquisition_config(), seed=5, trials=4, scenes=sapien_trial_scene
+    )
 
 
 def test_short_acquisition(acquisition):
@@ -123,7 +125,7 @@ def test_an_empty_contact_feature_names_the_task(acquisition, side_world):
 def test_bad_seeds_are_rejected():
     for seed in (-1, 1.5, True):
         with pytest.raises(ToolcogError, match="seed"):
-            acquire("lift", load_acquisition_config(), seed, 1)  # type: ignore[arg-type]
+            acquire("lift", load_acquisition_config(), seed, 1, scenes=sapien_trial_scene)  # type: ignore[arg-type]
 
 
 def test_config_digest_and_contact_rate(tmp_path):
@@ -147,7 +149,7 @@ def test_unknown_task_and_bad_config(tmp_path):
     with pytest.raises(ToolcogError, match="tasks:"):
         template_path("juggle")
     with pytest.raises(ToolcogError, match="tasks:"):
-        acquire("juggle", load_acquisition_config(), 0, 1)
+        acquire("juggle", load_acquisition_config(), 0, 1, scenes=sapien_trial_scene)
     cfg = tmp_path / "acq.yaml"
     text = (load_acquisition_config.__globals__["DEFAULT_CONFIG"]).read_text()
     cfg.write_text(text.replace("voxel_size:", "voxel_sise:"))
@@ -157,8 +159,8 @@ def test_unknown_task_and_bad_config(tmp_path):
 
 def test_same_seed_same_template():
     config = load_acquisition_config()
-    a = acquire("pull-back", config, seed=9, trials=2).template
-    b = acquire("pull-back", config, seed=9, trials=2).template
+    a = acquire("pull-back", config, seed=9, trials=2, scenes=sapien_trial_scene).template
+    b = acquire("pull-back", config, seed=9, trials=2, scenes=sapien_trial_scene).template
     np.testing.assert_array_equal(a.voxels, b.voxels)
     np.testing.assert_array_equal(a.counts, b.counts)
     np.testing.assert_allclose(a.direction, b.direction)

@@ -131,9 +131,12 @@ def test_a_flat_pull_template_is_flagged(stick_file, capsys, tmp_path, monkeypat
     from toolcog.functionality.config import load_acquisition_config
     from toolcog.functionality.learn import acquire
     from toolcog.functionality.template import save_template, template_path
+    from toolcog.sim.contact_trial import sapien_trial_scene
 
     monkeypatch.setenv("TOOLCOG_CACHE", str(tmp_path))
-    learnt = acquire("pull-back", load_acquisition_config(), seed=1, trials=3).template
+    learnt = acquire(
+        "pull-back", load_acquisition_config(), seed=1, trials=3, scenes=sapien_trial_scene
+    ).template
     save_template(learnt, template_path("pull-back"))
     path, _ = stick_file
     assert main(["detect", "--cloud", str(path), "--template", "pull-back", "--json"]) == 0

@@ -20,11 +20,14 @@ from toolcog.perception.from_acquisition import (
     splat,
     surface_template,
 )
+from toolcog.sim.contact_trial import sapien_trial_scene
 
 
 @pytest.fixture(scope="module")
 def learnt():
-    return acquire("push-forward", load_acquisition_config(), seed=1, trials=3).template
+    return acquire(
+        "push-forward", load_acquisition_config(), seed=1, trials=3, scenes=sapien_trial_scene
+    ).template
 
 
 @pytest.fixture()

@@ -74,7 +74,7 @@ def wait_subscribed(probed: Any, key: str, endpoint: str, timeout: float = 20.0)
     leave it) until ``probed()`` says the subscriber saw one; the subscriber must set
     that on PROBE and otherwise ignore probes.
     """
-    from services.zenoh_bus import ZenohBus
+    from toolcog_services.zenoh_bus import ZenohBus
 
     prober = ZenohBus.connect([endpoint])
     try:
@@ -101,7 +101,7 @@ def toolcog(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[s
 
 
 def pid_alive(pid: int) -> bool:
-    from services.run_dir import pid_alive as alive
+    from toolcog_services.run_dir import pid_alive as alive
 
     return alive(pid)
 

@@ -11,9 +11,9 @@ import signal
 import subprocess
 import time
 
-from services.runtime import ENV_INSTANCE, ENV_NAMESPACE, endpoints, service_arguments
-from services.zenoh_bus import ZenohBus
 from toolcog.messages import Keys
+from toolcog_services.runtime import ENV_INSTANCE, ENV_NAMESPACE, endpoints, service_arguments
+from toolcog_services.zenoh_bus import ZenohBus
 
 signal.signal(signal.SIGTERM, signal.SIG_IGN)
 args = service_arguments("stubborn").parse_args([])

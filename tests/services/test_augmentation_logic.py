@@ -7,12 +7,12 @@ import struct
 import pytest
 from service_helpers import NSIM, TASKS, TOOLS, comparable, load, reference
 
-from services.augmentation.merge import choose_best, merge
-from services.augmentation.service import AugmentationService, DuplicateInstance
-from services.local_bus import LocalBus, key_matches
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolResult, ToolSpec
 from toolcog.messages.common import ErrorReport, Health
+from toolcog_services.augmentation.merge import choose_best, merge
+from toolcog_services.augmentation.service import AugmentationService, DuplicateInstance
+from toolcog_services.local_bus import LocalBus, key_matches
 
 KEYS = Keys("unit")
 

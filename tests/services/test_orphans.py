@@ -12,9 +12,9 @@ import pytest
 import yaml
 from service_helpers import Stack, free_port, pid_alive, toolcog
 
-from services import control
-from services.run_dir import RunDir
 from toolcog.errors import ToolcogError
+from toolcog_services import control
+from toolcog_services.run_dir import RunDir
 
 pytestmark = pytest.mark.slow
 STUBBORN = Path(__file__).resolve().parent / "stubborn_service.py"

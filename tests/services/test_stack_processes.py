@@ -33,11 +33,11 @@ from service_helpers import (
     wait_subscribed,
 )
 
-from services.augmentation.client import request_plan
-from services.zenoh_bus import ZenohBus
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolSpec
 from toolcog.messages.common import ErrorReport, Health, HealthRequest
+from toolcog_services.augmentation.client import request_plan
+from toolcog_services.zenoh_bus import ZenohBus
 
 pytestmark = pytest.mark.slow
 KEYS = Keys("default")
@@ -198,6 +198,7 @@ def test_status_lists_services_and_a_second_up_refuses(stack: Stack) -> None:
     assert [(s["instance"], s["state"], s["alive"]) for s in state["services"]] == [
         ("augmentation", "running", True)
     ]
+    assert state["bus_reachable"] is True
     assert state["bus_alive"] == [["augmentation", "augmentation"]]
     text = toolcog("status", "--run-dir", str(stack.run_dir))
     assert str(state["services"][0]["pid"]) in text.stdout
@@ -272,7 +273,7 @@ def test_an_instance_started_elsewhere_joins_by_connecting(stack: Stack, client:
     env = dict(os.environ, OMP_NUM_THREADS="1")
     env.pop("TOOLCOG_SUPERVISOR_PID", None)
     outside = subprocess.Popen(
-        [sys.executable, "-m", "services.augmentation", "--connect", stack.endpoint,
+        [sys.executable, "-m", "toolcog_services.augmentation", "--connect", stack.endpoint,
          "--namespace", "default", "--instance", "elsewhere-1"],
         cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
@@ -295,7 +296,7 @@ def test_an_instance_started_elsewhere_joins_by_connecting(stack: Stack, client:
 
 def test_an_instance_may_not_take_a_live_instance_name(stack: Stack) -> None:
     done = subprocess.run(
-        [sys.executable, "-m", "services.augmentation", "--connect", stack.endpoint,
+        [sys.executable, "-m", "toolcog_services.augmentation", "--connect", stack.endpoint,
          "--namespace", "default", "--instance", "augmentation", "--name-wait", "0.3"],
         cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"), capture_output=True, text=True,
         timeout=60,

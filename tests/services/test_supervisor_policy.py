@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -10,9 +11,10 @@ import pytest
 import yaml
 from service_helpers import free_port, pid_alive, toolcog
 
-from services.stack_config import load_stack, parse_stack
-from services.supervisor import local_endpoint
 from toolcog.errors import ConfigError
+from toolcog_services.run_dir import RunDir
+from toolcog_services.stack_config import load_stack, parse_stack
+from toolcog_services.supervisor import local_endpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -21,7 +23,11 @@ def test_the_shipped_stack_file_loads() -> None:
     config = load_stack(ROOT / "config" / "stack.yaml")
     assert config.zenoh.listen[0].startswith("tcp/127.0.0.1:")
     assert not config.zenoh.multicast_scouting
-    assert config.services["augmentation"].command[:3] == ["python", "-m", "services.augmentation"]
+    assert config.services["augmentation"].command[:3] == [
+        "python",
+        "-m",
+        "toolcog_services.augmentation",
+    ]
 
 
 @pytest.mark.parametrize(
@@ -113,3 +119,26 @@ def test_a_taken_port_is_reported(tmp_path: Path) -> None:
         )  # fmt: skip
     assert done.returncode == 1 and "router cannot listen" in done.stderr
     assert toolcog("status", "--run-dir", str(tmp_path / "run")).returncode == 1
+
+
+def test_status_says_when_the_bus_cannot_be_reached(tmp_path: Path) -> None:
+    """A held run dir whose router does not answer: status names the endpoint, exits 1."""
+    run_dir = RunDir(tmp_path / "run")
+    endpoint = f"tcp/127.0.0.1:{free_port()}"  # nothing listens there
+    lock = run_dir.try_lock()  # stands for a live supervisor
+    assert lock is not None
+    try:
+        run_dir.write_state(
+            {"pid": os.getpid(), "listen": [endpoint], "connect": endpoint,
+             "namespace": "default", "ready": True, "services": []}
+        )  # fmt: skip
+        text = toolcog("status", "--run-dir", str(run_dir.path))
+        as_json = toolcog("status", "--run-dir", str(run_dir.path), "--json")
+    finally:
+        os.close(lock)
+    said = f"toolcog status: cannot reach the stack's bus at {endpoint}: "
+    assert text.returncode == 1 and f"supervisor pid {os.getpid()}" in text.stdout
+    assert text.stderr.splitlines() == [said + "which services are alive on it is unknown"]
+    assert as_json.returncode == 1 and as_json.stderr.startswith(said)
+    state = json.loads(as_json.stdout)
+    assert state["bus_reachable"] is False and state["bus_alive"] is None

@@ -9,12 +9,12 @@ from collections.abc import Iterator
 import pytest
 from service_helpers import free_port
 
-from services.augmentation.client import request_plan
-from services.bus import Query, Reply
-from services.zenoh_bus import ZenohBus, open_session, router_config
 from toolcog.errors import ConfigError, ToolcogError
 from toolcog.messages import Keys
 from toolcog.messages.augmentation import SolveRequest, ToolSpec
+from toolcog_services.augmentation.client import request_plan
+from toolcog_services.bus import Query, Reply
+from toolcog_services.zenoh_bus import ZenohBus, open_session, router_config
 
 
 @pytest.fixture

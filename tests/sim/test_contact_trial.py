@@ -9,6 +9,7 @@ from scipy.spatial import cKDTree
 from toolcog.functionality.config import load_acquisition_config
 from toolcog.functionality.learn import TaskWorld
 from toolcog.functionality.limb import surface_samples
+from toolcog.sim.contact_trial import sapien_trial_scene
 
 
 def _distance_to_limb(limb, points):
@@ -24,7 +25,7 @@ def test_trial_moves_the_object_and_contacts_lie_on_the_hand(task):
     config = load_acquisition_config()
     world = TaskWorld(task, config)
     setup = world.draw(np.random.default_rng(1))
-    outcome = world.run(setup)
+    outcome = world.run(setup, sapien_trial_scene)
     assert outcome.success, f"error {outcome.error:.3f} m, tilt {outcome.tilt:.2f} rad"
     moved = outcome.displacement_world
     assert np.linalg.norm(moved - 0.1 * world.direction) < config.tasks[task].tolerance

@@ -62,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
 
     from toolcog.functionality.figure import save_acquisition_figure
     from toolcog.functionality.learn import acquire
+    from toolcog.sim.contact_trial import sapien_trial_scene
 
     with tqdm(total=n_trials, desc=f"learn {task}", unit="trial", disable=args.json) as bar:
         successes = 0
@@ -72,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix(success=successes)
             bar.update(1)
 
-        acq = acquire(task, config, args.seed, n_trials, progress)
+        acq = acquire(task, config, args.seed, n_trials, progress, scenes=sapien_trial_scene)
     save_template(acq.template, path)
     figure = save_acquisition_figure(acq, path.with_suffix(".png"))
     _report(acq.template, path, figure, args.json, cached=False, stale=stale)

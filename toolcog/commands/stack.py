@@ -1,7 +1,7 @@
 """``toolcog up``, ``down``, ``status`` and ``plan``: the service stack from the shell.
 
-The ``services`` package (and Zenoh with it) is imported inside the handlers only, so
-``toolcog --help`` stays fast.
+The service package ``toolcog_services`` (and Zenoh with it) is imported inside the
+handlers only, so ``toolcog --help`` stays fast and needs neither.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def _run_dir_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_dir(args: argparse.Namespace) -> Any:
-    from services.run_dir import RunDir, default_run_dir
+    from toolcog_services.run_dir import RunDir, default_run_dir
 
     return RunDir(args.run_dir or default_run_dir())
 
@@ -69,9 +69,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_up(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from services import control
-    from services.stack_config import load_stack
-    from services.supervisor import PROJECT_ROOT, Supervisor, configure
+    from toolcog_services import control
+    from toolcog_services.stack_config import load_stack
+    from toolcog_services.supervisor import PROJECT_ROOT, Supervisor, configure
 
     run_dir = _run_dir(args)
     if args.config == DEFAULT_STACK and not Path(DEFAULT_STACK).exists():
@@ -107,7 +107,7 @@ def run_up(args: argparse.Namespace) -> int:
 
 
 def run_down(args: argparse.Namespace) -> int:
-    from services import control
+    from toolcog_services import control
 
     print(control.down(_run_dir(args), timeout_s=args.timeout))
     return 0
@@ -125,48 +125,61 @@ def _print_state(state: dict[str, Any]) -> None:
 
 
 def run_status(args: argparse.Namespace) -> int:
-    from services import control
+    """Exit 0 with the state; 1 when no stack runs, or when its bus cannot be reached (then
+    one line on stderr names the endpoint, and ``--json`` has ``bus_reachable: false`` and
+    ``bus_alive: null``: liveliness unknown)."""
+    from toolcog_services import control
 
     run_dir = _run_dir(args)
     state = control.status(run_dir)
     if state is None:
         print(f"no stack is running in {run_dir.path}", file=sys.stderr)
         return 1
-    state["bus_alive"] = _alive_on_bus(state)
+    alive, unreachable = _alive_on_bus(state)
+    state["bus_reachable"] = unreachable is None
+    state["bus_alive"] = alive
     if args.json:
         print(json.dumps(state, indent=1))
-        return 0
-    _print_state(state)
-    local = {s["instance"] for s in state["services"]}
-    for service, instance in state["bus_alive"]:
-        where = "" if instance in local else "  (not started by this supervisor)"
-        print(f"alive on the bus: {service}/{instance}{where}")
+    else:
+        _print_state(state)
+        local = {s["instance"] for s in state["services"]}
+        for service, instance in alive or []:
+            where = "" if instance in local else "  (not started by this supervisor)"
+            print(f"alive on the bus: {service}/{instance}{where}")
+    if unreachable is not None:
+        print(unreachable, file=sys.stderr)
+        return 1
     return 0
 
 
-def _alive_on_bus(state: dict[str, Any]) -> list[tuple[str, str]]:
-    """(service, instance) of every liveliness token on the stack's bus, remote ones too."""
-    from services.zenoh_bus import ZenohBus
+def _alive_on_bus(state: dict[str, Any]) -> tuple[list[tuple[str, str]] | None, str | None]:
+    """(service, instance) of every liveliness token on the stack's bus, remote ones too;
+    or None and a one-line message naming the endpoint when the bus cannot be reached."""
     from toolcog.errors import ToolcogError
     from toolcog.messages import Keys
+    from toolcog_services.zenoh_bus import ZenohBus
 
     keys = Keys(state["namespace"])
+    endpoint = state["connect"]
     try:
-        bus = ZenohBus.connect([state["connect"]])
+        bus = ZenohBus.connect([endpoint])
     except ToolcogError:
-        return []
+        return None, (
+            f"toolcog status: cannot reach the stack's bus at {endpoint}: "
+            "which services are alive on it is unknown"
+        )
     try:
         found = bus.alive(keys.alive_pattern(), timeout_s=1.0)
     finally:
         bus.close()
-    return [parsed for key in found if (parsed := keys.parse_alive(key)) is not None]
+    return [parsed for key in found if (parsed := keys.parse_alive(key)) is not None], None
 
 
 def run_plan(args: argparse.Namespace) -> int:
-    from services.augmentation.client import request_from_files, request_plan
-    from services.zenoh_bus import ZenohBus
     from toolcog.errors import ConfigError
     from toolcog.messages import Keys
+    from toolcog_services.augmentation.client import request_from_files, request_plan
+    from toolcog_services.zenoh_bus import ZenohBus
 
     connect, namespace = args.connect, args.namespace
     if not connect:

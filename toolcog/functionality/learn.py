@@ -1,4 +1,4 @@
-"""Functionality acquisition by trials of the bare hand in simulation (paper Sec. 4.1).
+"""Functionality acquisition by trials of the bare hand (paper Sec. 4.1).
 
 For each trial: draw an object (a cube or an upright cylinder, 2-8 cm) and its start position
 (uniform within the perturbation around the nominal one), run the task controller with the
@@ -9,6 +9,9 @@ and the task feature F_t are then formed and stored as a template.
 The hand is aimed at the *nominal* object position across the task direction and at the
 sensed one along it: the 2 cm perturbation thus explores where on the hand the object is
 met, while the push length stays exact.
+
+The trials run wherever the caller says (:mod:`toolcog.functionality.trial`): ``toolcog
+learn`` runs them in SAPIEN.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from toolcog.functionality.limb import (
 )
 from toolcog.functionality.objects import ObjectSpec, projected_area
 from toolcog.functionality.template import FunctionalityTemplate
+from toolcog.functionality.trial import TrialScenes
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_model import RobotModel, load_robot
 from toolcog.motion.task_controllers import (
@@ -97,9 +101,6 @@ class TaskWorld:
     """Everything fixed for one task: robot, limb, its voxels, the touching frame."""
 
     def __init__(self, task: str, config: AcquisitionConfig, robot: RobotModel | None = None):
-        from toolcog.sim.contact_trial import PhysicsParams
-        from toolcog.sim.world import WorldLayout
-
         self.task = check_task(task)
         if task not in config.tasks:
             raise ToolcogError(f"no parameters for task {task!r} in the acquisition config")
@@ -125,8 +126,7 @@ class TaskWorld:
             settle=m.settle,
         )
         # Lifting happens in the air, away from the table.
-        self.table = None if task == "lift" else WorldLayout(table_z=config.table_z)
-        self.physics = PhysicsParams(**config.physics.model_dump())
+        self.table_z = None if task == "lift" else config.table_z
 
     def draw(self, rng: np.random.Generator) -> TrialSetup:
         """Draw one trial's object and start position, and plan the controller's motion."""
@@ -161,11 +161,9 @@ class TaskWorld:
             )
         return TrialSetup(obj, SE3.from_translation(center), motion)
 
-    def run(self, setup: TrialSetup) -> TrialOutcome:
-        """Run one trial in SAPIEN and judge it."""
-        from toolcog.sim.contact_trial import ContactTrialScene
-
-        scene = ContactTrialScene(self.limb, self.physics, self.table)
+    def run(self, setup: TrialSetup, scenes: TrialScenes) -> TrialOutcome:
+        """Run one trial in a fresh scene of ``scenes`` and judge it."""
+        scene = scenes(self.limb, self.table_z, self.config.physics)
         scene.add_object(setup.obj, setup.T_world_object)
         result = scene.run(setup.motion, self.T_touch_limb)
         disp = result.object_end.translation - result.object_start.translation
@@ -194,8 +192,10 @@ def acquire(
     trials: int | None = None,
     progress: ProgressFn | None = None,
     robot: RobotModel | None = None,
+    *,
+    scenes: TrialScenes,
 ) -> Acquisition:
-    """Learn the functionality template of ``task`` from ``trials`` simulated trials.
+    """Learn the functionality template of ``task`` from ``trials`` trials.
 
     Args:
         task: task name.
@@ -204,6 +204,8 @@ def acquire(
         trials: number of trials (default ``config.trials``).
         progress: called after each trial with (trial index, success).
         robot: robot model (loaded from ``config.robot`` when omitted).
+        scenes: where the trials run (SAPIEN's is
+            :func:`toolcog.sim.contact_trial.sapien_trial_scene`).
     """
     n_trials = config.trials if trials is None else trials
     if n_trials < 1:
@@ -221,7 +223,7 @@ def acquire(
     areas: list[float] = []
     for k in range(n_trials):
         setup = world.draw(rng)
-        outcome = world.run(setup)
+        outcome = world.run(setup, scenes)
         outcomes.append(outcome)
         if outcome.success and outcome.contact_masks:
             for mask in outcome.contact_masks:

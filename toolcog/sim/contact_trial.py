@@ -10,15 +10,16 @@ here: its only role in a trial is to carry the hand along that path.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import sapien
 
 from toolcog.errors import ToolcogError
-from toolcog.functionality.config import steps_per_sample
+from toolcog.functionality.config import PhysicsConfig, steps_per_sample
 from toolcog.functionality.limb import Limb
 from toolcog.functionality.objects import ObjectSpec
+from toolcog.functionality.trial import ContactSample, TrialResult
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.motion.task_controllers import TaskMotion
 from toolcog.sim.assets import ensure_runtime_dir
@@ -60,43 +61,9 @@ class PhysicsParams:
         return steps_per_sample(self.timestep, self.contact_rate)
 
 
-@dataclass(frozen=True)
-class ContactSample:
-    """One contact sample (taken at ``PhysicsParams.contact_rate``).
-
-    Fields:
-        points: (m, 3) limb-object contact points reported by PhysX, limb frame [m].
-        T_limb_object: the object's pose in the limb frame at that instant.
-    """
-
-    points: FloatArray
-    T_limb_object: SE3
-
-    @property
-    def touching(self) -> bool:
-        return bool(len(self.points))
-
-
-@dataclass
-class TrialResult:
-    """What one trial recorded.
-
-    Fields:
-        samples: contact samples from the start of the move to the end of the settle time.
-        object_start: object pose in the world when the move started.
-        object_end: object pose in the world after the motion settled.
-        T_world_limb_start: the limb's pose when the move started.
-    """
-
-    samples: list[ContactSample] = field(default_factory=list)
-    object_start: SE3 = field(default_factory=SE3.identity)
-    object_end: SE3 = field(default_factory=SE3.identity)
-    T_world_limb_start: SE3 = field(default_factory=SE3.identity)
-
-
 class ContactTrialScene:
     """A fresh SAPIEN scene for one trial: table top (that of ``table``, or none), limb,
-    one object."""
+    one object (a :class:`~toolcog.functionality.trial.TrialScene`)."""
 
     def __init__(self, limb: Limb, physics: PhysicsParams, table: WorldLayout | None) -> None:
         ensure_runtime_dir()
@@ -209,3 +176,12 @@ class ContactTrialScene:
             result.T_world_limb_start = self.limb_pose()
         result.object_end = self.object_pose()
         return result
+
+
+def sapien_trial_scene(
+    limb: Limb, table_z: float | None, physics: PhysicsConfig
+) -> ContactTrialScene:
+    """The :class:`~toolcog.functionality.trial.TrialScenes` of ``toolcog learn``: a fresh
+    SAPIEN scene with the limb and the default world's table top at ``table_z`` (or none)."""
+    table = None if table_z is None else WorldLayout(table_z=table_z)
+    return ContactTrialScene(limb, PhysicsParams(**physics.model_dump()), table)
