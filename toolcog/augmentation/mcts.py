@@ -5,6 +5,17 @@ lists the options after a prefix and ``reward`` scores a complete action. Each s
 descends by UCT while every child of a node has been tried, expands one untried child,
 completes the action at random, evaluates it (once: rewards are cached, so revisits cost
 nothing) and backs the reward up the visited path. The best complete action seen wins.
+
+An addition to plain UCT, exact (it never drops an action that could win): *bounds*.
+A space may also offer ``bound(prefix)``: an upper bound on the reward of every
+  completion of a prefix shorter than the depth, cheaper than a reward (e.g. the first push
+  of a two-push action checked alone). Children whose bound is 0 are pruned, the others are
+expanded highest bound first, and rollouts only pick children with a positive bound; a
+subtree left with no such child is dead and never descended again (the search stops when the
+root is dead). On sparse spaces (Task 2 of the planar experiment: 0.1% of actions feasible)
+this is what lets 3200 simulations find the optimum; max or mixed backups, progressive
+widening and never revisiting an evaluated subtree did not (measured in
+``docs/deviations.md``).
 """
 
 from __future__ import annotations
@@ -12,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +45,16 @@ class LayeredSpace(Protocol):
         ...
 
 
+@runtime_checkable
+class BoundedSpace(LayeredSpace, Protocol):
+    """A layered space that can bound the reward of a prefix's completions."""
+
+    def bound(self, prefix: Action) -> float:
+        """Upper bound (>= 0) on the reward of every completion of ``prefix``
+        (``len(prefix) < depth``); 0 when none of them is feasible."""
+        ...
+
+
 @dataclass
 class _Node:
     prefix: Action
@@ -41,13 +62,20 @@ class _Node:
     untried: list[int]
     visits: NDArray[np.float64] = field(init=False)
     value: NDArray[np.float64] = field(init=False)
+    dead: NDArray[np.bool_] = field(init=False)
     kids: list[_Node | None] = field(init=False)
     total: int = 0
 
     def __post_init__(self) -> None:
         self.visits = np.zeros(len(self.options))
         self.value = np.zeros(len(self.options))
+        self.dead = np.zeros(len(self.options), dtype=bool)
         self.kids = [None] * len(self.options)
+
+    @property
+    def is_dead(self) -> bool:
+        """No feasible action below this node: every child pruned by its bound."""
+        return not self.untried and bool(self.dead.all())
 
 
 @dataclass(frozen=True)
@@ -55,7 +83,8 @@ class SearchResult:
     """Outcome of a search: the best action (None if nothing feasible) and what was seen.
 
     rewards: every distinct complete action evaluated and its reward; evaluations: their
-    number (each costs one reward evaluation; revisits are free).
+    number (each costs one reward evaluation; revisits are free); simulations: those run
+    (fewer than asked when bounds pruned the whole tree); bounds: bound evaluations.
     """
 
     best_action: Action | None
@@ -63,11 +92,67 @@ class SearchResult:
     rewards: dict[Action, float]
     evaluations: int
     simulations: int
+    bounds: int = 0
 
     @property
     def n_solutions(self) -> int:
         """Distinct feasible actions visited."""
         return sum(1 for r in self.rewards.values() if r > 0.0)
+
+
+class _Tree:
+    """The search state: the space, its caches and the random generator."""
+
+    def __init__(self, space: LayeredSpace, rng: np.random.Generator, exploration: float):
+        self.space = space
+        self.rng = rng
+        self.exploration = exploration
+        self.bound_fn = space.bound if isinstance(space, BoundedSpace) else None
+        self.bounds: dict[Action, float] = {}
+        self.rewards: dict[Action, float] = {}
+        self._live: dict[Action, tuple[int, ...]] = {}
+
+    def bound(self, prefix: Action) -> float:
+        value = self.bounds.get(prefix)
+        if value is None:
+            assert self.bound_fn is not None
+            value = float(self.bound_fn(prefix))
+            self.bounds[prefix] = value
+        return value
+
+    def options(self, prefix: Action) -> list[int]:
+        """The children worth trying after ``prefix``, in random order (bounded spaces:
+        those with a positive bound, lowest bound first so that ``pop`` takes the highest)."""
+        if len(prefix) >= self.space.depth:
+            return []
+        options = [int(o) for o in self.space.children(prefix)]
+        order = self.rng.permutation(len(options))
+        options = [options[i] for i in order]
+        if self.bound_fn is None or len(prefix) + 1 >= self.space.depth:
+            return options
+        scored = [(self.bound((*prefix, o)), o) for o in options]
+        return [o for b, o in sorted(scored, key=lambda bo: bo[0]) if b > 0.0]
+
+    def live_children(self, prefix: Action) -> tuple[int, ...]:
+        """Children of ``prefix`` with a positive bound (bounded spaces), cached."""
+        live = self._live.get(prefix)
+        if live is None:
+            live = tuple(
+                int(o) for o in self.space.children(prefix) if self.bound((*prefix, int(o))) > 0.0
+            )
+            self._live[prefix] = live
+        return live
+
+    def new_node(self, prefix: Action) -> _Node:
+        options = self.options(prefix)
+        return _Node(prefix, tuple(options), list(range(len(options))))
+
+    def reward(self, action: Action) -> float:
+        reward = self.rewards.get(action)
+        if reward is None:
+            reward = float(self.space.reward(action))
+            self.rewards[action] = reward
+        return reward
 
 
 def mcts(
@@ -77,67 +162,77 @@ def mcts(
     exploration: float = math.sqrt(2.0),
     progress: Callable[[int], None] | None = None,
 ) -> SearchResult:
-    """Run ``n_simulations`` of UCT search over ``space``; randomness only from ``rng``."""
+    """Run up to ``n_simulations`` of UCT search over ``space``; randomness only from ``rng``."""
     if n_simulations < 1:
         raise ValueError(f"n_simulations must be >= 1, got {n_simulations}")
-    cache: dict[Action, float] = {}
-    root = _new_node(space, (), rng)
+    tree = _Tree(space, rng, exploration)
+    root = tree.new_node(())
     best_action: Action | None = None
     best_reward = 0.0
-    for sim in range(n_simulations):
-        path, leaf_prefix = _select_and_expand(space, root, rng, exploration)
-        action = _rollout(space, leaf_prefix, rng)
-        reward = cache.get(action)
-        if reward is None:
-            reward = float(space.reward(action))
-            cache[action] = reward
+    simulations = 0
+    while simulations < n_simulations and not root.is_dead:
+        path, leaf = _select_and_expand(tree, root)
+        action = _rollout(tree, leaf.prefix)
+        reward = tree.reward(action) if action is not None else 0.0
         if reward > best_reward:
             best_reward, best_action = reward, action
-        for node, index in path:
-            node.visits[index] += 1.0
-            node.value[index] += reward
-            node.total += 1
+        _backup(path, reward, leaf, space.depth)
+        simulations += 1
         if progress is not None:
-            progress(sim + 1)
-    return SearchResult(best_action, best_reward, cache, len(cache), n_simulations)
+            progress(simulations)
+    return SearchResult(
+        best_action, best_reward, tree.rewards, len(tree.rewards), simulations, len(tree.bounds)
+    )
 
 
-def _new_node(space: LayeredSpace, prefix: Action, rng: np.random.Generator) -> _Node:
-    options = tuple(int(o) for o in space.children(prefix)) if len(prefix) < space.depth else ()
-    untried = rng.permutation(len(options)).tolist()
-    return _Node(prefix, options, untried)
-
-
-def _select_and_expand(
-    space: LayeredSpace, root: _Node, rng: np.random.Generator, exploration: float
-) -> tuple[list[tuple[_Node, int]], Action]:
-    """Descend by UCT to a node with an untried child, expand it; return the path and prefix."""
+def _select_and_expand(tree: _Tree, root: _Node) -> tuple[list[tuple[_Node, int]], _Node]:
+    """Descend by UCT (over children not dead) to a node with an untried child, expand it;
+    return the path and the node reached."""
     node = root
     path: list[tuple[_Node, int]] = []
-    while len(node.prefix) < space.depth:
+    while len(node.prefix) < tree.space.depth and node.options:
         if node.untried:
             index = node.untried.pop()
         else:
             mean = node.value / node.visits
-            bonus = exploration * np.sqrt(math.log(node.total) / node.visits)
-            index = int(np.argmax(mean + bonus))
+            bonus = tree.exploration * np.sqrt(math.log(node.total) / node.visits)
+            index = int(np.argmax(np.where(node.dead, -np.inf, mean + bonus)))
         path.append((node, index))
         child = node.kids[index]
         expanded = child is None
         if child is None:
-            child = _new_node(space, (*node.prefix, node.options[index]), rng)
+            child = tree.new_node((*node.prefix, node.options[index]))
             node.kids[index] = child
         node = child
         if expanded:
             break
-    return path, node.prefix
+    return path, node
 
 
-def _rollout(space: LayeredSpace, prefix: Action, rng: np.random.Generator) -> Action:
-    """Complete ``prefix`` with uniformly random choices."""
+def _rollout(tree: _Tree, prefix: Action) -> Action | None:
+    """Complete ``prefix`` with uniformly random choices (among children with a positive
+    bound, on a bounded space); None when a prefix has no such child."""
+    space = tree.space
     action = prefix
     while len(action) < space.depth:
-        options = space.children(action)
+        if tree.bound_fn is not None and len(action) + 1 < space.depth:
+            options: Sequence[int] = tree.live_children(action)
+            if not options:
+                return None
+        else:
+            options = space.children(action)
         # rng.random() is several times cheaper than rng.integers() per call
-        action = (*action, int(options[int(rng.random() * len(options))]))
+        action = (*action, int(options[int(tree.rng.random() * len(options))]))
     return action
+
+
+def _backup(path: list[tuple[_Node, int]], reward: float, leaf: _Node, depth: int) -> None:
+    """Add the reward to the visited path and mark the subtrees found dead."""
+    dead = len(leaf.prefix) < depth and leaf.is_dead
+    for node, index in reversed(path):
+        node.visits[index] += 1.0
+        node.value[index] += reward
+        node.total += 1
+        if dead:
+            node.dead[index] = True
+            dead = node.is_dead

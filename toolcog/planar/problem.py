@@ -64,6 +64,7 @@ class PlanarProblem:
         self.legs, self.routes = plan_routes(task, self.params.via_distance)
         self.c1 = 1.0 / arm.max_manipulability
         self._tables: dict[tuple[int, int], FloatArray] = {}
+        self._legs: dict[tuple[int, int], LegOutcome] = {}
         self.pushes_checked = 0  # pushes run through evaluate_legs: the real compute
 
     # --- candidate sets -------------------------------------------------------------------
@@ -236,6 +237,28 @@ class PlanarProblem:
         u = (self.c1 * lmin + self.params.c2) * np.exp(-self.params.beta * penalty)
         return np.max(np.where(f1 & f2, u, 0.0), axis=(-1, -2))  # best elbow-branch pair
 
+    def leg_outcome(self, go: int, leg: int) -> LegOutcome:
+        """Every push point of grasp ``go`` along ``leg``, checked once and cached."""
+        key = (go, leg)
+        outcome = self._legs.get(key)
+        if outcome is None:
+            points = np.arange(self.tool.n_push)
+            outcome = self.evaluate_legs(np.full(len(points), go), points, leg)
+            self._legs[key] = outcome
+        return outcome
+
+    def first_push_utility(self, go: int, route: int) -> FloatArray:
+        """(P,) Alg. 4 utility of the first push of ``route`` alone, 0 under the hand.
+
+        It bounds the utility of any action starting with that push: a via action's utility
+        (c1 min(L1, L2) + c2) exp(-beta penalty) never exceeds c1 L1 + c2, and it is 0 when
+        the first push is infeasible. MCTS uses it to prune and order (``PlanarSpace.bound``).
+        """
+        first = self.leg_outcome(go, self.routes[route].legs[0])
+        return np.where(
+            self.valid_push(go), self.single_leg_utility(first.feasible, first.lmin), 0.0
+        )
+
     def route_table(self, go: int, route: int) -> FloatArray:
         """Utilities of every push choice for grasp ``go`` on ``route``: (P,) or (P, P).
 
@@ -245,9 +268,7 @@ class PlanarProblem:
         key = (go, route)
         table = self._tables.get(key)
         if table is None:
-            points = np.arange(self.tool.n_push)
-            grasp = np.full(len(points), go)
-            legs = [self.evaluate_legs(grasp, points, leg) for leg in self.routes[route].legs]
+            legs = [self.leg_outcome(go, leg) for leg in self.routes[route].legs]
             valid = self.valid_push(go)
             if len(legs) == 1:
                 table = np.where(

@@ -7,6 +7,7 @@ point and points not under the hand are offered.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -50,6 +51,20 @@ class PlanarSpace:
         if layer in (3, 6):
             return self._points[(g, prefix[layer - 1])]
         return range(len(self.problem.routes))  # layer 4: the via point
+
+    def bound(self, prefix: Action) -> float:
+        """Upper bound on the reward of any completion of ``prefix`` (MCTS pruning).
+
+        With a via point, once the first push point is chosen (layer 3), the first push alone
+        bounds the action (``PlanarProblem.first_push_utility``; the best over via points
+        until ``v`` is chosen). Before that, and for direct routes, nothing cheaper than the
+        reward itself is known: the bound is infinite.
+        """
+        if self.depth == 4 or len(prefix) < 4:
+            return math.inf
+        go, p1 = 2 * prefix[0] + prefix[1], prefix[3]
+        routes = range(len(self.problem.routes)) if len(prefix) == 4 else (prefix[4],)
+        return max(float(self.problem.first_push_utility(go, v)[p1]) for v in routes)
 
     def reward(self, action: Action) -> float:
         return self.problem.utility(self.to_problem_action(action))
