@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -69,16 +70,65 @@ def hash_of(action: Action) -> int:
     return value
 
 
-@pytest.mark.parametrize("space_seed", [100, 103, 105])
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_finds_the_known_optimum_within_the_budget(space_seed: int, seed: int) -> None:
-    space = SyntheticSpace([6, 5, 6, 4], seed=space_seed)
-    assert len(space.leaves) == 519
-    result = mcts(space, 800, np.random.default_rng(seed))
-    assert result.best_action == space.optimum
-    assert result.best_reward == pytest.approx(space.optimum_value)
-    # It found it without enumerating the space (about 300 of 519 leaves evaluated).
-    assert result.evaluations < 0.8 * len(space.leaves)
+# A contiguous range of spaces, each searched with three generators: 120 runs of 800
+# simulations over 519 leaves. Measured (2026-12, this code): on spaces 100-139, 107 of 120 runs
+# (89 %) find the exact optimum, 117 (97.5 %) come within 5 % of it, the worst reaches 0.869 of
+# it, and a run evaluates 68 % of the leaves on average (84 % at most); on spaces 0-299 (900
+# runs) the same figures are 88.3 %, 97.6 %, 0.866, 68 % and 84 %. UCT at this budget is a
+# good search, not an exact one: the test claims the rates, with a little margin, not every run.
+SPACE_SEEDS = range(100, 140)
+SEARCH_SEEDS = (0, 1, 2)
+BUDGET = 800
+
+
+@dataclass(frozen=True)
+class Run:
+    space_seed: int
+    seed: int
+    exact: bool  # the known optimum, with its reward
+    ratio: float  # best reward found / optimum reward
+    evaluated: float  # fraction of the space's leaves evaluated
+
+
+@pytest.fixture(scope="module")
+def runs() -> list[Run]:
+    found = []
+    for space_seed in SPACE_SEEDS:
+        space = SyntheticSpace([6, 5, 6, 4], seed=space_seed)
+        assert len(space.leaves) == 519
+        for seed in SEARCH_SEEDS:
+            result = mcts(space, BUDGET, np.random.default_rng(seed))
+            exact = result.best_action == space.optimum
+            if exact:
+                assert result.best_reward == pytest.approx(space.optimum_value)
+            found.append(
+                Run(
+                    space_seed,
+                    seed,
+                    exact,
+                    result.best_reward / space.optimum_value,
+                    result.evaluations / len(space.leaves),
+                )
+            )
+    return found
+
+
+def test_finds_the_known_optimum_in_most_runs(runs: list[Run]) -> None:
+    missed = [(r.space_seed, r.seed, round(r.ratio, 3)) for r in runs if not r.exact]
+    assert len(runs) == 120
+    assert sum(r.exact for r in runs) >= 0.85 * len(runs), f"missed: {missed}"
+
+
+def test_comes_close_to_the_optimum_when_it_misses(runs: list[Run]) -> None:
+    assert sum(r.ratio >= 0.95 for r in runs) >= 0.95 * len(runs)
+    assert min(r.ratio for r in runs) >= 0.85
+    assert max(r.ratio for r in runs) <= 1.0 + 1e-12  # never better than the optimum
+
+
+def test_searches_without_enumerating_the_space(runs: list[Run]) -> None:
+    # About 350 of 519 leaves evaluated per run on average; never all of them.
+    assert np.mean([r.evaluated for r in runs]) < 0.75
+    assert max(r.evaluated for r in runs) < 0.9
 
 
 def test_depth_three_space() -> None:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.planar.arm import PlanarArm
+from toolcog.planar.experiment import ExperimentSettings
 from toolcog.planar.params import PlanarParams
 from toolcog.planar.routes import via_points
 from toolcog.planar.solve import PlanarResult, solve
@@ -66,21 +69,68 @@ def test_exhaustive_is_the_ground_truth_for_template_and_mcts(
     assert full.nsim is None and full.seed is None
 
 
-@pytest.mark.parametrize(("task_name", "tool_name"), [("task1", "tool1"), ("task3", "tool3")])
-def test_mcts_3200_reaches_the_exhaustive_optimum(
+# MCTS at the experiment's Nsim on every pair, against the exhaustive optimum. The experiment
+# runs 20 seeds per pair; the test runs the first five (about 15 s on one core). Measured on
+# seeds 0-19 (2026-12, this code), best utility / optimum:
+#   task1 x tool1-3, task3 x tool1-3: 1.0 on every seed;
+#   task2 x tool1: 1.0 on 19 seeds, 0.98 on seed 6;
+#   task2 x tool2: 1.0 on 3 seeds, median 0.83, worst 0.53 (seed 13); seeds 0-4: 0.74-0.88;
+#   task2 x tool3: 1.0 on 2 seeds, median 0.98, worst 0.963; seeds 0-4: 0.963-1.0.
+# Task 2 (a via point round the obstacle: the deepest tree) is the known shortfall, recorded
+# in docs/deviations.md ("Known limitations"); it is for the tool-use work to fix. The floors
+# below are what holds today: raise them when it is fixed (the strict xfail tells when).
+SEARCH_SEEDS = range(5)
+FLOOR = {pair: 1.0 for pair in PAIRS} | {("task2", "tool2"): 0.7, ("task2", "tool3"): 0.95}
+SHORTFALL = [("task2", "tool2"), ("task2", "tool3")]
+
+
+@pytest.fixture(scope="module")
+def ratios_at_experiment_nsim(
     tasks: dict[str, PlanarTask],
     tools: dict[str, Tool2D],
     arm: PlanarArm,
     params: PlanarParams,
     exhaustive: dict[tuple[str, str], PlanarResult],
-    task_name: str,
-    tool_name: str,
+) -> Callable[[str, str], list[float]]:
+    """best utility / exhaustive optimum of each search seed, per pair, computed once."""
+    nsim = ExperimentSettings().nsim
+
+    @functools.cache
+    def ratios(task_name: str, tool_name: str) -> list[float]:
+        optimum = exhaustive[(task_name, tool_name)].best_utility
+        found = []
+        for seed in SEARCH_SEEDS:
+            result = solve(
+                tasks[task_name], tools[tool_name], "mcts", nsim, seed, params=params, arm=arm
+            )
+            assert result.nsim == nsim == 3200  # the paper's and the experiment's budget
+            found.append(result.best_utility / optimum)
+        return found
+
+    return ratios
+
+
+@pytest.mark.parametrize(("task_name", "tool_name"), PAIRS)
+def test_mcts_at_the_experiment_nsim_reaches_what_it_is_known_to(
+    ratios_at_experiment_nsim: Callable[[str, str], list[float]], task_name: str, tool_name: str
 ) -> None:
-    result = solve(
-        tasks[task_name], tools[tool_name], "mcts", nsim=3200, seed=0, params=params, arm=arm
+    ratios = ratios_at_experiment_nsim(task_name, tool_name)
+    assert max(ratios) <= 1 + 1e-12  # never above the optimum
+    floor = FLOOR[(task_name, tool_name)]
+    if floor == 1.0:
+        assert ratios == pytest.approx([1.0] * len(ratios), rel=1e-12)
+    else:
+        assert min(ratios) >= floor, ratios
+
+
+@pytest.mark.xfail(strict=True, reason="Task 2's known MCTS shortfall (docs/deviations.md)")
+@pytest.mark.parametrize(("task_name", "tool_name"), SHORTFALL)
+def test_mcts_at_the_experiment_nsim_reaches_the_optimum_on_task2(
+    ratios_at_experiment_nsim: Callable[[str, str], list[float]], task_name: str, tool_name: str
+) -> None:
+    assert ratios_at_experiment_nsim(task_name, tool_name) == pytest.approx(
+        [1.0] * len(SEARCH_SEEDS), rel=1e-12
     )
-    optimum = exhaustive[(task_name, tool_name)].best_utility
-    assert result.best_utility == pytest.approx(optimum, rel=1e-12)
 
 
 def test_mcts_is_reproducible_per_seed(
