@@ -20,7 +20,9 @@ acceptance and the template's free space clear), which is the one that counts fo
 distractors. OpenCV runs on the first ``--opencv-variants`` + 1 clouds of each object
 (it is slow); ``ours@cv`` is ours on those same clouds. Prints figures, asserts nothing.
 
-Run: OMP_NUM_THREADS=1 python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
+Run it in .venv-opencv, which scripts/setup.sh makes (OpenCV's contrib build, no SAPIEN: the two
+OpenCV distributions cannot share an environment, docs/install.md):
+    .venv-opencv/bin/python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
 """
 
 from __future__ import annotations
@@ -138,6 +140,11 @@ class OpenCVDetector:
     def __init__(self, prepared: PreparedTemplate, rng: np.random.Generator):
         import cv2
 
+        if not hasattr(cv2, "ppf_match_3d_PPF3DDetector"):
+            raise SystemExit(
+                "perception_ppf: this cv2 has no ppf_match_3d (SAPIEN's opencv-python); "
+                "run the benchmark with .venv-opencv/bin/python (scripts/setup.sh makes it)"
+            )
         t = prepared.template
         voxel = prepared.surfels.voxel_size
         rel = voxel / t.diameter
@@ -285,6 +292,10 @@ def main() -> None:
     print(
         "  "
         + ", ".join(f"{d} {lift_up[d]}/{n_clouds}" for d in args.objects if d in DISTRACTOR_NAMES)
+    )
+    print(
+        "\nnot a held-out measure: the example templates (shapes, free space) and the matching"
+        "\nparameters (params_for_template) were tuned on this same object library"
     )
     print("\nsummary")
     for task in TASKS:

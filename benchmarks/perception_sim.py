@@ -213,7 +213,10 @@ def main() -> None:
                     title=f"{obj_name} / {key}",
                 )
     print_per_object(rows, list(sets))
-    print()
+    print(
+        "\nnot a held-out measure: the example templates, the learnt templates' patch sizes and"
+        "\nthe matching parameters were tuned on this same object library on this rack\n"
+    )
     for key in sets:
         mine = [r for r in rows if r[1] == key]
         tools = [r for r in mine if not r[2]]

@@ -1,6 +1,13 @@
 #!/usr/bin/env bash
-# Idempotent set-up for a fresh machine: system packages, .venv, toolcog installed editable.
-# Usage: scripts/setup.sh            (runtime + test/dev extras)
+# Idempotent set-up for a fresh machine: system packages and two virtual environments, each with
+# toolcog installed editable at the versions of constraints.txt (the ones CI passed with):
+#   .venv         toolcog[full,test,dev]: everything, what the README's commands and the tests use
+#   .venv-opencv  toolcog[perception,opencv-ppf,test]: OpenCV's PPF peer for
+#                 benchmarks/perception_ppf.py. Its opencv-contrib-python-headless and SAPIEN's
+#                 opencv-python both install `cv2`, so they never share an environment.
+# Usage: scripts/setup.sh
+# TOOLCOG_CONSTRAINTS=FILE uses another constraints file; empty, none (the newest versions that
+# pyproject.toml allows: scripts/refresh-constraints.sh). docs/install.md has the details.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -46,17 +53,47 @@ SRC
   fi
 }
 
-install_python() {
-  local py="${PYTHON:-python3}"
-  [ -x .venv/bin/python ] || "$py" -m venv .venv
-  local stamp=.venv/.toolcog-installed
-  if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
-    .venv/bin/python -m pip install -q --upgrade pip
-    .venv/bin/python -m pip install -q -e ".[test,dev]"
-    touch "$stamp"
+CONSTRAINTS="${TOOLCOG_CONSTRAINTS-constraints.txt}"
+
+opencv_dists() {
+  "$1/bin/python" -m pip list --format=freeze 2>/dev/null | grep -iE '^opencv-' | cut -d= -f1 || true
+}
+
+install_venv() {  # install_venv DIR EXTRAS: DIR holds toolcog[EXTRAS] at the constrained versions
+  local dir="$1" extras="$2" py="${PYTHON:-python3}"
+  [ -x "$dir/bin/python" ] || "$py" -m venv "$dir"
+  local pip=("$dir/bin/python" -m pip)
+  local args=(-q)
+  if [ -n "$CONSTRAINTS" ]; then args+=(-c "$CONSTRAINTS"); fi
+  local stamp="$dir/.toolcog-installed" want="$extras ${CONSTRAINTS:-unconstrained}"
+  # Two OpenCV distributions overwrite each other's cv2 (an older set-up put two in .venv):
+  # remove them all, and the install below brings back the one that the extras name.
+  local dists
+  dists=$(opencv_dists "$dir")
+  if [ "$(printf '%s\n' "$dists" | grep -c .)" -gt 1 ]; then
+    echo "setup: $dir holds $(echo "$dists" | tr '\n' ' ')(one cv2 between them); reinstalling one" >&2
+    # shellcheck disable=SC2086
+    "${pip[@]}" uninstall -y -q $dists
+    rm -f "$stamp"
   fi
+  if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] ||
+    { [ -n "$CONSTRAINTS" ] && [ "$CONSTRAINTS" -nt "$stamp" ]; }; then
+    "${pip[@]}" install -q --upgrade pip
+    "${pip[@]}" install "${args[@]}" -e ".[$extras]"
+    echo "$want" >"$stamp"
+  fi
+  dists=$(opencv_dists "$dir")
+  if [ "$(printf '%s\n' "$dists" | grep -c .)" -gt 1 ]; then
+    echo "setup: $dir ended with more than one OpenCV distribution: $dists" >&2
+    exit 1
+  fi
+}
+
+install_python() {
+  install_venv .venv "full,test,dev"
+  install_venv .venv-opencv "perception,opencv-ppf,test"
 }
 
 install_system_packages
 install_python
-echo "setup: ready (.venv)"
+echo "setup: ready (.venv, .venv-opencv)"

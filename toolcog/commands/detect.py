@@ -22,7 +22,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="find functionality and grasp candidates on a point cloud",
         description="Match a functionality template on a point cloud (PPF voting over voxel "
         "surfels) and list the functionality candidates and grasp candidates, in the cloud's "
-        "frame. --cloud may be a library object name, rendered on the rack in simulation.",
+        "frame. --cloud may be a library object name, rendered on the rack in simulation. The "
+        "example templates and the matching parameters were tuned on that same object library, "
+        "so its results there are not a measure on unseen objects.",
     )
     parser.add_argument(
         "--cloud", required=True, help="point cloud file, or a library object name (e.g. l_tool)"
