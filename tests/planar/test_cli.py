@@ -1,4 +1,4 @@
-"""The ``toolcog planar`` and ``toolcog planar-experiment`` commands (DESIGN.md contract)."""
+"""The ``toolcog planar`` and ``toolcog planar-experiment`` commands (the README's contract)."""
 
 from __future__ import annotations
 

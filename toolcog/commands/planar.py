@@ -1,4 +1,4 @@
-"""``toolcog planar``: solve one planar augmentation problem (DESIGN.md command contract)."""
+"""``toolcog planar``: solve one planar augmentation problem (the README's command contract)."""
 
 from __future__ import annotations
 

@@ -26,7 +26,7 @@ def new_request_id() -> str:
 
 @register
 class ToolSpec(Message):
-    """One candidate tool: its name and the contents of its tool file (DESIGN.md formats)."""
+    """One candidate tool: its name and the contents of its tool file (README, "File formats")."""
 
     MESSAGE_TYPE: ClassVar[str] = "ToolSpec"
     MESSAGE_VERSION: ClassVar[int] = 1

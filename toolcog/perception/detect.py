@@ -73,7 +73,7 @@ class DetectionResult:
     tool2d: Tool2D
 
     def to_json(self) -> dict[str, list[dict[str, object]]]:
-        """The ``toolcog detect --json`` object of DESIGN.md."""
+        """The ``toolcog detect --json`` object (README, "Commands")."""
         return {
             "candidates": [
                 {

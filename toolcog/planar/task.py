@@ -61,7 +61,7 @@ class _ChannelFile(BaseModel):
 
 
 class _TaskFile(BaseModel):
-    """The planar task YAML (DESIGN.md, file formats)."""
+    """The planar task YAML (README, "File formats")."""
 
     model_config = ConfigDict(extra="forbid")
     name: str | None = None

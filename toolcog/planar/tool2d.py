@@ -182,7 +182,7 @@ def jaws_fit(
 
 
 class _ToolFile(BaseModel):
-    """The planar tool YAML: ``outline`` plus optional spacings (DESIGN.md, file formats)."""
+    """The planar tool YAML: ``outline`` plus optional spacings (README, "File formats")."""
 
     model_config = ConfigDict(extra="forbid")
     name: str | None = None
