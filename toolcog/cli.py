@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import pkgutil
+import re
 import sys
 from collections.abc import Sequence
 
@@ -33,6 +35,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def extras_providing(module: str) -> list[str]:
+    """toolcog's extras that install the distribution named like top-level ``module``."""
+    try:
+        requires = importlib.metadata.requires("toolcog") or []
+    except importlib.metadata.PackageNotFoundError:
+        return []
+    wanted = module.lower().replace("_", "-")
+    extras = []
+    for requirement in requires:
+        name = re.match(r"[A-Za-z0-9._-]*", requirement)
+        extra = re.search(r"extra\s*==\s*[\"']([^\"']+)", requirement)
+        if name and extra and name.group(0).lower().replace("_", "-") == wanted:
+            extras.append(extra.group(1))
+    return extras
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -44,6 +62,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(handler(args) or 0)
     except ToolcogError as error:
         print(f"toolcog {args.command}: error: {error}", file=sys.stderr)
+        return USER_ERROR_EXIT
+    except ModuleNotFoundError as error:
+        # A command of an extra that this install left out (docs/install.md).
+        module = (error.name or "").split(".")[0]
+        extras = extras_providing(module)
+        if not extras:
+            raise
+        print(
+            f"toolcog {args.command}: error: needs {module}, which is not installed; it comes "
+            f"with toolcog's extra {' or '.join(repr(e) for e in extras)} (pip install "
+            f"'toolcog[{extras[-1]}]', or 'toolcog[full]' for everything)",
+            file=sys.stderr,
+        )
         return USER_ERROR_EXIT
     except KeyboardInterrupt:
         return 130

@@ -131,9 +131,11 @@ WORKER = textwrap.dedent(
     # And the command line's planar solve.
     import toolcog.cli
     code = toolcog.cli.main(["planar", "--task", {task!r}, "--tool", {tool!r}, "--nsim", "40"])
+    # A command of an extra says which extra, as a user error.
+    detect = toolcog.cli.main(["detect", "--cloud", "none.ply", "--template", "example:lift"])
 
     loaded = sorted(m for m in sys.modules if m.split(".")[0] in REFUSED)
-    print(json.dumps({{"imported": imported, "loaded": loaded, "cli": code,
+    print(json.dumps({{"imported": imported, "loaded": loaded, "cli": code, "detect": detect,
                        "utility": plan.results[0].utility}}))
     """
 )
@@ -156,6 +158,8 @@ def test_the_worker_runs_without_the_heavy_extras() -> None:
     report = json.loads(done.stdout.strip().splitlines()[-1])
     assert report["loaded"] == []
     assert report["cli"] == 0
+    assert report["detect"] == 2
+    assert "toolcog detect: error: needs " in done.stderr and "'perception'" in done.stderr
     assert report["utility"] is not None and report["utility"] > 0
     imported = set(report["imported"])
     assert {"toolcog.planar.solve", "toolcog.augmentation.mcts"} <= imported
