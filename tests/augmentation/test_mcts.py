@@ -71,11 +71,12 @@ def hash_of(action: Action) -> int:
 
 
 # A contiguous range of spaces, each searched with three generators: 120 runs of 800
-# simulations over 519 leaves. Measured (2026-12, this code): on spaces 100-139, 107 of 120 runs
-# (89 %) find the exact optimum, 117 (97.5 %) come within 5 % of it, the worst reaches 0.869 of
+# simulations over 519 leaves. Measured (2026-12, this code): on spaces 100-139, 105 of 120 runs
+# (87.5 %) find the exact optimum, 118 (98 %) come within 5 % of it, the worst reaches 0.880 of
 # it, and a run evaluates 68 % of the leaves on average (84 % at most); on spaces 0-299 (900
-# runs) the same figures are 88.3 %, 97.6 %, 0.866, 68 % and 84 %. UCT at this budget is a
-# good search, not an exact one: the test claims the rates, with a little margin, not every run.
+# runs) the same figures are 89.1 %, 98.3 %, 0.880, 68 % and 84 % (windows of 40 spaces: 84-92 %
+# exact). UCT at this budget is a good search, not an exact one: the test claims the rates,
+# with a little margin, not every run.
 SPACE_SEEDS = range(100, 140)
 SEARCH_SEEDS = (0, 1, 2)
 BUDGET = 800

@@ -18,8 +18,8 @@ import textwrap
 import tomllib
 from pathlib import Path
 
-import services.augmentation.service as augmentation_service
-import services.local_bus as local_bus
+import toolcog_services.augmentation.service as augmentation_service
+import toolcog_services.local_bus as local_bus
 
 ROOT = Path(__file__).resolve().parents[2]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
@@ -120,7 +120,7 @@ WORKER = textwrap.dedent(
     request = SolveRequest(
         task=yaml.safe_load(open({task!r})),
         tools=[ToolSpec(name="tool1", data=yaml.safe_load(open({tool!r})))],
-        nsim=40,
+        nsim=400,
         seed=0,
     )
     replies = bus.query(keys.augmentation_solve, encode(request), timeout_s=120)
@@ -130,7 +130,7 @@ WORKER = textwrap.dedent(
 
     # And the command line's planar solve.
     import toolcog.cli
-    code = toolcog.cli.main(["planar", "--task", {task!r}, "--tool", {tool!r}, "--nsim", "40"])
+    code = toolcog.cli.main(["planar", "--task", {task!r}, "--tool", {tool!r}, "--nsim", "400"])
     # A command of an extra says which extra, as a user error.
     detect = toolcog.cli.main(["detect", "--cloud", "none.ply", "--template", "example:lift"])
 

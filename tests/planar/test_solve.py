@@ -11,7 +11,7 @@ import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.planar.arm import PlanarArm
-from toolcog.planar.experiment import ExperimentSettings
+from toolcog.planar.experiment import WITHIN, ExperimentSettings
 from toolcog.planar.params import PlanarParams
 from toolcog.planar.routes import via_points
 from toolcog.planar.solve import PlanarResult, solve
@@ -70,18 +70,12 @@ def test_exhaustive_is_the_ground_truth_for_template_and_mcts(
 
 
 # MCTS at the experiment's Nsim on every pair, against the exhaustive optimum. The experiment
-# runs 20 seeds per pair; the test runs the first five (about 15 s on one core). Measured on
-# seeds 0-19 (2026-12, this code), best utility / optimum:
-#   task1 x tool1-3, task3 x tool1-3: 1.0 on every seed;
-#   task2 x tool1: 1.0 on 19 seeds, 0.98 on seed 6;
-#   task2 x tool2: 1.0 on 3 seeds, median 0.83, worst 0.53 (seed 13); seeds 0-4: 0.74-0.88;
-#   task2 x tool3: 1.0 on 2 seeds, median 0.98, worst 0.963; seeds 0-4: 0.963-1.0.
-# Task 2 (a via point round the obstacle: the deepest tree) is the known shortfall, recorded
-# in docs/deviations.md ("Known limitations"); it is for the tool-use work to fix. The floors
-# below are what holds today: raise them when it is fixed (the strict xfail tells when).
+# runs 20 seeds per pair; the test runs the first five (about 10 s of CPU; all 20 take 35 s,
+# over a minute of wall time on a shared machine). Measured on seeds 0-19 (2026-12, MCTS with
+# the via-point bound): 179 of the 180 runs reach the optimum exactly; the other, Task 2 with
+# Tool 3 and seed 1 (in the test's range), reaches 0.9956 of it, within the experiment's 1 %.
 SEARCH_SEEDS = range(5)
-FLOOR = {pair: 1.0 for pair in PAIRS} | {("task2", "tool2"): 0.7, ("task2", "tool3"): 0.95}
-SHORTFALL = [("task2", "tool2"), ("task2", "tool3")]
+NOT_EXACT = {("task2", "tool3"): 1}  # pair: runs of SEARCH_SEEDS short of the exact optimum
 
 
 @pytest.fixture(scope="module")
@@ -111,26 +105,14 @@ def ratios_at_experiment_nsim(
 
 
 @pytest.mark.parametrize(("task_name", "tool_name"), PAIRS)
-def test_mcts_at_the_experiment_nsim_reaches_what_it_is_known_to(
+def test_mcts_at_the_experiment_nsim_reaches_the_optimum(
     ratios_at_experiment_nsim: Callable[[str, str], list[float]], task_name: str, tool_name: str
 ) -> None:
     ratios = ratios_at_experiment_nsim(task_name, tool_name)
     assert max(ratios) <= 1 + 1e-12  # never above the optimum
-    floor = FLOOR[(task_name, tool_name)]
-    if floor == 1.0:
-        assert ratios == pytest.approx([1.0] * len(ratios), rel=1e-12)
-    else:
-        assert min(ratios) >= floor, ratios
-
-
-@pytest.mark.xfail(strict=True, reason="Task 2's known MCTS shortfall (docs/deviations.md)")
-@pytest.mark.parametrize(("task_name", "tool_name"), SHORTFALL)
-def test_mcts_at_the_experiment_nsim_reaches_the_optimum_on_task2(
-    ratios_at_experiment_nsim: Callable[[str, str], list[float]], task_name: str, tool_name: str
-) -> None:
-    assert ratios_at_experiment_nsim(task_name, tool_name) == pytest.approx(
-        [1.0] * len(SEARCH_SEEDS), rel=1e-12
-    )
+    assert min(ratios) >= WITHIN, ratios  # the experiment's "reaches the optimum"
+    short = sum(r < 1 - 1e-12 for r in ratios)
+    assert short <= NOT_EXACT.get((task_name, tool_name), 0), ratios
 
 
 def test_mcts_is_reproducible_per_seed(
