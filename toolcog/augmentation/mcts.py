@@ -10,12 +10,14 @@ An addition to plain UCT, exact (it never drops an action that could win): *boun
 A space may also offer ``bound(prefix)``: an upper bound on the reward of every
   completion of a prefix shorter than the depth, cheaper than a reward (e.g. the first push
   of a two-push action checked alone). Children whose bound is 0 are pruned, the others are
-expanded highest bound first, and rollouts only pick children with a positive bound; a
-subtree left with no such child is dead and never descended again (the search stops when the
-root is dead). On sparse spaces (Task 2 of the planar experiment: 0.1% of actions feasible)
-this is what lets 3200 simulations find the optimum; max or mixed backups, progressive
-widening and never revisiting an evaluated subtree did not (measured in
-``docs/deviations.md``).
+expanded highest bound first, and rollouts only pick children with a positive bound.
+
+A subtree is *closed* once nothing in it is left to learn: every action in it has been
+evaluated, or bounds pruned it whole. Selection never descends into a closed subtree, so a
+simulation never repeats an evaluated action while others are open, and the search stops
+when the root is closed. With bounds, this is what lets 3200 simulations find the optimum
+on sparse spaces (Task 2 of the planar experiment: 0.1% of actions feasible); max or mixed
+backups and progressive widening did not (measured in ``docs/deviations.md``).
 """
 
 from __future__ import annotations
@@ -62,20 +64,20 @@ class _Node:
     untried: list[int]
     visits: NDArray[np.float64] = field(init=False)
     value: NDArray[np.float64] = field(init=False)
-    dead: NDArray[np.bool_] = field(init=False)
+    closed: NDArray[np.bool_] = field(init=False)
     kids: list[_Node | None] = field(init=False)
     total: int = 0
 
     def __post_init__(self) -> None:
         self.visits = np.zeros(len(self.options))
         self.value = np.zeros(len(self.options))
-        self.dead = np.zeros(len(self.options), dtype=bool)
+        self.closed = np.zeros(len(self.options), dtype=bool)
         self.kids = [None] * len(self.options)
 
     @property
-    def is_dead(self) -> bool:
-        """No feasible action below this node: every child pruned by its bound."""
-        return not self.untried and bool(self.dead.all())
+    def is_closed(self) -> bool:
+        """Every child closed: each action below was evaluated or pruned by its bound."""
+        return not self.untried and bool(self.closed.all())
 
 
 @dataclass(frozen=True)
@@ -84,7 +86,7 @@ class SearchResult:
 
     rewards: every distinct complete action evaluated and its reward; evaluations: their
     number (each costs one reward evaluation; revisits are free); simulations: those run
-    (fewer than asked when bounds pruned the whole tree); bounds: bound evaluations.
+    (fewer than asked when the whole tree was closed); bounds: bound evaluations.
     """
 
     best_action: Action | None
@@ -128,7 +130,7 @@ class _Tree:
         options = [int(o) for o in self.space.children(prefix)]
         order = self.rng.permutation(len(options))
         options = [options[i] for i in order]
-        if self.bound_fn is None or len(prefix) + 1 >= self.space.depth:
+        if self.bound_fn is None:
             return options
         scored = [(self.bound((*prefix, o)), o) for o in options]
         return [o for b, o in sorted(scored, key=lambda bo: bo[0]) if b > 0.0]
@@ -170,7 +172,7 @@ def mcts(
     best_action: Action | None = None
     best_reward = 0.0
     simulations = 0
-    while simulations < n_simulations and not root.is_dead:
+    while simulations < n_simulations and not root.is_closed:
         path, leaf = _select_and_expand(tree, root)
         action = _rollout(tree, leaf.prefix)
         reward = tree.reward(action) if action is not None else 0.0
@@ -186,7 +188,7 @@ def mcts(
 
 
 def _select_and_expand(tree: _Tree, root: _Node) -> tuple[list[tuple[_Node, int]], _Node]:
-    """Descend by UCT (over children not dead) to a node with an untried child, expand it;
+    """Descend by UCT (over open children) to a node with an untried child, expand it;
     return the path and the node reached."""
     node = root
     path: list[tuple[_Node, int]] = []
@@ -196,7 +198,7 @@ def _select_and_expand(tree: _Tree, root: _Node) -> tuple[list[tuple[_Node, int]
         else:
             mean = node.value / node.visits
             bonus = tree.exploration * np.sqrt(math.log(node.total) / node.visits)
-            index = int(np.argmax(np.where(node.dead, -np.inf, mean + bonus)))
+            index = int(np.argmax(np.where(node.closed, -np.inf, mean + bonus)))
         path.append((node, index))
         child = node.kids[index]
         expanded = child is None
@@ -215,7 +217,7 @@ def _rollout(tree: _Tree, prefix: Action) -> Action | None:
     space = tree.space
     action = prefix
     while len(action) < space.depth:
-        if tree.bound_fn is not None and len(action) + 1 < space.depth:
+        if tree.bound_fn is not None:
             options: Sequence[int] = tree.live_children(action)
             if not options:
                 return None
@@ -227,12 +229,16 @@ def _rollout(tree: _Tree, prefix: Action) -> Action | None:
 
 
 def _backup(path: list[tuple[_Node, int]], reward: float, leaf: _Node, depth: int) -> None:
-    """Add the reward to the visited path and mark the subtrees found dead."""
-    dead = len(leaf.prefix) < depth and leaf.is_dead
+    """Add the reward to the visited path and close the subtrees with nothing left open.
+
+    A complete action reached by selection is closed (its reward is known); a node expanded
+    at the leaf is closed only if bounds pruned all its children (the rollout below it was
+    one sample of an open subtree)."""
+    closed = len(leaf.prefix) == depth or leaf.is_closed
     for node, index in reversed(path):
         node.visits[index] += 1.0
         node.value[index] += reward
         node.total += 1
-        if dead:
-            node.dead[index] = True
-            dead = node.is_dead
+        if closed:
+            node.closed[index] = True
+            closed = node.is_closed

@@ -247,6 +247,13 @@ class PlanarProblem:
             self._legs[key] = outcome
         return outcome
 
+    def push_utility(self, go: int, route: int, k: int) -> FloatArray:
+        """(P,) Alg. 4 utility of the ``k``-th push of ``route`` alone, 0 under the hand."""
+        outcome = self.leg_outcome(go, self.routes[route].legs[k])
+        return np.where(
+            self.valid_push(go), self.single_leg_utility(outcome.feasible, outcome.lmin), 0.0
+        )
+
     def first_push_utility(self, go: int, route: int) -> FloatArray:
         """(P,) Alg. 4 utility of the first push of ``route`` alone, 0 under the hand.
 

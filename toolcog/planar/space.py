@@ -64,7 +64,11 @@ class PlanarSpace:
             return math.inf
         go, p1 = 2 * prefix[0] + prefix[1], prefix[3]
         routes = range(len(self.problem.routes)) if len(prefix) == 4 else (prefix[4],)
-        return max(float(self.problem.first_push_utility(go, v)[p1]) for v in routes)
+        first = max(float(self.problem.first_push_utility(go, v)[p1]) for v in routes)
+        if len(prefix) < self.depth:
+            return first
+        second = float(self.problem.push_utility(go, prefix[4], 1)[prefix[6]])
+        return min(first, second)
 
     def reward(self, action: Action) -> float:
         return self.problem.utility(self.to_problem_action(action))
