@@ -70,16 +70,16 @@ def hash_of(action: Action) -> int:
     return value
 
 
-# A contiguous range of spaces, each searched with three generators: 120 runs of 800
-# simulations over 519 leaves. Measured (2026-12, this code): on spaces 100-139, 105 of 120 runs
-# (87.5 %) find the exact optimum, 118 (98 %) come within 5 % of it, the worst reaches 0.880 of
-# it, and a run evaluates 68 % of the leaves on average (84 % at most); on spaces 0-299 (900
-# runs) the same figures are 89.1 %, 98.3 %, 0.880, 68 % and 84 % (windows of 40 spaces: 84-92 %
-# exact). UCT at this budget is a good search, not an exact one: the test claims the rates,
-# with a little margin, not every run.
+# A contiguous range of spaces, each searched with three generators: 120 runs of 400
+# simulations over 519 leaves (a search never evaluates an action twice, so a budget above 519
+# would enumerate the space). Measured (2026-12, this code): on spaces 100-139, 92 of 120 runs
+# (76.7 %) find the exact optimum, 116 (96.7 %) come within 5 % of it, the worst reaches 0.869
+# of it, and a run evaluates 61 % of the leaves (62 % at most); on spaces 0-199 (600 runs) the
+# same figures are 81.7 %, 97.2 %, 0.869 and 61 %. UCT at this budget is a good search, not an
+# exact one: the test claims the rates, with a little margin, not every run.
 SPACE_SEEDS = range(100, 140)
 SEARCH_SEEDS = (0, 1, 2)
-BUDGET = 800
+BUDGET = 400
 
 
 @dataclass(frozen=True)
@@ -117,19 +117,20 @@ def runs() -> list[Run]:
 def test_finds_the_known_optimum_in_most_runs(runs: list[Run]) -> None:
     missed = [(r.space_seed, r.seed, round(r.ratio, 3)) for r in runs if not r.exact]
     assert len(runs) == 120
-    assert sum(r.exact for r in runs) >= 0.85 * len(runs), f"missed: {missed}"
+    assert sum(r.exact for r in runs) >= 0.72 * len(runs), f"missed: {missed}"
 
 
 def test_comes_close_to_the_optimum_when_it_misses(runs: list[Run]) -> None:
-    assert sum(r.ratio >= 0.95 for r in runs) >= 0.95 * len(runs)
+    assert sum(r.ratio >= 0.95 for r in runs) >= 0.93 * len(runs)
     assert min(r.ratio for r in runs) >= 0.85
     assert max(r.ratio for r in runs) <= 1.0 + 1e-12  # never better than the optimum
 
 
 def test_searches_without_enumerating_the_space(runs: list[Run]) -> None:
-    # About 350 of 519 leaves evaluated per run on average; never all of them.
-    assert np.mean([r.evaluated for r in runs]) < 0.75
-    assert max(r.evaluated for r in runs) < 0.9
+    # About 315 of 519 leaves evaluated per run (400 simulations; some rollouts end on an
+    # action already evaluated); never all of them.
+    assert np.mean([r.evaluated for r in runs]) < 0.7
+    assert max(r.evaluated for r in runs) < BUDGET / 519
 
 
 def test_depth_three_space() -> None:
@@ -154,7 +155,9 @@ def test_revisits_are_cached_and_counted() -> None:
     space = SyntheticSpace([3, 3, 3, 2], seed=5)  # a few dozen leaves, far fewer than simulations
     n_leaves = len(space.leaves)
     result = mcts(space, 400, np.random.default_rng(0))
-    assert result.simulations == 400
+    # Every subtree closes once evaluated, so the search stops when the whole space is known.
+    assert result.simulations < 400
+    assert result.evaluations == n_leaves
     assert sum(space.calls.values()) == result.evaluations == len(result.rewards)
     assert max(space.calls.values()) == 1  # never the same leaf twice
     assert result.evaluations <= n_leaves
@@ -187,8 +190,9 @@ def test_nothing_feasible_gives_no_best_action() -> None:
 def test_progress_is_reported_per_simulation() -> None:
     space = SyntheticSpace([3, 3], seed=2)
     seen: list[int] = []
-    mcts(space, 25, np.random.default_rng(0), progress=seen.append)
-    assert seen == list(range(1, 26))
+    result = mcts(space, 25, np.random.default_rng(0), progress=seen.append)
+    assert seen == list(range(1, result.simulations + 1))
+    assert result.simulations >= result.evaluations == len(space.leaves)
 
 
 @pytest.mark.parametrize("n", [0, -1, -100])

@@ -70,12 +70,11 @@ def test_exhaustive_is_the_ground_truth_for_template_and_mcts(
 
 
 # MCTS at the experiment's Nsim on every pair, against the exhaustive optimum. The experiment
-# runs 20 seeds per pair; the test runs the first five (about 10 s of CPU; all 20 take 35 s,
-# over a minute of wall time on a shared machine). Measured on seeds 0-19 (2026-12, MCTS with
-# the via-point bound): 179 of the 180 runs reach the optimum exactly; the other, Task 2 with
-# Tool 3 and seed 1 (in the test's range), reaches 0.9956 of it, within the experiment's 1 %.
+# runs 20 seeds per pair; the test runs the first five (a few seconds). Measured on seeds 0-19
+# (2026-12, MCTS with bounds on both pushes of a via action and closed subtrees): all 180 runs
+# reach the exact optimum (before the bounds, Task 2 reached it on 90/20/30 % of seeds).
 SEARCH_SEEDS = range(5)
-NOT_EXACT = {("task2", "tool3"): 1}  # pair: runs of SEARCH_SEEDS short of the exact optimum
+NOT_EXACT: dict[tuple[str, str], int] = {}  # pair: runs of SEARCH_SEEDS short of the exact optimum
 
 
 @pytest.fixture(scope="module")
