@@ -9,6 +9,14 @@ zenoh:
   listen: ["tcp/127.0.0.1:17447"]
   multicast_scouting: false
 
+access:
+  # The router logs every session in and lets each user do what its role allows only
+  # (services/access.py). `toolcog up` writes the credentials into <run dir>/access/ (0600):
+  # service.json for the stack's processes and remote workers, client.json for the local
+  # commands. Roles: service (everything), client (ask solve and health, read), reader (read).
+  enabled: true
+  users: {}                  # more users and their roles, e.g. {lab-viewer: reader}
+
 supervisor:
   stop_timeout_s: 5.0        # SIGTERM, then SIGKILL after this long [s]
 
@@ -17,6 +25,10 @@ services:
     # started through services/orphan_guard.py, in its own process group (see docs/distributed.md)
     command: ["python", "-m", "services.augmentation"]
     instances: 1               # more instances split multi-tool requests between them
+    env:                       # how much one request may ask of an instance
+      TOOLCOG_MAX_TOOLS: "16"          # tools in one request
+      TOOLCOG_REQUEST_BUDGET: "60"     # worker time one request may hold [s]
+      TOOLCOG_MAX_PENDING: "32"        # requests in progress at once; more are refused as busy
     ready_timeout_s: 60.0      # wait for the liveliness token after each start [s]
     restart:
       policy: on-failure       # always | on-failure | never

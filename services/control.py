@@ -12,7 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from services.access import Credentials, credentials_file, read_credentials
 from services.run_dir import RunDir, leftovers, pid_alive, started_by
+from services.runtime import ENV_CREDENTIALS
 from services.supervisor import ALREADY_RUNNING_EXIT, signal_group
 from toolcog.errors import ToolcogError
 
@@ -185,3 +187,15 @@ def status(run_dir: RunDir) -> dict[str, Any] | None:
     if not run_dir.is_locked():
         return None
     return run_dir.read_state()
+
+
+def client_credentials(
+    given: str | None, state: dict[str, Any] | None = None
+) -> Credentials | None:
+    """The credentials a local command logs in with: ``given`` (``--credentials``), else
+    ``$TOOLCOG_CREDENTIALS``, else the client file of the stack whose ``state`` is given,
+    else none (a stack without access control)."""
+    path = given or os.environ.get(ENV_CREDENTIALS)
+    if not path and state is not None and state.get("access"):
+        path = str(credentials_file(Path(state["access"]), "client"))
+    return read_credentials(path) if path else None

@@ -17,6 +17,7 @@ ENV_CONNECT = "TOOLCOG_CONNECT"
 ENV_NAMESPACE = "TOOLCOG_NAMESPACE"
 ENV_INSTANCE = "TOOLCOG_INSTANCE"
 ENV_SUPERVISOR_PID = "TOOLCOG_SUPERVISOR_PID"
+ENV_CREDENTIALS = "TOOLCOG_CREDENTIALS"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:17447"
 
 
@@ -37,6 +38,12 @@ def service_arguments(description: str) -> argparse.ArgumentParser:
         default=os.environ.get(ENV_INSTANCE) or default_instance(),
         help="instance id, unique among the live instances of this service",
     )
+    parser.add_argument(
+        "--credentials",
+        default=os.environ.get(ENV_CREDENTIALS) or None,
+        help=f"the stack's credentials file, {{user, password}} (env {ENV_CREDENTIALS}); "
+        "needed when the router authenticates (see docs/distributed.md)",
+    )
     return parser
 
 
@@ -46,6 +53,11 @@ def endpoints(args: argparse.Namespace) -> list[str]:
         return list(args.connect)
     env = os.environ.get(ENV_CONNECT, "")
     return [e.strip() for e in env.split(",") if e.strip()] or [DEFAULT_ENDPOINT]
+
+
+def supervised() -> bool:
+    """Whether this process was started by a supervisor (which keeps its instance names)."""
+    return bool(os.environ.get(ENV_SUPERVISOR_PID))
 
 
 def default_instance() -> str:

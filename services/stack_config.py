@@ -70,6 +70,32 @@ class ServiceConfig(_Strict):
     )
 
 
+class AccessConfig(_Strict):
+    """Authentication and access control on the router (see ``services.access``)."""
+
+    enabled: bool = Field(
+        default=True,
+        description="Sessions must log in, and each user may do what its role allows only. "
+        "False: any process that reaches the router may do anything.",
+    )
+    users: dict[str, Literal["service", "client", "reader"]] = Field(
+        default_factory=dict,
+        description="Users beyond the stack's own 'service' and 'client', and their roles.",
+    )
+
+    @field_validator("users")
+    @classmethod
+    def _user_names(cls, value: dict[str, str]) -> dict[str, str]:
+        for name in value:
+            try:
+                check_chunk(name, "access user")
+            except ConfigError as error:
+                raise ValueError(str(error)) from error
+            if name in ("service", "client"):
+                raise ValueError(f"user {name!r} is the stack's own; pick another name")
+        return value
+
+
 class SupervisorConfig(_Strict):
     stop_timeout_s: float = Field(
         default=5.0, gt=0, description="Wait after SIGTERM before SIGKILL [s]."
@@ -82,6 +108,7 @@ class StackConfig(_Strict):
     version: Literal[1] = 1
     namespace: str = DEFAULT_NAMESPACE
     zenoh: ZenohConfig = Field(default_factory=ZenohConfig)
+    access: AccessConfig = Field(default_factory=AccessConfig)
     supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
     services: dict[str, ServiceConfig] = Field(default_factory=dict)
 

@@ -21,10 +21,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from services.access import STACK_USERS, AccessFiles, access_folder, prepare_access
 from services.bus import Closeable
 from services.run_dir import RunDir
 from services.runtime import (
     ENV_CONNECT,
+    ENV_CREDENTIALS,
     ENV_INSTANCE,
     ENV_NAMESPACE,
     ENV_SUPERVISOR_PID,
@@ -105,6 +107,7 @@ class Supervisor:
         self._ready = False
         self._started = time.time()
         self._last_state: dict[str, Any] | None = None
+        self.access: AccessFiles | None = None
 
     def request_stop(self, *_: object) -> None:
         self._stop.set()
@@ -123,6 +126,8 @@ class Supervisor:
                 "PYTHONUNBUFFERED": "1",
             }
         )
+        if self.access is not None:
+            env[ENV_CREDENTIALS] = str(self.access.credentials_path("service"))
         return env
 
     def _spawn(self, child: Child) -> None:
@@ -247,6 +252,7 @@ class Supervisor:
             "listen": list(self.config.zenoh.listen),
             "connect": self.connect,
             "config": self.config_path,
+            "access": None if self.access is None else str(self.access.folder),
             "services": [
                 {
                     "service": c.service,
@@ -290,10 +296,18 @@ class Supervisor:
             return ALREADY_RUNNING_EXIT
         try:
             self.run_dir.pid_path.write_text(f"{os.getpid()}\n")
+            if self.config.access.enabled:
+                self.access = prepare_access(
+                    access_folder(self.run_dir.path),
+                    self.config.namespace,
+                    {**STACK_USERS, **self.config.access.users},
+                )
             session = open_session(
                 router_config(
                     list(self.config.zenoh.listen),
                     multicast_scouting=self.config.zenoh.multicast_scouting,
+                    dictionary=None if self.access is None else self.access.dictionary,
+                    acl=None if self.access is None else self.access.acl,
                 ),
                 f"router cannot listen on {self.config.zenoh.listen}",
             )

@@ -7,9 +7,12 @@ from __future__ import annotations
 
 import json
 import threading
+from pathlib import Path
+from typing import Any
 
 import zenoh
 
+from services.access import Credentials
 from services.bus import (
     AliveHandler,
     Bus,
@@ -38,21 +41,37 @@ def _check_endpoints(endpoints: list[str], what: str) -> list[str]:
     return endpoints
 
 
-def router_config(listen: list[str], *, multicast_scouting: bool = False) -> zenoh.Config:
-    """Configuration of a Zenoh router listening on ``listen``."""
+def router_config(
+    listen: list[str],
+    *,
+    multicast_scouting: bool = False,
+    dictionary: Path | None = None,
+    acl: dict[str, Any] | None = None,
+) -> zenoh.Config:
+    """Configuration of a Zenoh router listening on ``listen``.
+
+    ``dictionary``: a ``user:password`` file every session must authenticate against;
+    ``acl``: its ``access_control`` section (see ``services.access``).
+    """
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("router"))
     config.insert_json5("listen/endpoints", json.dumps(_check_endpoints(listen, "listen")))
     config.insert_json5("scouting/multicast/enabled", json.dumps(multicast_scouting))
+    if dictionary is not None:
+        config.insert_json5("transport/auth/usrpwd/dictionary_file", json.dumps(str(dictionary)))
+    if acl is not None:
+        config.insert_json5("access_control", json.dumps(acl))
     return config
 
 
-def client_config(connect: list[str]) -> zenoh.Config:
+def client_config(connect: list[str], credentials: Credentials | None = None) -> zenoh.Config:
     """Configuration of a client that reaches the stack through the router at ``connect``."""
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("client"))
     config.insert_json5("connect/endpoints", json.dumps(_check_endpoints(connect, "connect")))
     config.insert_json5("scouting/multicast/enabled", "false")
+    if credentials is not None:
+        config.insert_json5("transport/auth/usrpwd", credentials.zenoh_json())
     return config
 
 
@@ -61,7 +80,8 @@ def open_session(config: zenoh.Config, what: str) -> zenoh.Session:
     try:
         return zenoh.open(config)
     except zenoh.ZError as error:
-        raise ConfigError(f"{what}: {error}") from error
+        text = str(error).split("  at /")[0]  # without the place in Zenoh's own sources
+        raise ConfigError(f"{what}: {text}") from error
 
 
 class _Declared(Closeable):
@@ -111,9 +131,14 @@ class ZenohBus(Bus):
         self._declared: list[_Declared] = []
 
     @classmethod
-    def connect(cls, endpoints: list[str]) -> ZenohBus:
-        """A client bus connected to the router at ``endpoints``."""
-        return cls(open_session(client_config(endpoints), f"cannot connect to {endpoints}"))
+    def connect(cls, endpoints: list[str], credentials: Credentials | None = None) -> ZenohBus:
+        """A client bus connected to the router at ``endpoints``, as ``credentials``' user.
+
+        A router that authenticates refuses a session without valid credentials.
+        """
+        user = "without credentials" if credentials is None else f"as user {credentials.user!r}"
+        what = f"cannot connect to {endpoints} {user} (no router there, or it refused the login)"
+        return cls(open_session(client_config(endpoints, credentials), what))
 
     def _keep(self, entity: object) -> Closeable:
         declared = _Declared(entity)

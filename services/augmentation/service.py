@@ -9,9 +9,12 @@ Inputs (all queryables):
 - ``…/augmentation/health``: empty or a HealthRequest; answered with Health by every instance.
 
 A bad input is answered with an ErrorReport, published on ``…/error/augmentation``, and the
-loop goes on. Requests are solved one at a time; one whose ``timeout_s`` has passed since it
-reached this instance (its asker has given up) is rejected instead of solved, and so is a
-tool left over when it passes mid-request.
+loop goes on. Work is bounded (``RequestBounds``): a request has at most ``max_tools`` tools,
+holds a worker at most ``budget_s`` in all, and at most ``max_pending`` requests are taken in
+at once (more are refused as busy). Requests take turns at the workers one tool at a time
+(``services.fair_turns``), so a large request delays a small one by about one tool per turn.
+A request whose ``timeout_s`` has passed since it reached this instance (its asker has given
+up) is rejected instead of solved, and so is a tool left over when it passes mid-request.
 """
 
 from __future__ import annotations
@@ -25,10 +28,12 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from services.augmentation.merge import merge
 from services.augmentation.solver import ToolCache, parse_request_task, solve_tool
-from services.bus import Bus, Closeable, Query
+from services.bus import Bus, Closeable, Query, QueryHandler
+from services.fair_turns import FairTurns
 from toolcog import __version__
 from toolcog.errors import ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
@@ -45,8 +50,28 @@ from toolcog.planar.task import PlanarTask
 
 SERVICE = "augmentation"
 NAME_FREE_WAIT_S = 3.0  # a restarted instance's old token can take a moment to vanish
+STOP_WAIT_S = 5.0
 
-_Queued = tuple[Query, float]  # a query and when it arrived (time.monotonic() [s])
+
+@dataclass(frozen=True)
+class RequestBounds:
+    """How much one request may ask of an instance.
+
+    The defaults let the largest request the messages allow (``MAX_NSIM``) run a few tools,
+    and cut off one that would hold the worker for minutes (20 tools at nsim 200000 take
+    about 75 s).
+    """
+
+    max_tools: int = 16  # tools in one request (or part)
+    budget_s: float = 60.0  # worker time one request may hold in all [s]
+    max_pending: int = 32  # requests taken in at once, running or waiting for a turn
+    workers: int = 1  # tools solved at the same time
+
+    def __post_init__(self) -> None:
+        if self.max_tools < 1 or self.max_pending < 1 or self.workers < 1:
+            raise ValueError(f"request bounds must be >= 1: {self}")
+        if not self.budget_s > 0:
+            raise ValueError(f"the request budget must be > 0 s, got {self.budget_s}")
 
 
 class DuplicateInstance(ToolcogError):
@@ -54,12 +79,17 @@ class DuplicateInstance(ToolcogError):
 
 
 class _Deadline:
-    """When a request's asker gives up: ``timeout_s`` after it reached this instance."""
+    """When a request's asker gives up (``timeout_s`` after it reached this instance), and
+    how long the request has held a worker (``held_s``), against its ``budget_s``."""
 
-    def __init__(self, arrived: float, timeout_s: float | None, request_id: str) -> None:
+    def __init__(
+        self, arrived: float, timeout_s: float | None, request_id: str, budget_s: float
+    ) -> None:
         self.arrived = arrived
         self.timeout_s = timeout_s
         self.request_id = request_id
+        self.budget_s = budget_s
+        self.held_s = 0.0
 
     def remaining(self) -> float | None:
         """Seconds left [s] (<= 0 when expired), None without a deadline."""
@@ -68,12 +98,19 @@ class _Deadline:
         return self.timeout_s - (time.monotonic() - self.arrived)
 
     def check(self) -> None:
-        """Raise Rejected if the deadline has passed."""
+        """Raise Rejected if the deadline has passed or the budget is spent."""
         left = self.remaining()
         if left is not None and left <= 0:
             raise Rejected(
                 f"request expired: it reached this instance {time.monotonic() - self.arrived:.3g}"
                 f" s ago, past its timeout_s of {self.timeout_s:g} s; not solved",
+                self.request_id,
+            )
+        if self.held_s >= self.budget_s:
+            raise Rejected(
+                f"request over budget: it held a worker for {self.held_s:.3g} s, and one request "
+                f"may hold one for {self.budget_s:g} s; not finished (ask with fewer tools or a "
+                "smaller nsim)",
                 self.request_id,
             )
 
@@ -99,6 +136,8 @@ class AugmentationService:
         part_timeout_s: float = 600.0,
         alive_timeout_s: float = 1.0,
         name_free_wait_s: float = NAME_FREE_WAIT_S,
+        check_name: bool = True,
+        bounds: RequestBounds | None = None,
         log: Callable[[str], None] | None = None,
     ) -> None:
         self.bus = bus
@@ -107,15 +146,17 @@ class AugmentationService:
         self.part_timeout_s = part_timeout_s
         self.alive_timeout_s = alive_timeout_s
         self.name_free_wait_s = name_free_wait_s
+        self.check_name = check_name
+        self.bounds = bounds or RequestBounds()
         self._log = log or (lambda text: print(text, file=sys.stderr, flush=True))
         self._started = time.monotonic()
         self._handled = 0
         self._rejected = 0
         self._counter_lock = threading.Lock()
-        self._solve_queue: queue.Queue[_Queued | None] = queue.Queue()
-        self._part_queue: queue.Queue[_Queued | None] = queue.Queue()
+        self._pending: set[threading.Thread] = set()
+        self._stopping = False
+        self._turns = FairTurns(self.bounds.workers)
         self._declared: list[Closeable] = []
-        self._threads: list[threading.Thread] = []
         self._tools = ToolCache()
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -125,20 +166,15 @@ class AugmentationService:
 
         Raises DuplicateInstance if a live token already uses this instance name (a stale
         process, or one on another machine): two instances of one name would share a part key.
+        ``check_name`` False skips that look: a supervisor that starts the instance decides by
+        its own record, so a token someone else declared cannot lock its instance out.
         """
-        self._check_name_free()
-        for target, name in ((self._solve_loop, "solve"), (self._part_loop, "part")):
-            thread = threading.Thread(target=target, name=f"augmentation-{name}", daemon=True)
-            thread.start()
-            self._threads.append(thread)
+        if self.check_name:
+            self._check_name_free()
         self._declared += [
+            self.bus.answer(self.keys.augmentation_solve, self._admit(self._solve), complete=True),
             self.bus.answer(
-                self.keys.augmentation_solve, _enqueue(self._solve_queue), complete=True
-            ),
-            self.bus.answer(
-                self.keys.augmentation_part(self.instance),
-                _enqueue(self._part_queue),
-                complete=True,
+                self.keys.augmentation_part(self.instance), self._admit(self._part), complete=True
             ),
             self.bus.answer(self.keys.augmentation_health, self._on_health),
         ]
@@ -157,15 +193,17 @@ class AugmentationService:
             time.sleep(0.2)
 
     def stop(self) -> None:
-        """Withdraw the token and queryables, and end the worker threads."""
+        """Withdraw the token and queryables; wait a moment for the requests in progress."""
+        with self._counter_lock:
+            self._stopping = True
         for declared in reversed(self._declared):
             declared.close()
         self._declared.clear()
-        self._solve_queue.put(None)
-        self._part_queue.put(None)
-        for thread in self._threads:
-            thread.join(timeout=5.0)
-        self._threads.clear()
+        deadline = time.monotonic() + STOP_WAIT_S
+        with self._counter_lock:
+            running = list(self._pending)
+        for thread in running:
+            thread.join(timeout=max(0.0, deadline - time.monotonic()))
 
     # -- answers ---------------------------------------------------------------------------
 
@@ -236,32 +274,88 @@ class AugmentationService:
                 self._handled += 1
         query.reply(answer)
 
-    def _solve_loop(self) -> None:
-        while (item := self._solve_queue.get()) is not None:
-            query, arrived = item
-            self._serve(query, functools.partial(self._solve, arrived=arrived))
+    def _admit(self, work: Callable[..., bytes]) -> QueryHandler:
+        """A handler that serves each query with ``work`` on a thread of its own, or refuses
+        it as busy when ``max_pending`` requests are already in."""
 
-    def _part_loop(self) -> None:
-        while (item := self._part_queue.get()) is not None:
-            query, arrived = item
-            self._serve(query, functools.partial(self._part, arrived=arrived))
+        def on_query(query: Query) -> None:
+            arrived = time.monotonic()
+            thread = threading.Thread(
+                target=self._serve_admitted,
+                args=(query, functools.partial(work, arrived=arrived)),
+                name=f"augmentation-{query.key.rsplit('/', 1)[-1]}",
+                daemon=True,
+            )
+            with self._counter_lock:
+                busy = len(self._pending) >= self.bounds.max_pending
+                if not busy and not self._stopping:
+                    self._pending.add(thread)
+            if busy:
+                self._reject(
+                    query,
+                    f"busy: {self.bounds.max_pending} requests are already in progress on this "
+                    "instance; ask again later",
+                )
+            elif self._stopping:
+                self._reject(query, "this instance is stopping; ask again")
+            else:
+                thread.start()
+
+        return on_query
+
+    def _serve_admitted(self, query: Query, work: Callable[[Query], bytes]) -> None:
+        try:
+            self._serve(query, work)
+        finally:
+            with self._counter_lock:
+                self._pending.discard(threading.current_thread())
+
+    def _deadline(self, arrived: float, problem: SolveRequest | SolvePart) -> _Deadline:
+        """The request's deadline and budget; rejects one with more tools than allowed."""
+        deadline = _Deadline(arrived, problem.timeout_s, problem.request_id, self.bounds.budget_s)
+        if len(problem.tools) > self.bounds.max_tools:
+            raise Rejected(
+                f"{len(problem.tools)} tools in one request; this instance takes at most "
+                f"{self.bounds.max_tools} (send them in several requests)",
+                problem.request_id,
+            )
+        return deadline
 
     # -- work ------------------------------------------------------------------------------
 
     def _solve_one(
-        self, problem: SolveRequest | SolvePart, task: PlanarTask, index: int, spec: ToolSpec
+        self,
+        problem: SolveRequest | SolvePart,
+        task: PlanarTask,
+        index: int,
+        spec: ToolSpec,
+        deadline: _Deadline,
     ) -> ToolResult:
-        """Tool ``spec`` (at ``index`` in the request) with the problem's method, nsim, seed."""
-        return solve_tool(
-            task,
-            index,
-            spec.name,
-            self._tools.parse(spec),
-            method=problem.method,
-            nsim=problem.nsim,
-            seed=problem.seed,
-            instance=self.instance,
-        )
+        """Tool ``spec`` (at ``index`` in the request) with the problem's method, nsim, seed,
+        in a turn at a worker, shared after each slice and counted against the budget."""
+        held_before = deadline.held_s
+
+        def checkpoint(simulations: int) -> None:
+            turn.share()
+            deadline.held_s = held_before + turn.held_s
+            deadline.check()  # raises mid-tool: the asker gave up, or the budget is spent
+
+        with self._turns.turn() as turn:
+            try:
+                deadline.check()
+                return solve_tool(
+                    task,
+                    index,
+                    spec.name,
+                    self._tools.parse(spec),
+                    method=problem.method,
+                    nsim=problem.nsim,
+                    seed=problem.seed,
+                    instance=self.instance,
+                    progress=checkpoint,
+                )
+            finally:
+                deadline.held_s = held_before + turn.held_s
 
     def _part(self, query: Query, arrived: float) -> bytes:
         start = time.perf_counter()
@@ -269,17 +363,17 @@ class AugmentationService:
             part = decode(query.payload, SolvePart)
         except MessageError as error:
             raise Rejected(str(error)) from error
-        deadline = _Deadline(arrived, part.timeout_s, part.request_id)
+        deadline = self._deadline(arrived, part)
         try:
             task = parse_request_task(part.task)
-            for spec in part.tools:  # every tool parsed before any is solved
-                self._tools.parse(spec)
+            with self._turns.turn():  # every tool parsed before any is solved
+                for spec in part.tools:
+                    self._tools.parse(spec)
         except ToolcogError as error:
             raise Rejected(str(error), part.request_id) from error
         results = []
         for index, spec in zip(part.indices, part.tools, strict=True):
-            deadline.check()
-            results.append(self._solve_one(part, task, index, spec))
+            results.append(self._solve_one(part, task, index, spec, deadline))
         reply = PartReply(
             request_id=part.request_id,
             instance=self.instance,
@@ -310,7 +404,7 @@ class AugmentationService:
             request = decode(query.payload, SolveRequest)
         except MessageError as error:
             raise Rejected(str(error)) from error
-        deadline = _Deadline(arrived, request.timeout_s, request.request_id)
+        deadline = self._deadline(arrived, request)
         deadline.check()
         try:
             task = parse_request_task(request.task)
@@ -351,7 +445,9 @@ class AugmentationService:
         while (index := work.next()) is not None:
             try:
                 deadline.check()
-                work.solved[index] = self._solve_one(request, task, index, request.tools[index])
+                work.solved[index] = self._solve_one(
+                    request, task, index, request.tools[index], deadline
+                )
             except Rejected as error:
                 work.fail(error.reason)
                 return
@@ -404,15 +500,6 @@ class AugmentationService:
             self._log(f"augmentation[{self.instance}]: {peer} answered other tools")
             return None
         return reply.results[0]
-
-
-def _enqueue(target: queue.Queue[_Queued | None]) -> Callable[[Query], None]:
-    """A query handler that queues each query with the time it arrived."""
-
-    def put(query: Query) -> None:
-        target.put((query, time.monotonic()))
-
-    return put
 
 
 class _Work:

@@ -10,6 +10,7 @@ import json
 import threading
 import time
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any
 
 from toolcog.errors import ConfigError
@@ -77,10 +78,14 @@ def solve_tool(
     nsim: int,
     seed: int,
     instance: str,
+    progress: Callable[[int], None] | None = None,
 ) -> ToolResult:
-    """The solver's result for one tool; ``instance`` labels who solved it."""
+    """The solver's result for one tool; ``instance`` labels who solved it.
+
+    ``progress`` goes to the solver (see ``toolcog.planar.solve.solve``).
+    """
     start = time.perf_counter()
-    data = solve(task, tool, method=method, nsim=nsim, seed=seed).to_dict()
+    data = solve(task, tool, method=method, nsim=nsim, seed=seed, progress=progress).to_dict()
     best = data.get("best")
     return ToolResult(
         index=index,

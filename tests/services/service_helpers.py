@@ -67,16 +67,19 @@ def reference(request: Any) -> list[dict[str, Any]]:
 PROBE = b"probe"
 
 
-def wait_subscribed(probed: Any, key: str, endpoint: str, timeout: float = 20.0) -> None:
+def wait_subscribed(
+    probed: Any, key: str, endpoint: str, credentials: Any = None, timeout: float = 20.0
+) -> None:
     """Wait until a subscription on ``key`` gets what the router routes to it.
 
     Publishes PROBE on ``key`` from a session of its own (a session's own samples never
-    leave it) until ``probed()`` says the subscriber saw one; the subscriber must set
-    that on PROBE and otherwise ignore probes.
+    leave it, and it logs in with ``credentials``, which must allow the put) until
+    ``probed()`` says the subscriber saw one; the subscriber must set that on PROBE and
+    otherwise ignore probes.
     """
     from services.zenoh_bus import ZenohBus
 
-    prober = ZenohBus.connect([endpoint])
+    prober = ZenohBus.connect([endpoint], credentials)
     try:
         deadline = time.monotonic() + timeout
         while not probed():
@@ -123,6 +126,18 @@ class Stack:
         )  # fmt: skip
         self.remember()
         return done
+
+    def credentials(self, user: str = "client") -> Any:
+        """The credentials ``toolcog up`` made for ``user`` (service, client)."""
+        from services.access import access_folder, credentials_file, read_credentials
+
+        return read_credentials(credentials_file(access_folder(self.run_dir), user))
+
+    def connect(self, user: str = "client") -> Any:
+        """A bus logged in to this stack as ``user``."""
+        from services.zenoh_bus import ZenohBus
+
+        return ZenohBus.connect([self.endpoint], self.credentials(user))
 
     def state(self) -> dict[str, Any]:
         state = json.loads((self.run_dir / "state.json").read_text())

@@ -56,12 +56,12 @@ def request(task: int, tools: list[int], **extra: Any) -> SolveRequest:
 class Recorder:
     """Every sample on a key, decoded later; returns once the router routes the key to it."""
 
-    def __init__(self, bus: ZenohBus, key: str, endpoint: str) -> None:
+    def __init__(self, bus: ZenohBus, key: str, stack: Stack) -> None:
         self.samples: list[bytes] = []
         self._lock = threading.Lock()
         self._probed = threading.Event()
         bus.subscribe(key, self._on_sample)
-        wait_subscribed(self._probed.is_set, key, endpoint)
+        wait_subscribed(self._probed.is_set, key, stack.endpoint, stack.credentials("service"))
 
     def _on_sample(self, key: str, payload: bytes) -> None:
         if payload == PROBE:
@@ -90,7 +90,7 @@ def stack(module_stack_factory: Any) -> Stack:
 
 @pytest.fixture
 def client(stack: Stack) -> Iterator[ZenohBus]:
-    bus = ZenohBus.connect([stack.endpoint])
+    bus = stack.connect("client")
     yield bus
     bus.close()
 
@@ -98,7 +98,7 @@ def client(stack: Stack) -> Iterator[ZenohBus]:
 def test_subscriber_receives_the_plan_of_each_task_equal_to_in_process(
     stack: Stack, client: ZenohBus
 ) -> None:
-    plans = Recorder(client, KEYS.augmentation_plan, stack.endpoint)
+    plans = Recorder(client, KEYS.augmentation_plan, stack)
     answers = []
     for task in range(3):
         req = request(task, [0, 1, 2])
@@ -120,7 +120,7 @@ def test_toolcog_plan_prints_the_same_plan(stack: Stack) -> None:
     assert [comparable(r["result"]) for r in plan["results"]] == reference(request(2, [0, 1]))
     text = toolcog(
         "plan", "--connect", stack.endpoint, "--task", str(TASKS[2]), "--tool", str(TOOLS[0]),
-        "--nsim", str(NSIM),
+        "--nsim", str(NSIM), "--credentials", str(stack.run_dir / "access" / "client.json"),
     )  # fmt: skip
     assert text.returncode == 0 and "best tool: tool1" in text.stdout
 
@@ -152,7 +152,7 @@ def malformed_payloads() -> dict[str, bytes]:
 def test_malformed_payload_on_every_input_key_is_answered_and_the_service_lives(
     stack: Stack, client: ZenohBus
 ) -> None:
-    errors = Recorder(client, KEYS.error("augmentation"), stack.endpoint)
+    errors = Recorder(client, KEYS.error("augmentation"), stack)
     pid = stack.service_pids()[0]
     before = decode(client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
     instance = stack.state()["services"][0]["instance"]
@@ -253,7 +253,7 @@ def test_killed_supervisor_takes_its_services_along(stack_factory: Any) -> None:
 def test_two_instances_give_the_plan_one_instance_gives(stack_factory: Any) -> None:
     stack = stack_factory(instances=2)
     assert stack.up().returncode == 0
-    bus = ZenohBus.connect([stack.endpoint])
+    bus = stack.connect("client")
     try:
         split = request_plan(bus, KEYS, request(0, [0, 1, 2]), timeout_s=60)
         whole = request_plan(bus, KEYS, request(0, [0, 1, 2], split=False), timeout_s=60)
@@ -273,7 +273,8 @@ def test_an_instance_started_elsewhere_joins_by_connecting(stack: Stack, client:
     env.pop("TOOLCOG_SUPERVISOR_PID", None)
     outside = subprocess.Popen(
         [sys.executable, "-m", "services.augmentation", "--connect", stack.endpoint,
-         "--namespace", "default", "--instance", "elsewhere-1"],
+         "--namespace", "default", "--instance", "elsewhere-1",
+         "--credentials", str(stack.run_dir / "access" / "service.json")],
         cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     try:
@@ -296,7 +297,8 @@ def test_an_instance_started_elsewhere_joins_by_connecting(stack: Stack, client:
 def test_an_instance_may_not_take_a_live_instance_name(stack: Stack) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "services.augmentation", "--connect", stack.endpoint,
-         "--namespace", "default", "--instance", "augmentation", "--name-wait", "0.3"],
+         "--namespace", "default", "--instance", "augmentation", "--name-wait", "0.3",
+         "--credentials", str(stack.run_dir / "access" / "service.json")],
         cwd=ROOT, env=dict(os.environ, OMP_NUM_THREADS="1"), capture_output=True, text=True,
         timeout=60,
     )  # fmt: skip

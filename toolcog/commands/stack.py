@@ -61,6 +61,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     plan.add_argument("--connect", action="append", help="router endpoint (default: the run dir's)")
     plan.add_argument("--namespace", help="key namespace (default: the run dir's)")
+    plan.add_argument(
+        "--credentials",
+        help="credentials file {user, password} to log in with (default $TOOLCOG_CREDENTIALS, "
+        "else the run dir's access/client.json)",
+    )
     _run_dir_option(plan)
     plan.add_argument("--timeout", type=float, default=600.0, help="wait for the answer [s]")
     plan.set_defaults(handler=run_plan)
@@ -132,7 +137,7 @@ def run_status(args: argparse.Namespace) -> int:
     if state is None:
         print(f"no stack is running in {run_dir.path}", file=sys.stderr)
         return 1
-    state["bus_alive"] = _alive_on_bus(state)
+    state["bus_alive"] = _alive_on_bus(state, control.client_credentials(None, state))
     if args.json:
         print(json.dumps(state, indent=1))
         return 0
@@ -144,7 +149,7 @@ def run_status(args: argparse.Namespace) -> int:
     return 0
 
 
-def _alive_on_bus(state: dict[str, Any]) -> list[tuple[str, str]]:
+def _alive_on_bus(state: dict[str, Any], credentials: Any) -> list[tuple[str, str]]:
     """(service, instance) of every liveliness token on the stack's bus, remote ones too."""
     from services.zenoh_bus import ZenohBus
     from toolcog.errors import ToolcogError
@@ -152,7 +157,7 @@ def _alive_on_bus(state: dict[str, Any]) -> list[tuple[str, str]]:
 
     keys = Keys(state["namespace"])
     try:
-        bus = ZenohBus.connect([state["connect"]])
+        bus = ZenohBus.connect([state["connect"]], credentials)
     except ToolcogError:
         return []
     try:
@@ -163,12 +168,13 @@ def _alive_on_bus(state: dict[str, Any]) -> list[tuple[str, str]]:
 
 
 def run_plan(args: argparse.Namespace) -> int:
+    from services import control
     from services.augmentation.client import request_from_files, request_plan
     from services.zenoh_bus import ZenohBus
     from toolcog.errors import ConfigError
     from toolcog.messages import Keys
 
-    connect, namespace = args.connect, args.namespace
+    connect, namespace, state = args.connect, args.namespace, None
     if not connect:
         run_dir = _run_dir(args)
         state = run_dir.read_state() if run_dir.is_locked() else None
@@ -188,7 +194,7 @@ def run_plan(args: argparse.Namespace) -> int:
         args.task, args.tool, method=args.method, nsim=args.nsim, seed=args.seed
     )
     keys = Keys(namespace)
-    bus = ZenohBus.connect(connect)
+    bus = ZenohBus.connect(connect, control.client_credentials(args.credentials, state))
     try:
         plan = request_plan(bus, keys, request, timeout_s=args.timeout)
     finally:

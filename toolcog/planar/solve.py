@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -89,8 +90,13 @@ def solve(
     seed: int = 0,
     params: PlanarParams | None = None,
     arm: PlanarArm | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> PlanarResult:
-    """Find the best grasp and functionality pair of ``tool`` for ``task``."""
+    """Find the best grasp and functionality pair of ``tool`` for ``task``.
+
+    ``progress``: called after each MCTS simulation with their count; it may block (to let
+    other work run) or raise (to stop the search).
+    """
     if method not in METHODS:
         raise ToolcogError(f"unknown method '{method}'; choose one of {', '.join(METHODS)}")
     if nsim < 1:
@@ -100,7 +106,7 @@ def solve(
     started = time.perf_counter()
     problem = PlanarProblem(task, tool, arm or default_arm(), params)
     if method == "mcts":
-        utilities, evaluations = _search_mcts(problem, nsim, seed)
+        utilities, evaluations = _search_mcts(problem, nsim, seed, progress)
     else:
         utilities, evaluations = _search_grid(problem, template=(method == "template"))
     feasible_actions = {a: u for a, u in utilities.items() if u > 0.0}
@@ -126,12 +132,12 @@ def solve(
 
 
 def _search_mcts(
-    problem: PlanarProblem, nsim: int, seed: int
+    problem: PlanarProblem, nsim: int, seed: int, progress: Callable[[int], None] | None
 ) -> tuple[dict[tuple[int, ...], float], int]:
     space = PlanarSpace(problem)
     if space.empty:
         return {}, 0
-    result = mcts(space, nsim, np.random.default_rng(seed), problem.params.exploration)
+    result = mcts(space, nsim, np.random.default_rng(seed), problem.params.exploration, progress)
     utilities = {space.to_problem_action(a): r for a, r in result.rewards.items()}
     return utilities, result.evaluations
 
