@@ -13,6 +13,8 @@ import signal
 import socket
 import threading
 
+from services.access import Credentials, read_credentials
+
 ENV_CONNECT = "TOOLCOG_CONNECT"
 ENV_NAMESPACE = "TOOLCOG_NAMESPACE"
 ENV_INSTANCE = "TOOLCOG_INSTANCE"
@@ -53,6 +55,11 @@ def endpoints(args: argparse.Namespace) -> list[str]:
         return list(args.connect)
     env = os.environ.get(ENV_CONNECT, "")
     return [e.strip() for e in env.split(",") if e.strip()] or [DEFAULT_ENDPOINT]
+
+
+def credentials(args: argparse.Namespace) -> Credentials | None:
+    """The credentials from ``--credentials`` (or its environment variable), if any."""
+    return read_credentials(args.credentials) if args.credentials else None
 
 
 def supervised() -> bool:

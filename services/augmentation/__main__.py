@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from services.runtime import endpoints, service_arguments, stop_event, supervised
+from services.runtime import credentials, endpoints, service_arguments, stop_event, supervised
 
 BOUNDS = {  # RequestBounds field: option, environment variable, type, help
     "max_tools": ("--max-tools", "TOOLCOG_MAX_TOOLS", int, "most tools in one request"),
@@ -51,7 +51,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     stop = stop_event()
 
-    from services.access import read_credentials
     from services.augmentation.service import AugmentationService, RequestBounds
     from services.zenoh_bus import ZenohBus
     from toolcog.errors import ToolcogError
@@ -61,8 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         given = {field: getattr(args, field) for field in BOUNDS}
         bounds = RequestBounds(**{k: v for k, v in given.items() if v is not None})
         keys = Keys(args.namespace)
-        credentials = read_credentials(args.credentials) if args.credentials else None
-        bus = ZenohBus.connect(endpoints(args), credentials)
+        bus = ZenohBus.connect(endpoints(args), credentials(args))
     except (ToolcogError, ValueError) as error:
         print(f"augmentation: error: {error}", file=sys.stderr)
         return 2

@@ -18,9 +18,10 @@ from service_helpers import Stack, free_port, pid_alive, write_stack
 def _stacks(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
     made: list[Stack] = []
 
-    def make(instances: int = 1) -> Stack:
+    def make(instances: int = 1, **options: Any) -> Stack:
         base = tmp_path_factory.mktemp("stack")
-        stack = Stack(base / "run", write_stack(base / "stack.yaml", instances), free_port())
+        config = write_stack(base / "stack.yaml", instances, **options)
+        stack = Stack(base / "run", config, free_port())
         made.append(stack)
         return stack
 

@@ -8,6 +8,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -89,6 +90,33 @@ def wait_subscribed(
             time.sleep(0.05)
     finally:
         prober.close()
+
+
+class Recorder:
+    """Every sample on a key, decoded later; returns once the router routes the key to it."""
+
+    def __init__(self, bus: Any, key: str, stack: Stack) -> None:
+        self.samples: list[bytes] = []
+        self._lock = threading.Lock()
+        self._probed = threading.Event()
+        bus.subscribe(key, self._on_sample)
+        wait_subscribed(self._probed.is_set, key, stack.endpoint, stack.credentials("service"))
+
+    def _on_sample(self, key: str, payload: bytes) -> None:
+        if payload == PROBE:
+            self._probed.set()
+            return
+        with self._lock:
+            self.samples.append(payload)
+
+    def wait(self, n: int, timeout: float = 30.0) -> list[bytes]:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                if len(self.samples) >= n:
+                    return list(self.samples)
+            time.sleep(0.02)
+        raise AssertionError(f"{len(self.samples)} samples arrived, expected {n}")
 
 
 def toolcog(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
@@ -178,10 +206,21 @@ class Stack:
                 os.kill(pid, signal.SIGKILL)
 
 
-def write_stack(path: Path, instances: int = 1, **restart: Any) -> Path:
+def write_stack(
+    path: Path,
+    instances: int = 1,
+    *,
+    env: dict[str, str] | None = None,
+    users: dict[str, str] | None = None,
+    **restart: Any,
+) -> Path:
+    """The shipped stack file with ``instances``, extra service ``env``, access ``users``
+    and restart options changed."""
     data = load(ROOT / "config" / "stack.yaml")
     service = data["services"]["augmentation"]
     service["instances"] = instances
+    service["env"].update(env or {})
+    data["access"]["users"] = users or {}
     service["restart"].update({"backoff_s": 0.2, **restart})
     path.write_text(yaml.safe_dump(data))
     return path

@@ -11,7 +11,13 @@ import signal
 import subprocess
 import time
 
-from services.runtime import ENV_INSTANCE, ENV_NAMESPACE, endpoints, service_arguments
+from services.runtime import (
+    ENV_INSTANCE,
+    ENV_NAMESPACE,
+    credentials,
+    endpoints,
+    service_arguments,
+)
 from services.zenoh_bus import ZenohBus
 from toolcog.messages import Keys
 
@@ -20,7 +26,7 @@ args = service_arguments("stubborn").parse_args([])
 child = subprocess.Popen(["sleep", "300"])
 with open(os.environ["STUBBORN_CHILD_FILE"], "w") as out:
     out.write(f"{child.pid}\n")
-bus = ZenohBus.connect(endpoints(args))
+bus = ZenohBus.connect(endpoints(args), credentials(args))
 bus.declare_alive(Keys(os.environ[ENV_NAMESPACE]).alive("stubborn", os.environ[ENV_INSTANCE]))
 while True:
     time.sleep(1)

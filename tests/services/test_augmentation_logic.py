@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import struct
+import threading
+import time
+from typing import Any
 
 import pytest
 from service_helpers import NSIM, TASKS, TOOLS, comparable, load, reference
 
 from services.augmentation.merge import choose_best, merge
-from services.augmentation.service import AugmentationService, DuplicateInstance
+from services.augmentation.service import AugmentationService, DuplicateInstance, RequestBounds
 from services.local_bus import LocalBus, key_matches
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolResult, ToolSpec
@@ -237,3 +240,89 @@ def test_a_second_instance_of_a_live_name_refuses_to_start(bus: LocalBus) -> Non
         assert bus.alive(KEYS.alive_pattern("augmentation")) == [KEYS.alive("augmentation", "one")]
     finally:
         first.stop()
+
+
+def bounded(bus: LocalBus, instance: str, **bounds: Any) -> AugmentationService:
+    service = AugmentationService(
+        bus, KEYS, instance, bounds=RequestBounds(**bounds), log=lambda _: None
+    )
+    service.start()
+    return service
+
+
+def test_a_request_with_more_tools_than_allowed_is_refused_before_any_work(bus: LocalBus) -> None:
+    service = bounded(bus, "one", max_tools=2)
+    try:
+        report = rejection(bus, KEYS.augmentation_solve, encode(three_tool_request()))
+        assert "3 tools in one request; this instance takes at most 2" in report.reason
+        part = SolvePart(
+            request_id="r", task=load(TASKS[0]), tools=three_tool_request().tools, indices=[0, 1, 2]
+        )
+        assert "at most 2" in rejection(bus, KEYS.augmentation_part("one"), encode(part)).reason
+    finally:
+        service.stop()
+
+
+def test_a_request_over_its_budget_is_stopped_mid_tool_and_a_small_one_goes_first(
+    bus: LocalBus,
+) -> None:
+    budget_s = 4.0
+    service = bounded(bus, "one", budget_s=budget_s)
+    try:
+        large = three_tool_request(nsim=200_000)  # tens of seconds of work
+        small = SolveRequest(task=load(TASKS[1]), tools=large.tools[:1], nsim=NSIM)
+        answers: dict[str, tuple[float, Any]] = {}
+
+        def ask(name: str, request: SolveRequest) -> None:
+            replies = bus.query(KEYS.augmentation_solve, encode(request), timeout_s=60)
+            answers[name] = (time.monotonic(), replies[0])
+
+        start = time.monotonic()
+        large_thread = threading.Thread(target=ask, args=("large", large))
+        large_thread.start()
+        time.sleep(0.5)
+        ask("small", small)
+        large_thread.join(timeout=60)
+        small_at, small_reply = answers["small"]
+        large_at, large_reply = answers["large"]
+        assert small_reply.ok and small_at < large_at
+        report = decode(large_reply.payload, ErrorReport)
+        assert "request over budget" in report.reason and report.request_id == large.request_id
+        # stopped within a slice or so of its budget (plus the small one's turns), not after
+        # its tools' whole work
+        assert large_at - start < budget_s + small_at - start + 2.0
+        health = decode(bus.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
+        assert (health.handled, health.rejected) == (1, 1)
+    finally:
+        service.stop()
+
+
+def test_more_requests_than_max_pending_are_refused_as_busy(bus: LocalBus) -> None:
+    service = bounded(bus, "one", max_pending=1, budget_s=3.0)
+    try:
+        first = threading.Thread(
+            target=bus.query,
+            args=(KEYS.augmentation_solve, encode(three_tool_request(nsim=200_000))),
+            kwargs={"timeout_s": 30},
+        )
+        first.start()
+        time.sleep(0.2)
+        report = rejection(bus, KEYS.augmentation_solve, encode(three_tool_request()))
+        assert "busy: 1 requests are already in progress" in report.reason
+        first.join(timeout=30)
+    finally:
+        service.stop()
+
+
+def test_an_instance_its_supervisor_started_does_not_ask_the_bus_for_its_name(
+    bus: LocalBus,
+) -> None:
+    forged = bus.declare_alive(KEYS.alive("augmentation", "one"))  # someone else's token
+    service = AugmentationService(bus, KEYS, "one", check_name=False, log=lambda _: None)
+    service.start()
+    try:
+        reply = bus.query(KEYS.augmentation_solve, encode(three_tool_request()), timeout_s=60)[0]
+        assert reply.ok and decode(reply.payload, Plan).coordinator == "one"
+    finally:
+        service.stop()
+        forged.close()

@@ -7,30 +7,30 @@ another stack; every process is killed in teardown, and no PID may survive.
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import struct
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
 from service_helpers import (
     NSIM,
-    PROBE,
     ROOT,
     TASKS,
     TOOLS,
+    Recorder,
     Stack,
     comparable,
     load,
     pid_alive,
     reference,
     toolcog,
-    wait_subscribed,
 )
 
 from services.augmentation.client import request_plan
@@ -51,33 +51,6 @@ def request(task: int, tools: list[int], **extra: Any) -> SolveRequest:
         seed=1,
         **extra,
     )
-
-
-class Recorder:
-    """Every sample on a key, decoded later; returns once the router routes the key to it."""
-
-    def __init__(self, bus: ZenohBus, key: str, stack: Stack) -> None:
-        self.samples: list[bytes] = []
-        self._lock = threading.Lock()
-        self._probed = threading.Event()
-        bus.subscribe(key, self._on_sample)
-        wait_subscribed(self._probed.is_set, key, stack.endpoint, stack.credentials("service"))
-
-    def _on_sample(self, key: str, payload: bytes) -> None:
-        if payload == PROBE:
-            self._probed.set()
-            return
-        with self._lock:
-            self.samples.append(payload)
-
-    def wait(self, n: int, timeout: float = 30.0) -> list[bytes]:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            with self._lock:
-                if len(self.samples) >= n:
-                    return list(self.samples)
-            time.sleep(0.02)
-        raise AssertionError(f"{len(self.samples)} samples arrived, expected {n}")
 
 
 @pytest.fixture(scope="module")
@@ -133,62 +106,131 @@ def test_bad_request_through_the_cli_exits_2_with_the_reason(stack: Stack) -> No
     assert "outline" in done.stderr and "Traceback" not in done.stderr
 
 
-def malformed_payloads() -> dict[str, bytes]:
-    good = encode(request(0, [0]))
+def framed(message: Any, change: Any) -> bytes:
+    """``message`` encoded, its header changed by ``change(header)`` (a dict), re-framed."""
+    good = encode(message)
     (length,) = struct.unpack_from("<I", good, 4)
     header = json.loads(good[8 : 8 + length])
-    header["version"] = 99
-    text = json.dumps(header).encode()
-    return {
-        "garbage": b"\x00\x01garbage",
-        "unknown version": b"TCM1" + struct.pack("<I", len(text)) + text,
-        "NaN": good.replace(b"0.8", b"NaN"),
-        "inf": good.replace(b"0.8", b"1e999"),
-        "truncated": good[:-10],
-        "wrong type": encode(HealthRequest()),
-    }
+    change(header)
+    text = json.dumps(header).encode()  # NaN and Infinity as JSON's non-standard tokens
+    return b"TCM1" + struct.pack("<I", len(text)) + text + good[8 + length :]
 
 
-def test_malformed_payload_on_every_input_key_is_answered_and_the_service_lives(
-    stack: Stack, client: ZenohBus
-) -> None:
-    errors = Recorder(client, KEYS.error("augmentation"), stack)
-    pid = stack.service_pids()[0]
-    before = decode(client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health)
-    instance = stack.state()["services"][0]["instance"]
-    inputs = {
-        KEYS.augmentation_solve: malformed_payloads(),
-        KEYS.augmentation_part(instance): malformed_payloads(),
-        KEYS.augmentation_health: {
-            "garbage": b"\x00garbage",
-            "wrong type": encode(request(0, [0])),
-        },
-    }
+def setter(*path: Any, value: Any) -> Any:
+    """A ``change`` for ``framed`` that sets the header field at ``path`` below ``body``."""
+
+    def change(header: dict[str, Any]) -> None:
+        node = header["body"]
+        for step in path[:-1]:
+            node = node[step]
+        node[path[-1]] = value
+
+    return change
+
+
+def seventeen_tools(header: dict[str, Any]) -> None:
+    body = header["body"]
+    body["tools"] = [{"name": f"t{i}", "data": load(TOOLS[0])} for i in range(17)]
+    if "indices" in body:
+        body["indices"] = list(range(17))
+
+
+def problem_fuzz(problem: Any) -> dict[str, bytes]:
+    """Bad variants of a SolveRequest or SolvePart, by class: each must be an error reply."""
+    good = encode(problem)
     impossible = load(TASKS[1])
     impossible["object"]["position"] = impossible["obstacles"][0]["position"]
-    inputs[KEYS.augmentation_solve]["impossible geometry"] = encode(
-        SolveRequest(task=impossible, tools=[ToolSpec(name="t", data=load(TOOLS[0]))])
-    )
-    inputs[KEYS.augmentation_part(instance)]["bad outline"] = encode(
-        SolvePart(request_id="r", task=load(TASKS[0]), tools=[ToolSpec(name="t", data={"outline": [[0, 0], [1, 1]]})],
-                  indices=[0])
-    )  # fmt: skip
-    sent = 0
-    for key, payloads in inputs.items():
+    return {
+        # malformed
+        "garbage": b"\x00\x01garbage",
+        "empty": b"",
+        "truncated": good[:-10],
+        "header cut": good[:12],
+        # wrong version or message
+        "version 99": framed(problem, lambda h: h.update(version=99)),
+        "another message": encode(HealthRequest()),
+        # huge and non-finite values
+        "NaN position": framed(problem, setter("task", "object", "position", value=[math.nan, 0])),
+        "infinite radius": framed(problem, setter("task", "object", "radius", value=math.inf)),
+        "1e308 position": framed(problem, setter("task", "target", value=[1e308, 1e308])),
+        "nsim 1e12": framed(problem, setter("nsim", value=10**12)),
+        "seed -1": framed(problem, setter("seed", value=-1)),
+        "17 tools": framed(problem, seventeen_tools),
+        "spacing 1e-7": framed(problem, setter("tools", 0, "data", "push_spacing", value=1e-7)),
+        "timeout -5": framed(problem, setter("timeout_s", value=-5)),
+        # wrong types
+        "tools a string": framed(problem, setter("tools", value="tool1")),
+        "task a list": framed(problem, setter("task", value=[1, 2])),
+        "nsim a word": framed(problem, setter("nsim", value="many")),
+        "outline a word": framed(problem, setter("tools", 0, "data", "outline", value="square")),
+        # well formed, impossible
+        "object in an obstacle": framed(problem, setter("task", value=impossible)),
+    }
+
+
+def health_fuzz() -> dict[str, bytes]:
+    good = encode(HealthRequest())
+    return {
+        "garbage": b"\x00garbage",
+        "truncated": good[:-3],
+        "version 99": framed(HealthRequest(), lambda h: h.update(version=99)),
+        "another message": encode(request(0, [0])),
+        "nested too deeply": b"TCM1" + struct.pack("<I", 100_000) + b"[" * 100_000,
+    }
+
+
+def rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    raise AssertionError(f"no VmRSS for {pid}")
+
+
+@pytest.mark.parametrize("key_name", ["solve", "part", "health"])
+def test_fuzz_on_each_input_key_gets_an_error_reply_and_the_service_lives(
+    stack: Stack, client: ZenohBus, key_name: str
+) -> None:
+    """Every bad input on the key: an ErrorReport back and on …/error/augmentation, each in
+    under 5 s, the instance's PID the same and its memory under 500 MB."""
+    service = stack.connect("service")  # the part key is the stack's own: clients may not ask
+    try:
+        errors = Recorder(client, KEYS.error("augmentation"), stack)
+        pid = stack.service_pids()[0]
+        before = decode(
+            client.query(KEYS.augmentation_health, b"", timeout_s=10)[0].payload, Health
+        )
+        instance = stack.state()["services"][0]["instance"]
+        part = SolvePart(
+            request_id="r", task=load(TASKS[0]), tools=request(0, [0]).tools, indices=[0]
+        )
+        key, payloads = {
+            "solve": (KEYS.augmentation_solve, problem_fuzz(request(0, [0]))),
+            "part": (KEYS.augmentation_part(instance), problem_fuzz(part)),
+            "health": (KEYS.augmentation_health, health_fuzz()),
+        }[key_name]
+        asker = service if key_name == "part" else client
+        slowest = 0.0
         for what, payload in payloads.items():
-            replies = client.query(key, payload, timeout_s=20)
+            start = time.monotonic()
+            replies = asker.query(key, payload, timeout_s=20)
+            slowest = max(slowest, time.monotonic() - start)
             assert len(replies) == 1 and not replies[0].ok, f"{what} on {key}"
             report = decode(replies[0].payload, ErrorReport)
             assert report.key == key and report.reason, f"{what} on {key}"
-            sent += 1
-    reasons = [decode(p, ErrorReport).reason for p in errors.wait(sent)]
-    assert any("version 99" in r for r in reasons) and any("non-finite" in r for r in reasons)
-    assert any("obstacle" in r for r in reasons)
-    health = [
-        decode(r.payload, Health) for r in client.query(KEYS.augmentation_health, b"", timeout_s=10)
-    ]
-    assert [(h.pid, h.rejected) for h in health] == [(pid, before.rejected + sent)]
-    assert request_plan(client, KEYS, request(0, [1]), timeout_s=60).feasible
+        reasons = [decode(p, ErrorReport).reason for p in errors.wait(len(payloads))]
+        assert any("version 99" in r for r in reasons)
+        if key_name != "health":
+            assert any("non-finite" in r for r in reasons) and any("obstacle" in r for r in reasons)
+            assert any("at most 16" in r for r in reasons)
+        health = [
+            decode(r.payload, Health)
+            for r in client.query(KEYS.augmentation_health, b"", timeout_s=10)
+        ]
+        assert [(h.pid, h.rejected) for h in health] == [(pid, before.rejected + len(payloads))]
+        assert slowest < 5.0 and rss_mb(pid) < 500
+        assert request_plan(client, KEYS, request(0, [1]), timeout_s=60).feasible
+    finally:
+        service.close()
 
 
 def test_status_lists_services_and_a_second_up_refuses(stack: Stack) -> None:
