@@ -11,8 +11,9 @@ Inputs (all queryables):
 A bad input is answered with an ErrorReport, published on ``…/error/augmentation``, and the
 loop goes on. Work is bounded (``RequestBounds``): a request has at most ``max_tools`` tools,
 holds a worker at most ``budget_s`` in all, and at most ``max_pending`` requests are taken in
-at once (more are refused as busy). Requests take turns at the workers one tool at a time
-(``services.fair_turns``), so a large request delays a small one by about one tool per turn.
+at once (more are refused as busy). Requests take turns at the workers, one tool at a time,
+and a long tool gives its worker up after each slice while others wait
+(``services.fair_turns``): a large request slows a small one down, it does not hold it up.
 A request whose ``timeout_s`` has passed since it reached this instance (its asker has given
 up) is rejected instead of solved, and so is a tool left over when it passes mid-request.
 """
@@ -288,7 +289,8 @@ class AugmentationService:
             )
             with self._counter_lock:
                 busy = len(self._pending) >= self.bounds.max_pending
-                if not busy and not self._stopping:
+                stopping = self._stopping
+                if not busy and not stopping:
                     self._pending.add(thread)
             if busy:
                 self._reject(
@@ -296,7 +298,7 @@ class AugmentationService:
                     f"busy: {self.bounds.max_pending} requests are already in progress on this "
                     "instance; ask again later",
                 )
-            elif self._stopping:
+            elif stopping:
                 self._reject(query, "this instance is stopping; ask again")
             else:
                 thread.start()

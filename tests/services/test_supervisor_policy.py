@@ -36,6 +36,9 @@ def test_the_shipped_stack_file_loads() -> None:
         ({"services": {"a/b": {"command": ["x"]}}}, "not a valid key chunk"),
         ({"services": {"a": {"command": []}}}, "services.a.command"),
         ({"version": 2}, "version"),
+        ({"access": {"users": {"client": "reader"}}}, "the stack's own"),
+        ({"access": {"users": {"x": "admin"}}}, "access.users"),
+        ({"access": {"enable": True}}, "did you mean 'enabled'"),
         ([1, 2], "mapping"),
     ],
 )

@@ -119,9 +119,11 @@ def run_down(args: argparse.Namespace) -> int:
 
 
 def _print_state(state: dict[str, Any]) -> None:
+    access = f"on, credentials in {state['access']}" if state.get("access") else "off"
     print(
         f"supervisor pid {state['pid']}, router {', '.join(state['listen'])}, "
-        f"namespace {state['namespace']}, ready {state['ready']}"
+        f"namespace {state['namespace']}, ready {state['ready']}, "
+        f"access control {access}"
     )
     print(f"{'instance':<24} {'pid':>8} {'state':<9} {'alive':<6} {'restarts':>8}")
     for s in state["services"]:
