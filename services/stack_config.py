@@ -16,6 +16,14 @@ from toolcog.errors import ConfigError
 from toolcog.messages.keys import DEFAULT_NAMESPACE, check_chunk
 
 
+def _chunk(value: str, what: str) -> str:
+    """``value`` if it is one key chunk; ValueError (pydantic names the field) otherwise."""
+    try:
+        return check_chunk(value, what)
+    except ConfigError as error:
+        raise ValueError(str(error)) from error
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -87,10 +95,7 @@ class AccessConfig(_Strict):
     @classmethod
     def _user_names(cls, value: dict[str, str]) -> dict[str, str]:
         for name in value:
-            try:
-                check_chunk(name, "access user")
-            except ConfigError as error:
-                raise ValueError(str(error)) from error
+            _chunk(name, "access user")
             if name in ("service", "client"):
                 raise ValueError(f"user {name!r} is the stack's own; pick another name")
         return value
@@ -115,19 +120,13 @@ class StackConfig(_Strict):
     @field_validator("namespace")
     @classmethod
     def _namespace_chunk(cls, value: str) -> str:
-        try:
-            return check_chunk(value, "namespace")
-        except ConfigError as error:
-            raise ValueError(str(error)) from error
+        return _chunk(value, "namespace")
 
     @field_validator("services")
     @classmethod
     def _service_names(cls, value: dict[str, ServiceConfig]) -> dict[str, ServiceConfig]:
         for name in value:
-            try:
-                check_chunk(name, "service name")
-            except ConfigError as error:
-                raise ValueError(str(error)) from error
+            _chunk(name, "service name")
         return value
 
 

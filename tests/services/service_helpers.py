@@ -22,6 +22,19 @@ TOOLS = [PLANAR / "tools" / f"tool{i}.yaml" for i in (1, 2, 3)]
 NSIM = 60  # small: the tests check the runtime, the planar tests check the solver
 
 
+def request(task: int, tools: list[int], **extra: Any) -> Any:
+    """A SolveRequest of planar task ``task`` with ``tools`` (indices), small nsim, seed 1."""
+    from toolcog.messages.augmentation import SolveRequest, ToolSpec
+
+    return SolveRequest(
+        task=load(TASKS[task]),
+        tools=[ToolSpec(name=TOOLS[t].stem, data=load(TOOLS[t])) for t in tools],
+        nsim=NSIM,
+        seed=1,
+        **extra,
+    )
+
+
 def free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))

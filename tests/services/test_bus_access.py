@@ -25,6 +25,7 @@ from service_helpers import (
     comparable,
     load,
     reference,
+    request,
     toolcog,
 )
 
@@ -40,16 +41,6 @@ from toolcog.messages.common import Health
 pytestmark = pytest.mark.slow
 KEYS = Keys("default")
 BUDGET_S = 20.0  # the request budget of this module's stack [s]: longer than a normal plan
-
-
-def request(task: int, tools: list[int], **extra: Any) -> SolveRequest:
-    return SolveRequest(
-        task=load(TASKS[task]),
-        tools=[ToolSpec(name=TOOLS[t].stem, data=load(TOOLS[t])) for t in tools],
-        nsim=NSIM,
-        seed=1,
-        **extra,
-    )
 
 
 @pytest.fixture(scope="module")

@@ -30,27 +30,18 @@ from service_helpers import (
     load,
     pid_alive,
     reference,
+    request,
     toolcog,
 )
 
 from services.augmentation.client import request_plan
 from services.zenoh_bus import ZenohBus
 from toolcog.messages import Keys, decode, encode
-from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolSpec
+from toolcog.messages.augmentation import Plan, SolvePart
 from toolcog.messages.common import ErrorReport, Health, HealthRequest
 
 pytestmark = pytest.mark.slow
 KEYS = Keys("default")
-
-
-def request(task: int, tools: list[int], **extra: Any) -> SolveRequest:
-    return SolveRequest(
-        task=load(TASKS[task]),
-        tools=[ToolSpec(name=TOOLS[t].stem, data=load(TOOLS[t])) for t in tools],
-        nsim=NSIM,
-        seed=1,
-        **extra,
-    )
 
 
 @pytest.fixture(scope="module")
