@@ -23,7 +23,7 @@ supervisor:
 services:
   augmentation:
     # started through services/orphan_guard.py, in its own process group (see docs/distributed.md)
-    command: ["python", "-m", "services.augmentation"]
+    command: ["python", "-m", "toolcog_services.augmentation"]
     instances: 1               # more instances split multi-tool requests between them
     env:                       # how much one request may ask of an instance
       TOOLCOG_MAX_TOOLS: "16"          # tools in one request

@@ -12,8 +12,9 @@ from typing import Any
 
 import zenoh
 
-from services.access import Credentials
-from services.bus import (
+from toolcog.errors import ConfigError
+from toolcog_services.access import Credentials
+from toolcog_services.bus import (
     AliveHandler,
     Bus,
     Closeable,
@@ -22,8 +23,7 @@ from services.bus import (
     Reply,
     SampleHandler,
 )
-from services.runtime import DEFAULT_ENDPOINT
-from toolcog.errors import ConfigError
+from toolcog_services.runtime import DEFAULT_ENDPOINT
 
 # Error replies of our answerers carry this encoding; Zenoh's own (a timeout) do not.
 SERVICE_ERROR_ENCODING = "application/x-toolcog-error"
@@ -51,7 +51,7 @@ def router_config(
     """Configuration of a Zenoh router listening on ``listen``.
 
     ``dictionary``: a ``user:password`` file every session must authenticate against;
-    ``acl``: its ``access_control`` section (see ``services.access``).
+    ``acl``: its ``access_control`` section (see ``toolcog_services.access``).
     """
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("router"))

@@ -1,4 +1,4 @@
-"""``python -m services.augmentation``: one augmentation instance, until SIGTERM/SIGINT."""
+"""``python -m toolcog_services.augmentation``: one augmentation instance, until SIGTERM/SIGINT."""
 
 from __future__ import annotations
 
@@ -6,7 +6,13 @@ import argparse
 import os
 import sys
 
-from services.runtime import credentials, endpoints, service_arguments, stop_event, supervised
+from toolcog_services.runtime import (
+    credentials,
+    endpoints,
+    service_arguments,
+    stop_event,
+    supervised,
+)
 
 BOUNDS = {  # RequestBounds field: option, environment variable, type, help
     "max_tools": ("--max-tools", "TOOLCOG_MAX_TOOLS", int, "most tools in one request"),
@@ -51,10 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     stop = stop_event()
 
-    from services.augmentation.service import AugmentationService, RequestBounds
-    from services.zenoh_bus import ZenohBus
     from toolcog.errors import ToolcogError
     from toolcog.messages import Keys
+    from toolcog_services.augmentation.service import AugmentationService, RequestBounds
+    from toolcog_services.zenoh_bus import ZenohBus
 
     try:
         given = {field: getattr(args, field) for field in BOUNDS}

@@ -13,7 +13,7 @@ loop goes on. Work is bounded (``RequestBounds``): a request has at most ``max_t
 holds a worker at most ``budget_s`` in all, and at most ``max_pending`` requests are taken in
 at once (more are refused as busy). Requests take turns at the workers, one tool at a time,
 and a long tool gives its worker up after each slice while others wait
-(``services.fair_turns``): a large request slows a small one down, it does not hold it up.
+(``toolcog_services.fair_turns``): a large request slows a small one down, it does not hold it up.
 A request whose ``timeout_s`` has passed since it reached this instance (its asker has given
 up) is rejected instead of solved, and so is a tool left over when it passes mid-request.
 """
@@ -31,10 +31,6 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from services.augmentation.merge import merge
-from services.augmentation.solver import ToolCache, parse_request_task, solve_tool
-from services.bus import Bus, Closeable, Query, QueryHandler
-from services.fair_turns import FairTurns
 from toolcog import __version__
 from toolcog.errors import ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
@@ -48,6 +44,10 @@ from toolcog.messages.augmentation import (
 from toolcog.messages.common import ErrorReport, Health, HealthRequest
 from toolcog.planar.solve import METHODS
 from toolcog.planar.task import PlanarTask
+from toolcog_services.augmentation.merge import merge
+from toolcog_services.augmentation.solver import ToolCache, parse_request_task, solve_tool
+from toolcog_services.bus import Bus, Closeable, Query, QueryHandler
+from toolcog_services.fair_turns import FairTurns
 
 SERVICE = "augmentation"
 NAME_FREE_WAIT_S = 3.0  # a restarted instance's old token can take a moment to vanish

@@ -91,7 +91,7 @@ def wait_subscribed(
     ``probed()`` says the subscriber saw one; the subscriber must set that on PROBE and
     otherwise ignore probes.
     """
-    from services.zenoh_bus import ZenohBus
+    from toolcog_services.zenoh_bus import ZenohBus
 
     prober = ZenohBus.connect([endpoint], credentials)
     try:
@@ -145,7 +145,7 @@ def toolcog(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[s
 
 
 def pid_alive(pid: int) -> bool:
-    from services.run_dir import pid_alive as alive
+    from toolcog_services.run_dir import pid_alive as alive
 
     return alive(pid)
 
@@ -170,13 +170,13 @@ class Stack:
 
     def credentials(self, user: str = "client") -> Any:
         """The credentials ``toolcog up`` made for ``user`` (service, client)."""
-        from services.access import access_folder, credentials_file, read_credentials
+        from toolcog_services.access import access_folder, credentials_file, read_credentials
 
         return read_credentials(credentials_file(access_folder(self.run_dir), user))
 
     def connect(self, user: str = "client") -> Any:
         """A bus logged in to this stack as ``user``."""
-        from services.zenoh_bus import ZenohBus
+        from toolcog_services.zenoh_bus import ZenohBus
 
         return ZenohBus.connect([self.endpoint], self.credentials(user))
 

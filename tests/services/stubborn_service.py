@@ -11,15 +11,15 @@ import signal
 import subprocess
 import time
 
-from services.runtime import (
+from toolcog.messages import Keys
+from toolcog_services.runtime import (
     ENV_INSTANCE,
     ENV_NAMESPACE,
     credentials,
     endpoints,
     service_arguments,
 )
-from services.zenoh_bus import ZenohBus
-from toolcog.messages import Keys
+from toolcog_services.zenoh_bus import ZenohBus
 
 signal.signal(signal.SIGTERM, signal.SIG_IGN)
 args = service_arguments("stubborn").parse_args([])

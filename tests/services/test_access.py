@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from services.access import STACK_USERS, acl_config, prepare_access, read_credentials
 from toolcog.errors import ConfigError
+from toolcog_services.access import STACK_USERS, acl_config, prepare_access, read_credentials
 
 
 def mode(path: Path) -> int:

@@ -10,12 +10,16 @@ from typing import Any
 import pytest
 from service_helpers import NSIM, TASKS, TOOLS, comparable, load, reference
 
-from services.augmentation.merge import choose_best, merge
-from services.augmentation.service import AugmentationService, DuplicateInstance, RequestBounds
-from services.local_bus import LocalBus, key_matches
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import Plan, SolvePart, SolveRequest, ToolResult, ToolSpec
 from toolcog.messages.common import ErrorReport, Health
+from toolcog_services.augmentation.merge import choose_best, merge
+from toolcog_services.augmentation.service import (
+    AugmentationService,
+    DuplicateInstance,
+    RequestBounds,
+)
+from toolcog_services.local_bus import LocalBus, key_matches
 
 KEYS = Keys("unit")
 

@@ -29,14 +29,14 @@ from service_helpers import (
     toolcog,
 )
 
-from services.access import Credentials
-from services.augmentation.client import request_plan
-from services.bus import Query
-from services.zenoh_bus import ZenohBus
 from toolcog.errors import ConfigError, ToolcogError
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.augmentation import MAX_NSIM, Plan, SolveRequest, ToolSpec
 from toolcog.messages.common import Health
+from toolcog_services.access import Credentials
+from toolcog_services.augmentation.client import request_plan
+from toolcog_services.bus import Query
+from toolcog_services.zenoh_bus import ZenohBus
 
 pytestmark = pytest.mark.slow
 KEYS = Keys("default")

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from services.fair_turns import FairTurns
+from toolcog_services.fair_turns import FairTurns
 
 
 def wait_until(predicate, timeout: float = 5.0) -> None:  # type: ignore[no-untyped-def]
