@@ -13,10 +13,13 @@ import signal
 import socket
 import threading
 
+from toolcog_services.access import Credentials, read_credentials
+
 ENV_CONNECT = "TOOLCOG_CONNECT"
 ENV_NAMESPACE = "TOOLCOG_NAMESPACE"
 ENV_INSTANCE = "TOOLCOG_INSTANCE"
 ENV_SUPERVISOR_PID = "TOOLCOG_SUPERVISOR_PID"
+ENV_CREDENTIALS = "TOOLCOG_CREDENTIALS"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:17447"
 
 
@@ -37,6 +40,12 @@ def service_arguments(description: str) -> argparse.ArgumentParser:
         default=os.environ.get(ENV_INSTANCE) or default_instance(),
         help="instance id, unique among the live instances of this service",
     )
+    parser.add_argument(
+        "--credentials",
+        default=os.environ.get(ENV_CREDENTIALS) or None,
+        help=f"the stack's credentials file, {{user, password}} (env {ENV_CREDENTIALS}); "
+        "needed when the router authenticates (see docs/distributed.md)",
+    )
     return parser
 
 
@@ -46,6 +55,16 @@ def endpoints(args: argparse.Namespace) -> list[str]:
         return list(args.connect)
     env = os.environ.get(ENV_CONNECT, "")
     return [e.strip() for e in env.split(",") if e.strip()] or [DEFAULT_ENDPOINT]
+
+
+def credentials(args: argparse.Namespace) -> Credentials | None:
+    """The credentials from ``--credentials`` (or its environment variable), if any."""
+    return read_credentials(args.credentials) if args.credentials else None
+
+
+def supervised() -> bool:
+    """Whether this process was started by a supervisor (which keeps its instance names)."""
+    return bool(os.environ.get(ENV_SUPERVISOR_PID))
 
 
 def default_instance() -> str:

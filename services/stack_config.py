@@ -16,6 +16,14 @@ from toolcog.messages.keys import DEFAULT_NAMESPACE, check_chunk
 from toolcog_services.runtime import DEFAULT_ENDPOINT
 
 
+def _chunk(value: str, what: str) -> str:
+    """``value`` if it is one key chunk; ValueError (pydantic names the field) otherwise."""
+    try:
+        return check_chunk(value, what)
+    except ConfigError as error:
+        raise ValueError(str(error)) from error
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -70,6 +78,29 @@ class ServiceConfig(_Strict):
     )
 
 
+class AccessConfig(_Strict):
+    """Authentication and access control on the router (see ``toolcog_services.access``)."""
+
+    enabled: bool = Field(
+        default=True,
+        description="Sessions must log in, and each user may do what its role allows only. "
+        "False: any process that reaches the router may do anything.",
+    )
+    users: dict[str, Literal["service", "client", "reader"]] = Field(
+        default_factory=dict,
+        description="Users beyond the stack's own 'service' and 'client', and their roles.",
+    )
+
+    @field_validator("users")
+    @classmethod
+    def _user_names(cls, value: dict[str, str]) -> dict[str, str]:
+        for name in value:
+            _chunk(name, "access user")
+            if name in ("service", "client"):
+                raise ValueError(f"user {name!r} is the stack's own; pick another name")
+        return value
+
+
 class SupervisorConfig(_Strict):
     stop_timeout_s: float = Field(
         default=5.0, gt=0, description="Wait after SIGTERM before SIGKILL [s]."
@@ -82,25 +113,20 @@ class StackConfig(_Strict):
     version: Literal[1] = 1
     namespace: str = DEFAULT_NAMESPACE
     zenoh: ZenohConfig = Field(default_factory=ZenohConfig)
+    access: AccessConfig = Field(default_factory=AccessConfig)
     supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
     services: dict[str, ServiceConfig] = Field(default_factory=dict)
 
     @field_validator("namespace")
     @classmethod
     def _namespace_chunk(cls, value: str) -> str:
-        try:
-            return check_chunk(value, "namespace")
-        except ConfigError as error:
-            raise ValueError(str(error)) from error
+        return _chunk(value, "namespace")
 
     @field_validator("services")
     @classmethod
     def _service_names(cls, value: dict[str, ServiceConfig]) -> dict[str, ServiceConfig]:
         for name in value:
-            try:
-                check_chunk(name, "service name")
-            except ConfigError as error:
-                raise ValueError(str(error)) from error
+            _chunk(name, "service name")
         return value
 
 
