@@ -270,10 +270,19 @@ def test_a_request_with_more_tools_than_allowed_is_refused_before_any_work(bus: 
 def test_a_request_over_its_budget_is_stopped_mid_tool_and_a_small_one_goes_first(
     bus: LocalBus,
 ) -> None:
-    budget_s = 4.0
+    budget_s = 2.0
     service = bounded(bus, "one", budget_s=budget_s)
     try:
-        large = three_tool_request(nsim=200_000)  # tens of seconds of work
+        # MCTS stops once it has closed a tool's whole tree (well under a second per Task 2
+        # tool even at nsim 200,000), so the large request is made of many such tools: 15
+        # Task 2 searches, several seconds of work on any machine.
+        one = three_tool_request(task=1, nsim=200_000)
+        tools = [
+            ToolSpec(name=f"{tool.name}-{k}", data=tool.data)
+            for k in range(5)
+            for tool in one.tools
+        ]
+        large = SolveRequest(task=one.task, tools=tools, nsim=200_000, seed=3)
         small = SolveRequest(task=load(TASKS[1]), tools=large.tools[:1], nsim=NSIM)
         answers: dict[str, tuple[float, Any]] = {}
 

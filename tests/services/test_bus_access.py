@@ -184,9 +184,11 @@ def test_a_token_of_the_services_own_name_does_not_lock_its_restarts_out(
 
 
 def test_a_normal_plan_is_answered_while_a_maximal_request_runs(stack: Stack) -> None:
-    """The issue's case, at the bounds: 16 tools at nsim 200000 (minutes of work) sent first;
-    ``toolcog plan`` sent after it gets its answer well within its timeout, and the maximal
-    request is refused once it has held the worker for the stack's budget."""
+    """The issue's case, at the bounds: 16 tools at nsim 200000 sent first; ``toolcog plan``
+    sent after it gets its answer well within its timeout, before the maximal request ends.
+    That one used to take minutes and be refused once it held the worker for the stack's
+    budget; since MCTS stops on a closed tree it may also finish within the budget (about
+    10 s here), which is as good. The refusal itself is tested in test_augmentation_logic."""
     tools = [ToolSpec(name=f"t{i}", data=load(TOOLS[i % 3])) for i in range(16)]
     maximal = SolveRequest(task=load(TASKS[1]), tools=tools, nsim=MAX_NSIM, seed=1)
     outcome: dict[str, Any] = {}
@@ -195,6 +197,7 @@ def test_a_normal_plan_is_answered_while_a_maximal_request_runs(stack: Stack) ->
         bus = stack.connect("client")
         try:
             request_plan(bus, KEYS, maximal, timeout_s=120)
+            outcome["error"] = None
         except ToolcogError as error:
             outcome["error"] = str(error)
         finally:
@@ -213,9 +216,10 @@ def test_a_normal_plan_is_answered_while_a_maximal_request_runs(stack: Stack) ->
     latency = time.monotonic() - start
     thread.join(timeout=120)
     print(f"normal plan answered in {latency:.2f} s while the maximal request ran; "
-          f"maximal request refused after {outcome['at'] - sent:.2f} s")  # fmt: skip
+          f"maximal request ended after {outcome['at'] - sent:.2f} s: "
+          f"{outcome['error'] or 'answered'}")  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert "best tool" in done.stdout and latency < 30
     assert outcome["at"] > start + latency  # the maximal one was still running
-    assert "request over budget" in outcome["error"]
+    assert outcome["error"] is None or "request over budget" in outcome["error"]
     assert outcome["at"] - sent < 2 * BUDGET_S + latency
