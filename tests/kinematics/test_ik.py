@@ -1,4 +1,5 @@
-"""Damped-least-squares IK: round trips on planar3 and the Panda, unreachable targets."""
+"""Damped-least-squares IK: round trips on planar3, the Panda and olivia's planning joints,
+unreachable targets, time limits."""
 
 from __future__ import annotations
 
@@ -6,9 +7,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from toolcog.kinematics.ik import solve_ik
+from toolcog.kinematics.ik import IKSolver, solve_ik
 from toolcog.kinematics.kinematics import forward_kinematics, within_limits
 from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.kinematics.robot_model import RobotModel
 
 from .conftest import PANDA_HOME
@@ -69,3 +71,55 @@ def test_arguments_checked(planar3: RobotModel) -> None:
         solve_ik(planar3, "ee", target, np.zeros(3), tol=0.0)
     with pytest.raises(ValueError, match="shape"):
         solve_ik(planar3, "ee", target, np.zeros(2))
+
+
+def test_planning_joints_only_keep_the_others(rng: np.random.Generator) -> None:
+    """olivia's 10 planning joints move; its fingers stay where q0 put them."""
+    config = load_robot_config("olivia")
+    robot = config.robot
+    solver = IKSolver(robot, config.tcp, config.planning_joints, tol=1e-5)
+    assert solver.n_joints == 10
+    q0 = config.home.copy()
+    q0[config.gripper.q_indices] = 0.013
+    solved = 0
+    for _ in range(20):
+        q_true = config.full_from_planning(rng.uniform(config.lower, config.upper))
+        target = forward_kinematics(robot, q_true, config.tcp)
+        result = solver.solve(target, q0, rng=rng, restarts=50, max_iters=100)
+        solved += result.success
+        assert within_limits(robot, result.q)
+        np.testing.assert_array_equal(result.q[config.gripper.q_indices], 0.013)
+        if result.success:
+            position, rotation = pose_errors(
+                forward_kinematics(robot, result.q, config.tcp), target
+            )
+            assert position < 1e-5 and rotation < 1e-5
+            assert result.attempts >= 1 and result.iterations >= 1
+    assert solved == 20
+
+
+def test_panda_flange_round_trips(rng: np.random.Generator) -> None:
+    config = load_robot_config("panda")
+    solver = IKSolver(config.robot, "panda_link8", config.planning_joints, tol=1e-5)
+    for _ in range(30):
+        q_true = config.full_from_planning(rng.uniform(config.lower, config.upper))
+        target = forward_kinematics(config.robot, q_true, "panda_link8")
+        result = solver.solve(target, config.home, rng=rng, restarts=100, max_iters=100)
+        assert result.success
+        position, rotation = pose_errors(
+            forward_kinematics(config.robot, result.q, "panda_link8"), target
+        )
+        assert position < 1e-5 and rotation < 1e-5
+        assert result.position_error == pytest.approx(position, abs=1e-9)
+        assert result.rotation_error == pytest.approx(rotation, abs=1e-9)
+
+
+def test_time_limit_stops_restarts(panda: RobotModel, rng: np.random.Generator) -> None:
+    up = SE3.from_translation([0.0, 0.0, 3.0])
+    result = solve_ik(panda, "panda_hand", up, PANDA_HOME, rng=rng, restarts=10**6, time_limit=0.05)
+    assert not result.success and 1 < result.attempts < 10**6
+
+
+def test_unknown_joint_is_named(panda: RobotModel) -> None:
+    with pytest.raises(ValueError, match="panda_joint9"):
+        IKSolver(panda, "panda_hand", ["panda_joint1", "panda_joint9"])
