@@ -56,12 +56,14 @@ limits:
     panda_joint6: 67.0
     panda_joint7: 67.0
 
-home:                          # olivia.srdf's "home" state
+# olivia.srdf's "home" state but for panda_joint2 (-0.785 there): at -0.785 the shoulder
+# (panda_link2) is 1.5 mm inside the head's box; at -0.2 it clears it by 9 mm.
+home:
   torso_lift_joint: 0.1
   torso_yaw_joint: 0.0
   torso_pitch_joint: 0.0
   panda_joint1: 0.0
-  panda_joint2: -0.785398
+  panda_joint2: -0.2
   panda_joint3: 0.0
   panda_joint4: -2.35619
   panda_joint5: 0.0

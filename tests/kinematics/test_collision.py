@@ -1,4 +1,5 @@
-"""Coal collision queries: shape pairs, the planar arm against a cylinder, self-collision."""
+"""Coal collision queries: shape pairs, the planar arm against a cylinder, self-collision,
+the broad phase, convex hulls and security margins."""
 
 from __future__ import annotations
 
@@ -7,7 +8,12 @@ import numpy as np
 import pytest
 
 from toolcog.errors import GeometryError
-from toolcog.kinematics.collision import CollisionChecker, shapes_collide, shapes_distance
+from toolcog.kinematics.collision import (
+    CollisionChecker,
+    shapes_collide,
+    shapes_distance,
+    with_convex_hulls,
+)
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import RobotModel
 
@@ -82,3 +88,58 @@ def test_obstacle_errors_and_moves(arm_and_post: CollisionChecker) -> None:
     assert arm_and_post.colliding_pairs(q) == [("link1", "post")]
     with pytest.raises(GeometryError, match="no obstacle"):
         arm_and_post.set_obstacle_pose("rock", SE3.identity())
+
+
+def _panda_among_boxes(robot: RobotModel, **margins: float) -> CollisionChecker:
+    checker = CollisionChecker(robot, **margins)
+    checker.add_obstacle("table", coal.Box(1.0, 1.0, 0.05), SE3.from_translation([0.5, 0.0, 0.1]))
+    checker.add_obstacle("post", coal.Cylinder(0.05, 0.6), SE3.from_translation([0.4, 0.3, 0.4]))
+    return checker
+
+
+def test_broad_phase_agrees_with_the_pair_loop(panda: RobotModel, rng: np.random.Generator) -> None:
+    checker = _panda_among_boxes(panda)
+    hits = 0
+    for q in rng.uniform(panda.lower, panda.upper, size=(150, panda.nq)):
+        colliding = checker.in_collision(q)
+        assert colliding == bool(checker.colliding_pairs(q))
+        hits += colliding
+    assert 10 < hits < 140  # both kinds of configuration were seen
+
+
+def test_convex_hulls_contain_the_meshes(panda: RobotModel, rng: np.random.Generator) -> None:
+    hulls = with_convex_hulls(panda)
+    assert [type(o.geometry).__name__ for o in hulls.collision_model.geometryObjects].count(
+        "BVHModelOBBRSS"
+    ) == 0
+    exact, convex = _panda_among_boxes(panda), _panda_among_boxes(hulls)
+    assert exact.n_pairs == convex.n_pairs
+    extra = 0
+    for q in rng.uniform(panda.lower, panda.upper, size=(150, panda.nq)):
+        if exact.in_collision(q):
+            assert convex.in_collision(q)
+        else:
+            extra += convex.in_collision(q)
+            assert convex.min_distance(q) <= exact.min_distance(q) + 1e-6  # GJK tolerance
+    assert extra < 30  # conservative, but not by much
+
+
+def test_margins_widen_collisions(panda: RobotModel) -> None:
+    """A pair closer than its margin collides: world margins for obstacles, self margins
+    for the robot's own pairs."""
+    d_self = CollisionChecker(panda).min_distance(PANDA_HOME)
+    assert d_self > 0
+    assert not CollisionChecker(panda, world_margin=1.0).in_collision(PANDA_HOME)
+    assert not CollisionChecker(panda, self_margin=0.5 * d_self).in_collision(PANDA_HOME)
+    assert CollisionChecker(panda, self_margin=2.0 * d_self).in_collision(PANDA_HOME)
+    box = SE3.from_translation([0.3, 0.0, 0.1])
+    probe = CollisionChecker(panda, self_margin=0.0)
+    probe.add_obstacle("box", coal.Box(0.1, 0.1, 0.1), box)
+    d_box = probe.min_distance(PANDA_HOME)
+    assert d_box > 0
+    for margin, expected in ((0.5, False), (2.0, True)):
+        checker = CollisionChecker(panda, world_margin=margin * d_box)
+        checker.add_obstacle("box", coal.Box(0.1, 0.1, 0.1), box)
+        assert checker.in_collision(PANDA_HOME) == expected
+    with pytest.raises(GeometryError, match="margins"):
+        CollisionChecker(panda, self_margin=-0.1)

@@ -1,0 +1,131 @@
+"""OMPL planning among Coal primitives: planned paths survive a dense re-check with the
+exact meshes, alone and holding a tool, and every impossible query gives a reason."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pytest
+
+from toolcog.kinematics.kinematics import forward_kinematics
+from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.motion.planning import (
+    MotionPlanner,
+    PlannerOptions,
+    ToolAttachment,
+    densify,
+    first_collision,
+    path_length,
+    planning_robot,
+    scene_checker,
+)
+from toolcog.motion.planning_scene import Box, Cylinder, PlanningScene, tabletop_scene
+from toolcog.sim.world import WorldLayout
+
+DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z pointing down, x along the world x
+
+
+@pytest.fixture(scope="module")
+def panda() -> RobotConfig:
+    return load_robot_config("panda")
+
+
+def obstacle_scene() -> PlanningScene:
+    return tabletop_scene(WorldLayout()).with_obstacles(
+        Box("block", (0.08, 0.3, 0.35), SE3.from_translation([0.65, 0.0, 0.895])),
+        Cylinder("post", 0.04, 0.3, SE3.from_translation([0.45, -0.3, 0.87])),
+    )
+
+
+def stick_tool() -> ToolAttachment:
+    # A 30 cm stick held at its end, sticking out of the fingers along the TCP's z.
+    piece = (coal.Box(0.03, 0.03, 0.3), SE3.from_translation([0.0, 0.0, 0.12]))
+    return ToolAttachment("tcp", SE3.identity(), (piece,))
+
+
+@pytest.mark.parametrize("with_tool", [False, True], ids=["alone", "with_tool"])
+def test_paths_survive_a_dense_exact_recheck(panda: RobotConfig, with_tool: bool) -> None:
+    tool = stick_tool() if with_tool else None
+    options = PlannerOptions(seed=3)
+    planner = MotionPlanner(panda, obstacle_scene(), tool=tool, options=options)
+    # The exact meshes, no margin, every resolution / 4 along the path.
+    exact = scene_checker(planning_robot(panda, tool, convex=False), planner.scene)
+    q = panda.home.copy()
+    # Across the block and the post, and back: each goal is on the other side.
+    goals = [(0.8, 0.1, 0.95), (0.45, 0.3, 0.85), (0.75, -0.3, 0.9)]
+    frame = tool.name if tool else panda.tcp
+    lift = 0.3 if with_tool else 0.0  # the stick hangs 0.27 m below the TCP
+    for x, y, z0 in goals:
+        z = z0 + lift
+        result = planner.plan_to_pose(q, SE3(DOWN, np.array([x, y, z])), frame=frame)
+        assert result.success, result.reason
+        assert result.reason == ""
+        np.testing.assert_allclose(result.path[0], q[panda.planning_q])
+        assert any(np.allclose(result.path[-1], g) for g in result.goals)
+        assert result.path_length == pytest.approx(path_length(result.path))
+        assert first_collision(exact, panda, result.path, q, options.resolution / 4) is None
+        q = planner.full(result.path[-1], q)
+        reached = forward_kinematics(planner.robot, q, frame).translation
+        np.testing.assert_allclose(reached, [x, y, z], atol=1e-3)
+
+
+def test_recheck_finds_a_collision_on_a_straight_line(panda: RobotConfig) -> None:
+    """The re-check is not vacuous: the straight joint line through the block collides."""
+    planner = MotionPlanner(panda, obstacle_scene())
+    exact = scene_checker(planning_robot(panda, convex=False), planner.scene)
+    near, reason = planner.goal_configurations(panda.home, SE3(DOWN, np.array([0.5, 0.0, 0.95])))
+    far, reason = planner.goal_configurations(panda.home, SE3(DOWN, np.array([0.8, 0.0, 0.95])))
+    assert len(near) and len(far), reason
+    through = np.array([near[0], far[0]])
+    assert len(densify(through, 0.005)) > 10
+    assert first_collision(exact, panda, through, panda.home, 0.005) is not None
+
+
+def test_start_in_collision(panda: RobotConfig) -> None:
+    scene = obstacle_scene().with_obstacles(
+        Box("on_hand", (0.2, 0.2, 0.2), forward_kinematics(panda.robot, panda.home, panda.tcp))
+    )
+    result = MotionPlanner(panda, scene).plan(panda.home, panda.home[panda.planning_q])
+    assert not result.success and result.path.shape == (0, 7)
+    assert result.reason.startswith("start in collision") and "on_hand" in result.reason
+
+
+def test_goal_in_collision(panda: RobotConfig) -> None:
+    planner = MotionPlanner(panda, obstacle_scene())
+    goal = panda.home[panda.planning_q].copy()
+    goal[1] = 1.7  # shoulder forward and down: the hand hits the arm's base
+    result = planner.plan(panda.home, goal)
+    assert not result.success
+    assert result.reason.startswith("goal in collision: panda_link0 vs panda_hand")
+
+
+def test_unreachable_pose(panda: RobotConfig) -> None:
+    planner = MotionPlanner(panda, obstacle_scene(), options=PlannerOptions(ik_time=0.05))
+    result = planner.plan_to_pose(panda.home, SE3(DOWN, np.array([0.5, 0.0, 3.0])))
+    assert not result.success and result.reason.startswith("pose unreachable")
+
+
+def test_pose_behind_the_robot(panda: RobotConfig) -> None:
+    """Behind the pedestal, 10 cm above the floor: out of the arm's reach."""
+    planner = MotionPlanner(panda, obstacle_scene(), options=PlannerOptions(ik_time=0.05))
+    base = panda.T_world_base.translation
+    result = planner.plan_to_pose(panda.home, SE3(DOWN, np.array([base[0] - 0.3, 0.0, 0.1])))
+    assert not result.success and result.reason.startswith("pose unreachable")
+
+
+def test_pose_inside_an_obstacle(panda: RobotConfig) -> None:
+    planner = MotionPlanner(panda, obstacle_scene(), options=PlannerOptions(ik_time=0.1))
+    result = planner.plan_to_pose(panda.home, SE3(DOWN, np.array([0.65, 0.0, 0.9])))
+    assert not result.success
+    assert "every IK solution" in result.reason and "block" in result.reason
+
+
+def test_timeout_is_a_result(panda: RobotConfig) -> None:
+    """Around the block between two configurations in 0.1 ms: OMPL stops, a timeout."""
+    solver = MotionPlanner(panda, obstacle_scene())
+    near, _ = solver.goal_configurations(panda.home, SE3(DOWN, np.array([0.5, 0.0, 0.95])))
+    far, _ = solver.goal_configurations(panda.home, SE3(DOWN, np.array([0.8, 0.0, 0.95])))
+    planner = MotionPlanner(panda, obstacle_scene(), options=PlannerOptions(timeout=1e-4))
+    result = planner.plan(planner.full(near[0], panda.home), far[0])
+    assert not result.success and "timeout" in result.reason and "OMPL" in result.reason
