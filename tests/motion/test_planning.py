@@ -20,7 +20,7 @@ from toolcog.motion.planning import (
     planning_robot,
     scene_checker,
 )
-from toolcog.motion.planning_scene import Box, Cylinder, PlanningScene, tabletop_scene
+from toolcog.motion.planning_scene import Box, Cylinder, PlanningScene, tabletop_obstacles
 from toolcog.sim.world import WorldLayout
 
 DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z pointing down, x along the world x
@@ -32,7 +32,7 @@ def panda() -> RobotConfig:
 
 
 def obstacle_scene() -> PlanningScene:
-    return tabletop_scene(WorldLayout()).with_obstacles(
+    return tabletop_obstacles(WorldLayout()).with_obstacles(
         Box("block", (0.08, 0.3, 0.35), SE3.from_translation([0.65, 0.0, 0.895])),
         Cylinder("post", 0.04, 0.3, SE3.from_translation([0.45, -0.3, 0.87])),
     )

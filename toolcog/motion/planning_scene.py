@@ -2,7 +2,7 @@
 
 Pure data: boxes, cylinders and convex meshes, each named and placed by an SE3 pose
 (world frame: origin on the floor under olivia's base, x towards the table, y left, z up;
-metres). The caller describes the table, rack, objects and obstacles; :func:`tabletop_scene`
+metres). The caller describes the table, rack, objects and obstacles; :func:`tabletop_obstacles`
 builds the table and rack from a world layout's numbers, :func:`pedestal` the box a robot
 stands on. :func:`to_coal` turns a primitive into a Coal shape for
 :class:`~toolcog.kinematics.collision.CollisionChecker`.
@@ -104,7 +104,10 @@ def to_coal(primitive: Primitive) -> coal.CollisionGeometry:
 
 def convex_hull(vertices: FloatArray) -> coal.ConvexBase:
     """Coal's convex hull of points (k, 3) [m]."""
-    return coal.Convex.convexHull(np.asarray(vertices, dtype=float), False, "Qt")
+    points = coal.StdVec_Vec3s()
+    for point in np.asarray(vertices, dtype=float):
+        points.append(point)
+    return coal.Convex.convexHull(points, False, "Qt")
 
 
 class TabletopLayout(Protocol):
@@ -119,7 +122,7 @@ class TabletopLayout(Protocol):
     rack_z: float
 
 
-def tabletop_scene(layout: TabletopLayout, *, legs: bool = True) -> PlanningScene:
+def tabletop_obstacles(layout: TabletopLayout, *, legs: bool = True) -> PlanningScene:
     """The floor (a 4 m x 4 m slab under z = 0), the table (top and legs) and the tool rack
     (shelf, back board on its -y edge, base), as the simulated world builds them."""
     tx, ty = layout.table_center
