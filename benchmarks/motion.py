@@ -283,15 +283,9 @@ def run_mplib(
                     "panda_rightfinger",
                 ],
             }
-        srdf = config.source.parent  # placeholder, replaced below
-        from toolcog.kinematics.robot_config import _RobotFile, resolve_resource
-        from toolcog.config import load_model
-
-        spec = load_model(_RobotFile, config.source)
-        srdf = resolve_resource(spec.srdf or "", config.source.parent)
         job = {
             "urdf": str(absolute_urdf(config, folder)),
-            "srdf": str(srdf),
+            "srdf": str(config.srdf),
             "move_group": config.end_effector,
             "base_pose": _pose7(config.T_world_base),
             "timeout": PLAN_TIMEOUT,
@@ -341,7 +335,7 @@ def section_planning(count: int, seed: int) -> None:
     base_scene = tabletop_obstacles(WorldLayout())
     print(
         f"== planning: {count} seeded tabletop queries per case (table, rack, 3 obstacles), "
-        f"Panda; {PLAN_TIMEOUT} s limit; re-check every 0.005 rad with the exact meshes"
+        f"Panda; {PLAN_TIMEOUT} s limit; re-check every 0.0025 rad with the exact meshes"
     )
     for label, tool in (("robot alone", None), ("holding a 30 cm stick", stick_in_hand())):
         queries = make_queries(config, base_scene, tool, count, seed)
@@ -357,14 +351,14 @@ def section_planning(count: int, seed: int) -> None:
             ours_len.append(result.path_length)
             if result.success:
                 exact = scene_checker(planning_robot(config, tool, convex=False), planner.scene)
-                ours_bad += first_collision(exact, config, result.path, start, 0.005) is not None
+                ours_bad += first_collision(exact, config, result.path, start, 0.0025) is not None
         print(plan_summary("ours (MotionPlanner)", ours_ok, ours_t, ours_len, ours_bad))
         peer = run_mplib(config, queries, tool, seed)
         if peer is None:
             continue
         peer_ok = [bool(r["success"]) for r in peer]
         peer_t = [float(r["time"]) for r in peer]  # type: ignore[arg-type]
-        peer_len, peer_bad = [], 0
+        peer_len, peer_bad, peer_world, peer_examples, peer_depth = [], 0, 0, [], 0.0
         for (scene, start, _), r in zip(queries, peer, strict=True):
             path = np.array(r["path"], dtype=float) if r["success"] else np.zeros((0, 7))
             peer_len.append(path_length(path))
@@ -373,8 +367,24 @@ def section_planning(count: int, seed: int) -> None:
                     planning_robot(config, tool, convex=False),
                     MotionPlanner(config, scene, tool=tool).scene,
                 )
-                peer_bad += first_collision(exact, config, path, start, 0.005) is not None
+                hit = first_collision(exact, config, path, start, 0.0025)
+                if hit is not None:
+                    peer_bad += 1
+                    pairs = exact.colliding_pairs(config.full_from_planning(hit, start))
+                    world = any(
+                        a in exact.obstacle_names or b in exact.obstacle_names for a, b in pairs
+                    )
+                    peer_world += world
+                    peer_depth = max(
+                        peer_depth, -exact.min_distance(config.full_from_planning(hit, start))
+                    )
+                    if len(peer_examples) < 3:
+                        peer_examples.append(", ".join(f"{a}-{b}" for a, b in pairs[:2]))
         print(plan_summary("mplib 0.2.1 (RRTConnect)", peer_ok, peer_t, peer_len, peer_bad))
+        print(
+            f"  mplib paths colliding on the re-check: {peer_bad} ({peer_world} with the world; "
+            f"deepest first contact {peer_depth * 1e3:.2f} mm), e.g. {'; '.join(peer_examples) or '-'}"
+        )
         missed = sum(p and not o for o, p in zip(ours_ok, peer_ok, strict=True))
         print(f"  queries mplib solves and ours does not: {missed}")
 

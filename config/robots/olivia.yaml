@@ -56,14 +56,15 @@ limits:
     panda_joint6: 67.0
     panda_joint7: 67.0
 
-# olivia.srdf's "home" state but for panda_joint2 (-0.785 there): at -0.785 the shoulder
-# (panda_link2) is 1.5 mm inside the head's box; at -0.2 it clears it by 9 mm.
+# olivia.srdf's "home" state but for panda_joint1 and 2 (0 and -0.785 there): there the
+# shoulder (panda_link2) is 1.5 mm inside the head's box; here it clears it by 2.7 cm
+# (convex hulls), more than the planner's 1 cm margin.
 home:
   torso_lift_joint: 0.1
   torso_yaw_joint: 0.0
   torso_pitch_joint: 0.0
-  panda_joint1: 0.0
-  panda_joint2: -0.2
+  panda_joint1: -0.2
+  panda_joint2: 0.0
   panda_joint3: 0.0
   panda_joint4: -2.35619
   panda_joint5: 0.0

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from toolcog.errors import ConfigError
-from toolcog.kinematics.collision import CollisionChecker
+from toolcog.kinematics.collision import CollisionChecker, with_convex_hulls
 from toolcog.kinematics.kinematics import forward_kinematics, within_limits
 from toolcog.kinematics.robot_config import ROBOT_CONFIG_DIR, load_robot_config
 from toolcog.kinematics.robot_model import load_robot_from_urdf
@@ -22,7 +22,7 @@ def test_robot_files_load(name: str, n: int) -> None:
     config = load_robot_config(name)
     assert config.n_planning == n == len(config.planning_q) == len(config.velocity)
     assert within_limits(config.robot, config.home)
-    assert CollisionChecker(config.robot).min_distance(config.home) > 0.005
+    assert CollisionChecker(with_convex_hulls(config.robot)).min_distance(config.home) > 0.01
     assert np.all(config.lower < config.upper)
     assert np.all(config.velocity > 0) and np.all(config.acceleration > 0)
     assert np.all(config.jerk > 0)

@@ -5,20 +5,24 @@ from __future__ import annotations
 
 import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from toolcog.kinematics.kinematics import forward_kinematics
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.kinematics.robot_model import RobotModel
 from toolcog.motion.planning import (
     MotionPlanner,
     PlannerOptions,
     ToolAttachment,
     densify,
     first_collision,
+    guaranteed_resolution,
     path_length,
     planning_robot,
     scene_checker,
+    sweep_radii,
 )
 from toolcog.motion.planning_scene import Box, Cylinder, PlanningScene, tabletop_obstacles
 from toolcog.sim.world import WorldLayout
@@ -64,7 +68,7 @@ def test_paths_survive_a_dense_exact_recheck(panda: RobotConfig, with_tool: bool
         np.testing.assert_allclose(result.path[0], q[panda.planning_q])
         assert any(np.allclose(result.path[-1], g) for g in result.goals)
         assert result.path_length == pytest.approx(path_length(result.path))
-        assert first_collision(exact, panda, result.path, q, options.resolution / 4) is None
+        assert first_collision(exact, panda, result.path, q, planner.resolution / 4) is None
         q = planner.full(result.path[-1], q)
         reached = forward_kinematics(planner.robot, q, frame).translation
         np.testing.assert_allclose(reached, [x, y, z], atol=1e-3)
@@ -97,7 +101,10 @@ def test_goal_in_collision(panda: RobotConfig) -> None:
     goal[1] = 1.7  # shoulder forward and down: the hand hits the arm's base
     result = planner.plan(panda.home, goal)
     assert not result.success
-    assert result.reason.startswith("goal in collision: panda_link0 vs panda_hand")
+    assert (
+        result.reason.startswith("goal in collision: ")
+        and "panda_link0 vs panda_hand" in result.reason
+    )
 
 
 def test_unreachable_pose(panda: RobotConfig) -> None:
@@ -129,3 +136,46 @@ def test_timeout_is_a_result(panda: RobotConfig) -> None:
     planner = MotionPlanner(panda, obstacle_scene(), options=PlannerOptions(timeout=1e-4))
     result = planner.plan(planner.full(near[0], panda.home), far[0])
     assert not result.success and "timeout" in result.reason and "OMPL" in result.reason
+
+
+def _hull_points_world(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    data, geom_data = robot.model.createData(), robot.collision_model.createData()
+    pin.updateGeometryPlacements(robot.model, data, robot.collision_model, geom_data, q)
+    points = []
+    for obj, placement in zip(robot.collision_model.geometryObjects, geom_data.oMg, strict=True):
+        if hasattr(obj.geometry, "points"):
+            local = np.asarray(obj.geometry.points())
+        else:  # a primitive: the corners of its bounding box
+            obj.geometry.computeLocalAABB()
+            box = obj.geometry.aabb_local
+            lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+            local = np.array(
+                [[a[0], b[1], c[2]] for a in (lo, hi) for b in (lo, hi) for c in (lo, hi)]
+            )
+        points.append(local @ placement.rotation.T + placement.translation)
+    return np.concatenate(points)
+
+
+@pytest.mark.parametrize("name", ["panda", "olivia"])
+def test_sweep_radii_bound_every_point_motion(name: str) -> None:
+    """No collision-geometry point moves farther than sum |dq_i| r_i for a joint step."""
+    rng = np.random.default_rng(11)
+    config = load_robot_config(name)
+    robot = planning_robot(config, stick_tool())
+    radii = sweep_radii(robot, config.planning_joints)
+    assert np.all(radii > 0)
+    worst = 0.0
+    for _ in range(30):
+        q = config.full_from_planning(rng.uniform(config.lower, config.upper))
+        dq = rng.normal(size=config.n_planning) * 0.05
+        moved = q.copy()
+        moved[config.planning_q] += dq
+        shift = np.linalg.norm(
+            _hull_points_world(robot, moved) - _hull_points_world(robot, q), axis=1
+        )
+        bound = float(np.abs(dq) @ radii)
+        assert shift.max() <= bound + 1e-9
+        worst = max(worst, shift.max() / bound)
+    assert worst > 0.3  # the bound is not vacuous
+    step = guaranteed_resolution(robot, config.planning_joints, 0.01)
+    assert step == pytest.approx(0.02 / np.linalg.norm(radii))

@@ -165,6 +165,7 @@ class RobotConfig:
         gripper: the gripper.
         home: home configuration (nq,), gripper open.
         cameras: camera name -> frame name on the robot.
+        srdf: the SRDF the disabled collision pairs came from, if any.
     """
 
     name: str
@@ -186,6 +187,7 @@ class RobotConfig:
     gripper: GripperSpec
     home: FloatArray
     cameras: dict[str, str]
+    srdf: Path | None = None
 
     @property
     def n_planning(self) -> int:
@@ -349,6 +351,7 @@ def build_robot_config(spec: _RobotFile, path: Path) -> RobotConfig:
         gripper=gripper,
         home=home,
         cameras=dict(spec.cameras),
+        srdf=srdf,
     )
 
 

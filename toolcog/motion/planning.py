@@ -12,8 +12,11 @@ A :class:`MotionPlanner` is built once per robot, scene and (optional) grasped t
   link but the gripper holding it. Robot-world and tool pairs count as colliding closer than
   ``world_margin``; the robot's own pairs closer than ``self_margin``.
 - Motion validation: OMPL's discrete validator checks each segment at states at most
-  ``resolution`` apart (Euclidean over the planning joints [rad]); the margin covers the
-  motion between two checks. :func:`first_collision` re-checks a path at any finer step.
+  ``resolution`` apart (Euclidean over the planning joints [rad]). By default the
+  resolution is derived from the margins so that they provably cover the motion between
+  two checks (:func:`guaranteed_resolution`: 0.010 rad for the Panda, 0.0086 rad holding a
+  30 cm stick, 0.0052 rad for olivia's 10 joints at 1 cm), so no re-check at a finer step
+  (:func:`first_collision`) can find a collision the planner missed.
 - Goals: a joint configuration, or a pose of a frame, for which several collision-free IK
   solutions are found and handed to OMPL together (``GoalStates``).
 
@@ -29,7 +32,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import coal
@@ -47,6 +50,8 @@ from toolcog.kinematics.tool_extension import attach_tool
 from toolcog.motion.planning_scene import PlanningScene, pedestal, to_coal
 
 ou.setLogLevel(ou.LOG_ERROR)
+
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 
 
 @dataclass(frozen=True)
@@ -72,10 +77,12 @@ class PlannerOptions:
     """Settings of :class:`MotionPlanner`.
 
     Fields:
-        resolution: largest joint-space step between two checked states of a motion
-            (Euclidean over the planning joints) [rad].
         world_margin: robot-world and tool pairs closer than this collide [m].
         self_margin: the robot's own pairs closer than this collide [m].
+        resolution: largest joint-space step between two checked states of a motion
+            (Euclidean over the planning joints) [rad]; None: the step at which the
+            smaller margin provably covers the motion between checks
+            (:func:`guaranteed_resolution`).
         timeout: wall time for the whole query: IK, search and simplification [s].
         simplify_time: at most this much of it for shortcutting the path [s].
         planner_range: RRTConnect's longest edge [rad]; 0 lets OMPL choose.
@@ -84,12 +91,12 @@ class PlannerOptions:
         seed: seed of the IK restarts' generator.
     """
 
-    resolution: float = 0.02
     world_margin: float = 0.01
-    self_margin: float = 0.0
+    self_margin: float = 0.01
+    resolution: float | None = None
     timeout: float = 5.0
     simplify_time: float = 0.5
-    planner_range: float = 0.0
+    planner_range: float = 0.5
     goal_solutions: int = 4
     ik_time: float = 0.1
     seed: int = 0
@@ -149,6 +156,44 @@ def first_collision(
         if checker.in_collision_unchecked(q):
             return state
     return None
+
+
+def sweep_radii(robot: RobotModel, joints: Sequence[str]) -> FloatArray:
+    """Per joint (n,): a bound on how far [m] any collision-geometry point moves per unit of
+    that joint's motion, in any configuration.
+
+    Revolute: the largest distance of a point carried by the joint from the joint's origin
+    (>= its distance from the axis), bounded along the chain by the joint offsets plus each
+    body's geometry radius. Prismatic: 1. So a joint step dq moves no point farther than
+    ``sum_i |dq_i| r_i <= |dq| |r|``.
+    """
+    model, geom = robot.model, robot.collision_model
+    reach = np.zeros(model.njoints)  # per joint: radius of its own body's geometry
+    for obj in geom.geometryObjects:
+        shape = obj.geometry
+        shape.computeLocalAABB()
+        centre = obj.placement.act(np.asarray(shape.aabb_center, dtype=float))
+        radius = float(np.linalg.norm(centre)) + float(shape.aabb_radius)
+        reach[obj.parentJoint] = max(reach[obj.parentJoint], radius)
+    # Leaves first: Pinocchio numbers every joint after its parent.
+    below = reach.copy()
+    for joint in range(model.njoints - 1, 0, -1):
+        parent = model.parents[joint]
+        offset = float(np.linalg.norm(model.jointPlacements[joint].translation))
+        below[parent] = max(below[parent], offset + below[joint])
+    radii = []
+    for name in joints:
+        joint = model.getJointId(name)
+        prismatic = model.joints[joint].shortname() in _PRISMATIC
+        radii.append(1.0 if prismatic else below[joint])
+    return np.array(radii)
+
+
+def guaranteed_resolution(robot: RobotModel, joints: Sequence[str], margin: float) -> float:
+    """The joint-space step [rad] between checked states at which a margin [m] covers the
+    motion between them: any state of a segment is within step / 2 of a checked one, where
+    no point has moved more than step / 2 |r| <= margin (see :func:`sweep_radii`)."""
+    return 2.0 * margin / float(np.linalg.norm(sweep_radii(robot, joints)))
 
 
 def planning_robot(
@@ -217,6 +262,13 @@ class MotionPlanner:
         self.robot = planning_robot(config, tool)
         opts = self.options
         self.checker = scene_checker(self.robot, scene, opts.world_margin, opts.self_margin)
+        if opts.resolution is not None:
+            self.resolution = opts.resolution
+        else:
+            margin = min(opts.world_margin, opts.self_margin)
+            if margin <= 0:
+                raise ValueError("PlannerOptions: give a resolution, or margins > 0 to derive it")
+            self.resolution = guaranteed_resolution(self.robot, config.planning_joints, margin)
         self._rng = np.random.default_rng(opts.seed)
         self._ik: dict[str, IKSolver] = {}
 
@@ -354,7 +406,7 @@ class MotionPlanner:
             bounds.setLow(i, float(c.lower[i]))
             bounds.setHigh(i, float(c.upper[i]))
         space.setBounds(bounds)
-        space.setLongestValidSegmentFraction(opts.resolution / space.getMaximumExtent())
+        space.setLongestValidSegmentFraction(self.resolution / space.getMaximumExtent())
         setup = og.SimpleSetup(space)
         setup.setStateValidityChecker(self._validity_fn(q_start))
         si = setup.getSpaceInformation()
