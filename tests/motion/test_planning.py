@@ -48,27 +48,31 @@ def stick_tool() -> ToolAttachment:
     return ToolAttachment("tcp", SE3.identity(), (piece,))
 
 
-@pytest.mark.parametrize("with_tool", [False, True], ids=["alone", "with_tool"])
-def test_paths_survive_a_dense_exact_recheck(panda: RobotConfig, with_tool: bool) -> None:
+@pytest.mark.parametrize(
+    ("name", "with_tool"),
+    [("panda", False), ("panda", True), ("olivia", False), ("olivia", True)],
+    ids=["panda-alone", "panda-with_tool", "olivia-alone", "olivia-with_tool"],
+)
+def test_paths_survive_a_dense_exact_recheck(name: str, with_tool: bool) -> None:
+    config = load_robot_config(name)
     tool = stick_tool() if with_tool else None
-    options = PlannerOptions(seed=3)
-    planner = MotionPlanner(panda, obstacle_scene(), tool=tool, options=options)
+    planner = MotionPlanner(config, obstacle_scene(), tool=tool, options=PlannerOptions(seed=3))
     # The exact meshes, no margin, every resolution / 4 along the path.
-    exact = scene_checker(planning_robot(panda, tool, convex=False), planner.scene)
-    q = panda.home.copy()
+    exact = scene_checker(planning_robot(config, tool, convex=False), planner.scene)
+    q = config.home.copy()
     # Across the block and the post, and back: each goal is on the other side.
     goals = [(0.8, 0.1, 0.95), (0.45, 0.3, 0.85), (0.75, -0.3, 0.9)]
-    frame = tool.name if tool else panda.tcp
+    frame = tool.name if tool else config.tcp
     lift = 0.3 if with_tool else 0.0  # the stick hangs 0.27 m below the TCP
     for x, y, z0 in goals:
         z = z0 + lift
         result = planner.plan_to_pose(q, SE3(DOWN, np.array([x, y, z])), frame=frame)
         assert result.success, result.reason
         assert result.reason == ""
-        np.testing.assert_allclose(result.path[0], q[panda.planning_q])
+        np.testing.assert_allclose(result.path[0], q[config.planning_q])
         assert any(np.allclose(result.path[-1], g) for g in result.goals)
         assert result.path_length == pytest.approx(path_length(result.path))
-        assert first_collision(exact, panda, result.path, q, planner.resolution / 4) is None
+        assert first_collision(exact, config, result.path, q, planner.resolution / 4) is None
         q = planner.full(result.path[-1], q)
         reached = forward_kinematics(planner.robot, q, frame).translation
         np.testing.assert_allclose(reached, [x, y, z], atol=1e-3)
