@@ -53,7 +53,7 @@ from toolcog.motion.planning_scene import (
 #: Success for both solvers: the pose reached within these errors, inside the limits.
 POSITION_TOL = 1e-4  # [m]
 ROTATION_TOL = 1e-4  # [rad]
-#: Per-pose time budget of both solvers [s] (TRAC-IK's default timeout).
+#: Per-pose time budget of both solvers [s] (TRAC-IK's default timeout; --ik-timeout).
 IK_TIMEOUT = 0.005
 
 
@@ -400,7 +400,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--section", choices=[*SECTIONS, "all"], default="all")
     parser.add_argument("--count", type=int, default=0, help="poses / queries (0: default)")
     parser.add_argument("--seed", type=int, default=20261216)
+    parser.add_argument("--ik-timeout", type=float, default=IK_TIMEOUT, help="per pose [s]")
     args = parser.parse_args(argv)
+    globals()["IK_TIMEOUT"] = args.ik_timeout
     for name, run in SECTIONS.items():
         if args.section in (name, "all"):
             run(args)

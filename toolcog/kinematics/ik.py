@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
 from toolcog.kinematics.kinematics import Frame, check_configuration, resolve_frame
 from toolcog.kinematics.poses import SE3, FloatArray
@@ -127,6 +127,17 @@ class IKSolver:
         contiguous = np.array_equal(self._v_idx, np.arange(first, first + len(self._v_idx)))
         self._cols: slice | np.ndarray = (
             slice(first, first + len(self._v_idx)) if contiguous else self._v_idx
+        )
+        # The moving joints' positions in q (1-DoF joints: at the same offsets as in v).
+        q_first = int(self._q_idx[0]) if self._q_idx is not None and len(self._q_idx) else 0
+        self._q_sel: slice | np.ndarray = (
+            slice(None)
+            if self._q_idx is None
+            else (
+                slice(q_first, q_first + len(self._q_idx))
+                if np.array_equal(self._q_idx, np.arange(q_first, q_first + len(self._q_idx)))
+                else self._q_idx
+            )
         )
         self._offset = pin.SE3.Identity()
         self._eye = np.eye(self._rows)
@@ -232,6 +243,61 @@ class IKSolver:
     def _attempt(
         self, q: FloatArray, target: pin.SE3, max_iters: int
     ) -> tuple[FloatArray, float, float, int]:
+        if self.position_only or not self._additive:
+            return self._attempt_general(q, target, max_iters)
+        # The hot path: pose IK over 1-DoF joints, written out for speed (see the module doc).
+        model, data, fid = self._model, self._data, self.frame_id
+        sel = self._q_sel
+        lo, hi, eye, damping = self.lower, self.upper, self._eye, self.damping
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        tol2 = self.tol * self.tol
+        history = [np.inf] * _STALL_WINDOW
+        pos2 = rot2 = np.inf
+        iters = 0
+        while True:
+            pin.computeJointJacobians(model, data, q)
+            offset = pin.updateFramePlacement(model, data, fid).actInv(target)
+            e = pin.log6(offset).vector
+            translation = offset.translation
+            pos2 = float(translation.dot(translation))
+            rot2 = float(e[3:].dot(e[3:]))
+            if (pos2 < tol2 and rot2 < tol2) or iters >= max_iters:
+                break
+            err2 = pos2 + rot2
+            slot = iters % _STALL_WINDOW
+            if err2 > 0.5 * history[slot]:
+                break  # stalled: not halved over the window
+            history[slot] = err2
+            jac = pin.Jlog6(offset) @ pin.getFrameJacobian(model, data, fid, _LOCAL)[:, self._cols]
+            lam = damping + _ERROR_DAMPING * err2
+            # J J^T + lambda I in one BLAS call (upper triangle), then its Cholesky solve.
+            _, y, info = lapack.dposv(blas.dsyrk(1.0, jac, beta=lam, c=eye), e, lower=0)
+            if info != 0:
+                break
+            dq = jac.T.dot(y)
+            qa = q[sel]
+            if (np.abs(qa - mid) >= half).any():
+                # Joints pressed against a limit cannot help: drop them and solve again, so
+                # the others slide along the limit instead of stalling there.
+                blocked = ((qa <= lo) & (dq < 0.0)) | ((qa >= hi) & (dq > 0.0))
+                if blocked.any():
+                    free = np.where(blocked, 0.0, jac)
+                    _, y, info = lapack.dposv(free @ free.T + lam * eye, e)
+                    dq = free.T.dot(y)
+            step2 = float(dq.dot(dq))
+            if step2 > _MAX_STEP * _MAX_STEP:
+                dq *= _MAX_STEP / np.sqrt(step2)
+            qa += dq
+            np.maximum(qa, lo, out=qa)
+            np.minimum(qa, hi, out=qa)
+            q[sel] = qa
+            iters += 1
+        return q, pos2, rot2, iters
+
+    def _attempt_general(
+        self, q: FloatArray, target: pin.SE3, max_iters: int
+    ) -> tuple[FloatArray, float, float, int]:
+        """Position-only IK, or joints with nq != nv (integrated on the manifold)."""
         model, data, fid = self._model, self._data, self.frame_id
         q_idx, cols = self._q_idx, self._cols
         lo, hi = self.lower, self.upper
@@ -246,19 +312,14 @@ class IKSolver:
             if err2 > 0.5 * history[iters % _STALL_WINDOW]:
                 break  # stalled: not halved over the window
             history[iters % _STALL_WINDOW] = err2
-            jac = pin.getFrameJacobian(model, data, fid, reference)
-            jac = jac[:rows, cols]
+            jac = pin.getFrameJacobian(model, data, fid, reference)[:rows, cols]
             if not self.position_only:
-                # d log6 / dq: the LOCAL Jacobian seen through log6's own Jacobian.
                 jac = pin.Jlog6(self._offset) @ jac
             lam = self.damping + _ERROR_DAMPING * err2
-            # (J J^T + lambda I) y = e by Cholesky; dq = J^T y.
             _, y, info = lapack.dposv(jac @ jac.T + lam * eye, e)
             if info != 0:
                 break
             dq = jac.T.dot(y)
-            # Joints pressed against a limit cannot help: drop them and solve again, so the
-            # others slide along the limit instead of stalling there.
             qa = q if q_idx is None else q[q_idx]
             blocked = ((qa <= lo) & (dq < 0.0)) | ((qa >= hi) & (dq > 0.0))
             if self._additive and blocked.any():
