@@ -83,14 +83,14 @@ def summary(name: str, solved: list[bool], times: list[float]) -> str:
 
 
 def run_ours(
-    config: RobotConfig, frame: str, targets: list[SE3], rng: np.random.Generator
+    config: RobotConfig, frame: str, targets: list[SE3], rng: np.random.Generator, timeout: float
 ) -> tuple[list[bool], list[float]]:
     solver = IKSolver(config.robot, frame, config.planning_joints, tol=1e-5)
     solved, times = [], []
     for target in targets:
         t0 = time.perf_counter()
         result = solver.solve(
-            target, config.home, rng=rng, restarts=10**6, max_iters=100, time_limit=IK_TIMEOUT
+            target, config.home, rng=rng, restarts=10**6, max_iters=100, time_limit=timeout
         )
         times.append(time.perf_counter() - t0)
         errors = pose_error(forward_kinematics(config.robot, result.q, frame), target)
@@ -99,14 +99,14 @@ def run_ours(
 
 
 def run_tracik(
-    config: RobotConfig, base: str, tip: str, targets: list[SE3]
+    config: RobotConfig, base: str, tip: str, targets: list[SE3], timeout: float
 ) -> tuple[list[bool], list[float]] | None:
     try:
         from trac_ik import TracIK
     except ImportError:
         print("  TRAC-IK: not installed (pip install -e '.[bench]')")
         return None
-    solver = TracIK(base, tip, str(config.robot.urdf_path), timeout=IK_TIMEOUT, epsilon=1e-5)
+    solver = TracIK(base, tip, str(config.robot.urdf_path), timeout=timeout, epsilon=1e-5)
     # pytracik 0.0.3 reads the Panda's limits wrongly: set them from the URDF.
     solver.joint_limits = (list(config.lower), list(config.upper))
     T_base_world = forward_kinematics(config.robot, config.home, base).inverse()
@@ -128,15 +128,15 @@ def run_tracik(
     return solved, times
 
 
-def section_ik(count: int, seed: int) -> None:
+def section_ik(count: int, seed: int, timeout: float = IK_TIMEOUT) -> None:
     print(
         f"== ik: {count} random reachable poses per robot; success = within {POSITION_TOL} m and "
-        f"{ROTATION_TOL} rad inside the joint limits; {IK_TIMEOUT * 1e3:.0f} ms budget per pose"
+        f"{ROTATION_TOL} rad inside the joint limits; {timeout * 1e3:.0f} ms budget per pose"
     )
     panda = load_robot_config("panda")
     targets = random_poses(panda, "panda_link8", count, np.random.default_rng(seed))
-    ours = run_ours(panda, "panda_link8", targets, np.random.default_rng(seed + 1))
-    peer = run_tracik(panda, "panda_link0", "panda_link8", targets)
+    ours = run_ours(panda, "panda_link8", targets, np.random.default_rng(seed + 1), timeout)
+    peer = run_tracik(panda, "panda_link0", "panda_link8", targets, timeout)
     print(" Panda arm, 7 DoF, panda_link0 -> panda_link8:")
     print(summary("ours (IKSolver)", *ours))
     if peer is not None:
@@ -145,7 +145,7 @@ def section_ik(count: int, seed: int) -> None:
         print(f"  mean time ours / TRAC-IK: {ratio:.2f}")
     olivia = load_robot_config("olivia")
     targets = random_poses(olivia, olivia.tcp, count, np.random.default_rng(seed + 2))
-    ours = run_ours(olivia, olivia.tcp, targets, np.random.default_rng(seed + 3))
+    ours = run_ours(olivia, olivia.tcp, targets, np.random.default_rng(seed + 3), timeout)
     print(f" olivia, 10 DoF (torso + arm) -> {olivia.tcp}:")
     print(summary("ours (IKSolver)", *ours))
 
@@ -390,7 +390,7 @@ def section_planning(count: int, seed: int) -> None:
 
 
 SECTIONS: dict[str, Callable[[argparse.Namespace], None]] = {
-    "ik": lambda args: section_ik(args.count or 1000, args.seed),
+    "ik": lambda args: section_ik(args.count or 1000, args.seed, args.ik_timeout),
     "planning": lambda args: section_planning(args.count or 100, args.seed),
 }
 
@@ -402,7 +402,6 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=20261216)
     parser.add_argument("--ik-timeout", type=float, default=IK_TIMEOUT, help="per pose [s]")
     args = parser.parse_args(argv)
-    globals()["IK_TIMEOUT"] = args.ik_timeout
     for name, run in SECTIONS.items():
         if args.section in (name, "all"):
             run(args)
