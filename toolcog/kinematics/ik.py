@@ -279,17 +279,8 @@ class IKSolver:
             dq = jac.T.dot(y)
             qa = q[sel]
             if (np.abs(qa - mid) >= half).any():
-                # Joints pressed against a limit cannot help: drop them and solve again, so
-                # the others slide along the limit instead of stalling there.
-                blocked = ((qa <= lo) & (dq < 0.0)) | ((qa >= hi) & (dq > 0.0))
-                if blocked.any():
-                    free = np.where(blocked, 0.0, jac)
-                    _, y, info = lapack.dposv(free @ free.T + lam * eye, e)
-                    dq = free.T.dot(y)
-            step2 = float(dq.dot(dq))
-            if step2 > _MAX_STEP * _MAX_STEP:
-                dq *= _MAX_STEP / np.sqrt(step2)
-            qa += dq
+                dq = _slide_along_limits(jac, e, lam, eye, dq, qa, lo, hi)
+            qa += _capped(dq)
             np.maximum(qa, lo, out=qa)
             np.minimum(qa, hi, out=qa)
             q[sel] = qa
@@ -322,15 +313,10 @@ class IKSolver:
             if info != 0:
                 break
             dq = jac.T.dot(y)
-            qa = q if q_idx is None else q[q_idx]
-            blocked = ((qa <= lo) & (dq < 0.0)) | ((qa >= hi) & (dq > 0.0))
-            if self._additive and blocked.any():
-                free = np.where(blocked, 0.0, jac)
-                _, y, info = lapack.dposv(free @ free.T + lam * eye, e)
-                dq = free.T.dot(y)
-            step2 = float(dq.dot(dq))
-            if step2 > _MAX_STEP * _MAX_STEP:
-                dq *= _MAX_STEP / np.sqrt(step2)
+            if self._additive:
+                qa = q if q_idx is None else q[q_idx]
+                dq = _slide_along_limits(jac, e, lam, eye, dq, qa, lo, hi)
+            dq = _capped(dq)
             if q_idx is None:
                 q = q + dq if self._additive else pin.integrate(model, q, dq)
                 np.maximum(q, lo, out=q)
@@ -344,6 +330,32 @@ class IKSolver:
             e, pos2, rot2 = self._error(target)
             iters += 1
         return q, pos2, rot2, iters
+
+
+def _slide_along_limits(
+    jac: FloatArray,
+    e: FloatArray,
+    lam: float,
+    eye: FloatArray,
+    dq: FloatArray,
+    q: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+) -> FloatArray:
+    """The step ``dq`` again without the joints it pushes against a limit: they cannot
+    help, and the others then slide along the limit instead of stalling there."""
+    blocked = ((q <= lo) & (dq < 0.0)) | ((q >= hi) & (dq > 0.0))
+    if not blocked.any():
+        return dq
+    free = np.where(blocked, 0.0, jac)
+    _, y, info = lapack.dposv(free @ free.T + lam * eye, e)
+    return free.T.dot(y) if info == 0 else np.where(blocked, 0.0, dq)
+
+
+def _capped(dq: FloatArray) -> FloatArray:
+    """``dq`` scaled down to at most ``_MAX_STEP`` long."""
+    step2 = float(dq.dot(dq))
+    return dq * (_MAX_STEP / np.sqrt(step2)) if step2 > _MAX_STEP * _MAX_STEP else dq
 
 
 def solve_ik(
