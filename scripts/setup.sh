@@ -78,8 +78,14 @@ install_venv() {  # install_venv DIR EXTRAS: DIR holds toolcog[EXTRAS] at the co
   fi
   if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] ||
     { [ -n "$CONSTRAINTS" ] && [ "$CONSTRAINTS" -nt "$stamp" ]; }; then
-    "${pip[@]}" install -q --upgrade pip
-    "${pip[@]}" install "${args[@]}" -e ".[$extras]"
+    # pip's build back-end writes pages of deprecation warnings even with -q: keep them in a
+    # log and show its end only when the install fails.
+    local log="$dir/setup-pip.log"
+    if ! { "${pip[@]}" install -q --upgrade pip && "${pip[@]}" install "${args[@]}" -e ".[$extras]"; } >"$log" 2>&1; then
+      tail -n 40 "$log" >&2
+      echo "setup: installing toolcog[$extras] into $dir failed (whole log: $log)" >&2
+      exit 1
+    fi
     echo "$want" >"$stamp"
   fi
   dists=$(opencv_dists "$dir")
