@@ -133,6 +133,16 @@ def test_searches_without_enumerating_the_space(runs: list[Run]) -> None:
     assert max(r.evaluated for r in runs) < BUDGET / 519
 
 
+@pytest.mark.parametrize("space_seed", [100, 101, 102])
+def test_a_budget_beyond_the_space_evaluates_each_leaf_once_and_stops(space_seed: int) -> None:
+    space = SyntheticSpace([6, 5, 6, 4], seed=space_seed)
+    result = mcts(space, 800, np.random.default_rng(0))
+    assert result.evaluations == len(space.leaves) == 519
+    assert max(space.calls.values()) == 1
+    assert result.simulations < 800  # stopped once every subtree was closed
+    assert result.best_action == space.optimum
+
+
 def test_depth_three_space() -> None:
     space = SyntheticSpace([8, 7, 6], seed=7)
     result = mcts(space, 500, np.random.default_rng(1))
@@ -193,6 +203,9 @@ def test_progress_is_reported_per_simulation() -> None:
     result = mcts(space, 25, np.random.default_rng(0), progress=seen.append)
     assert seen == list(range(1, result.simulations + 1))
     assert result.simulations >= result.evaluations == len(space.leaves)
+    seen = []
+    mcts(SyntheticSpace([6, 5, 6, 4], seed=2), 25, np.random.default_rng(0), progress=seen.append)
+    assert seen == list(range(1, 26))  # 519 leaves: the whole budget runs
 
 
 @pytest.mark.parametrize("n", [0, -1, -100])

@@ -69,11 +69,12 @@ def test_exhaustive_is_the_ground_truth_for_template_and_mcts(
     assert full.nsim is None and full.seed is None
 
 
-# MCTS at the experiment's Nsim on every pair, against the exhaustive optimum. The experiment
-# runs 20 seeds per pair; the test runs the first five (a few seconds). Measured on seeds 0-19
-# (2026-12, MCTS with bounds on both pushes of a via action and closed subtrees): all 180 runs
-# reach the exact optimum (before the bounds, Task 2 reached it on 90/20/30 % of seeds).
-SEARCH_SEEDS = range(5)
+# MCTS at the experiment's Nsim and seeds on every pair, against the exhaustive optimum.
+# Measured on seeds 0-19 (2026-12, MCTS with bounds on both pushes of a via action and closed
+# subtrees): all 180 runs reach the exact optimum (before the bounds, Task 2 reached it on
+# 90/20/30 % of seeds). All 180 take about 20 s of CPU (45 s of wall time on a shared two-core
+# machine), so the test runs the experiment's 20 seeds, not a sample.
+SEARCH_SEEDS = range(ExperimentSettings().seeds)
 NOT_EXACT: dict[tuple[str, str], int] = {}  # pair: runs of SEARCH_SEEDS short of the exact optimum
 
 
@@ -108,6 +109,7 @@ def test_mcts_at_the_experiment_nsim_reaches_the_optimum(
     ratios_at_experiment_nsim: Callable[[str, str], list[float]], task_name: str, tool_name: str
 ) -> None:
     ratios = ratios_at_experiment_nsim(task_name, tool_name)
+    assert len(ratios) == 20
     assert max(ratios) <= 1 + 1e-12  # never above the optimum
     assert min(ratios) >= WITHIN, ratios  # the experiment's "reaches the optimum"
     short = sum(r < 1 - 1e-12 for r in ratios)
