@@ -2,11 +2,17 @@
 
 An unknown key is an error that names the closest valid key; a missing or malformed field
 is an error naming the file and the field path. Every failure raises ``ConfigError``.
+
+Files are read honestly: a file must be UTF-8 text of bounded size, and numbers must be
+numbers (strict validation: ``radius: true`` or ``radius: "0.04"`` is refused, not turned
+into 1.0 or 0.04), finite and no larger than ``toolcog.limits.MAX_MAGNITUDE``.
 """
 
 from __future__ import annotations
 
 import difflib
+import json
+import math
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -14,6 +20,10 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from toolcog.errors import ConfigError
+from toolcog.limits import MAX_MAGNITUDE, MAX_YAML_BYTES
+
+#: values in one file (a YAML alias bomb expands to far more when walked)
+MAX_NODES = 1_000_000
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 
@@ -30,15 +40,26 @@ def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file; raises ConfigError for a missing file or bad syntax."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > MAX_YAML_BYTES:
+            raise ConfigError(f"{path}: {size} bytes, above the maximum {MAX_YAML_BYTES} of a file")
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such file") from None
     except OSError as error:
         raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
     try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(
+            f"{path}: not UTF-8 text (byte 0x{raw[error.start]:02x} at offset {error.start})"
+        ) from None
+    try:
         return yaml.safe_load(text)
     except yaml.YAMLError as error:
         raise ConfigError(f"{path}: malformed YAML ({_first_line(str(error))})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: YAML nested too deeply") from None
 
 
 def parse_model(model: type[ModelT], data: Any, source: str) -> ModelT:
@@ -47,10 +68,48 @@ def parse_model(model: type[ModelT], data: Any, source: str) -> ModelT:
         raise ConfigError(
             f"{source}: expected a mapping at the top level, got {type(data).__name__}"
         )
+    check_values(data, source)
     try:
-        return model.model_validate(data)
+        # JSON mode with strict=True: arrays may fill tuples and ints floats, but a string or
+        # a boolean is never a number
+        return model.model_validate_json(json.dumps(data), strict=True)
     except ValidationError as error:
         raise ConfigError(f"{source}: {_describe(model, error)}") from None
+
+
+def check_values(data: Any, source: str) -> None:
+    """Refuse what no toolcog file holds: non-finite or huge numbers, values that are not
+    plain YAML scalars (dates, binary), non-text keys and more than MAX_NODES values."""
+    stack: list[tuple[Any, str]] = [(data, "")]
+    nodes = 0
+    while stack:
+        value, where = stack.pop()
+        nodes += 1
+        if nodes > MAX_NODES:
+            raise ConfigError(f"{source}: more than {MAX_NODES} values")
+        field = f"field '{where}'" if where else "the top level"
+        if isinstance(value, dict):
+            for key, item in value.items():
+                if isinstance(key, bool) or not isinstance(key, str | int):
+                    raise ConfigError(f"{source}: {field} has a key {key!r} that is not text")
+                stack.append((item, f"{where}.{key}" if where else str(key)))
+        elif isinstance(value, list | tuple):
+            stack.extend(
+                (item, f"{where}.{i}" if where else str(i)) for i, item in enumerate(value)
+            )
+        elif isinstance(value, float):
+            if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
+                raise ConfigError(
+                    f"{source}: {field}: {value} is not a finite number of magnitude at most "
+                    f"{MAX_MAGNITUDE:g}"
+                )
+        elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > 2**63:
+            raise ConfigError(f"{source}: {field}: {value} is above the maximum 2**63")
+        elif not (value is None or isinstance(value, str | int)):
+            raise ConfigError(
+                f"{source}: {field}: a {type(value).__name__} value is not allowed here "
+                "(quote it to make it text)"
+            )
 
 
 def load_model(model: type[ModelT], path: str | Path) -> ModelT:

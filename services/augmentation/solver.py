@@ -12,14 +12,10 @@ import time
 from collections import OrderedDict
 from typing import Any
 
-from toolcog.errors import ConfigError
 from toolcog.messages.augmentation import ToolResult, ToolSpec
 from toolcog.planar.solve import solve
 from toolcog.planar.task import PlanarTask, parse_task
 from toolcog.planar.tool2d import Tool2D, parse_tool
-
-# Finer candidate spacings make a tool's candidate sets (and the work) grow without bound.
-MIN_SPACING_M = 0.005
 
 
 def parse_request_task(task: dict[str, Any]) -> PlanarTask:
@@ -30,15 +26,8 @@ def parse_request_task(task: dict[str, Any]) -> PlanarTask:
 def parse_request_tool(spec: ToolSpec) -> Tool2D:
     """One tool of a request; raises ToolcogError naming the tool and the bad field.
 
-    Spacings below MIN_SPACING_M are refused here, before any candidate is built.
+    parse_tool applies the limits of toolcog.limits (the CLI's), before any candidate is built.
     """
-    for field in ("push_spacing", "grasp_spacing"):
-        value = spec.data.get(field)
-        if isinstance(value, int | float) and not isinstance(value, bool) and value < MIN_SPACING_M:
-            raise ConfigError(
-                f"request tool {spec.name!r}: {field} {value:g} m is below the "
-                f"{MIN_SPACING_M * 1000:g} mm this service accepts"
-            )
     return parse_tool(spec.data, spec.name, source=f"request tool {spec.name!r}")
 
 

@@ -223,7 +223,7 @@ def test_nsim_over_the_cap_and_fine_spacings_are_rejected(bus: LocalBus) -> None
             tool = ToolSpec(name="fine", data={**load(TOOLS[0]), field: 0.001})
             request = SolveRequest(task=load(TASKS[0]), tools=[tool], nsim=NSIM)
             reason = rejection(bus, KEYS.augmentation_solve, encode(request)).reason
-            assert f"{field} 0.001 m is below the 5 mm" in reason
+            assert f"{field} 0.001 is below the minimum 0.005" in reason
     finally:
         service.stop()
 

@@ -76,11 +76,12 @@ def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
     segmented points with the camera as viewpoint."""
     from toolcog.errors import ToolcogError
     from toolcog.objects.library import OBJECT_NAMES
-    from toolcog.perception.cloud import read_cloud
+    from toolcog.perception.cloud import check_tool_cloud, read_cloud
 
     path = Path(cloud)
     if path.exists() or path.suffix:
         points, normals, _ = read_cloud(path)
+        check_tool_cloud(points, str(path))
         return {"points": points, "normals": normals, "viewpoint": None, "scene": None}
     if cloud in OBJECT_NAMES:
         if not (depth_noise >= 0 and depth_noise < 0.05):
@@ -94,9 +95,13 @@ def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from toolcog.limits import check_output_file, check_seed
     from toolcog.perception.detect import DetectParams, detect
     from toolcog.perception.from_acquisition import load_surface_templates
 
+    check_seed(args.seed, "--seed")
+    if args.picture is not None:
+        check_output_file("--picture", args.picture)
     templates = load_surface_templates(args.template)
     template = templates[0]
     if template.name.startswith("pull") and all(t.is_flat() for t in templates):

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from toolcog.errors import ToolcogError
+from toolcog.limits import check_nsim, check_seed
 
 
 def register(subparsers: Any) -> None:
@@ -33,16 +33,17 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from toolcog.planar.params import load_params
-    from toolcog.planar.solve import solve
     from toolcog.planar.task import load_task
     from toolcog.planar.tool2d import load_tool
 
-    if args.nsim < 1 or args.seed < 0:
-        raise ToolcogError(f"--nsim must be >= 1 and --seed >= 0, got {args.nsim} and {args.seed}")
+    check_nsim(args.nsim, "--nsim")
+    check_seed(args.seed, "--seed")
     params = load_params(args.params) if args.params else None
-    result = solve(
-        load_task(args.task), load_tool(args.tool), args.method, args.nsim, args.seed, params
-    )
+    task, tool = load_task(args.task), load_tool(args.tool)
+
+    from toolcog.planar.solve import solve
+
+    result = solve(task, tool, args.method, args.nsim, args.seed, params)
     if args.json:
         json.dump(result.to_dict(), sys.stdout)
         sys.stdout.write("\n")

@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from toolcog.errors import ToolcogError
+from toolcog.errors import ConfigError
+from toolcog.limits import MAX_LEVELS, MAX_SEEDS, check_nsim, check_output_dir, check_range
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "planar"
 
@@ -41,6 +42,20 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(handler=run)
 
 
+def check_arguments(args: argparse.Namespace) -> None:
+    """Every budget within toolcog.limits and the report folder writable, before any run."""
+    check_nsim(args.nsim, "--nsim")
+    check_range("--seeds", args.seeds, 1, MAX_SEEDS, "seeds per Nsim")
+    for option, levels in (("--levels", args.levels), ("--extra-levels", args.extra_levels)):
+        if len(levels) > MAX_LEVELS:
+            raise ConfigError(f"{option}: {len(levels)} levels, above the maximum {MAX_LEVELS}")
+        for level in levels:
+            check_nsim(level, option)
+    if not args.levels:
+        raise ConfigError("--levels needs at least one Nsim")
+    check_output_dir("--out", args.out)
+
+
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -54,8 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from toolcog.planar.task import load_task
     from toolcog.planar.tool2d import load_tool
 
-    if args.seeds < 1 or args.nsim < 1 or min(args.levels) < 1:
-        raise ToolcogError("--nsim, --seeds and --levels must be positive")
+    check_arguments(args)
     tasks = [load_task(p) for p in (args.tasks or sorted(CONFIG.glob("task*.yaml")))]
     tools = [load_tool(p) for p in (args.tools or sorted((CONFIG / "tools").glob("*.yaml")))]
     settings = ExperimentSettings(

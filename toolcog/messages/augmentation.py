@@ -12,10 +12,9 @@ from typing import Any, ClassVar
 
 from pydantic import Field, field_validator, model_validator
 
+from toolcog.limits import MAX_NSIM, MAX_SEED
 from toolcog.messages.codec import Message, register
 
-# A larger budget takes minutes per tool and would hold an instance's single solve thread.
-MAX_NSIM = 200_000
 _TIMEOUT_ADDED = frozenset({"timeout_s"})
 
 
@@ -46,7 +45,9 @@ class _Problem(Message):
     tools: list[ToolSpec] = Field(min_length=1, description="Candidate tools, in order.")
     method: str = Field(default="mcts", description="Solver, one of toolcog.planar.solve.METHODS.")
     nsim: int = Field(default=3200, ge=1, le=MAX_NSIM, description="MCTS simulations per tool.")
-    seed: int = Field(default=0, ge=0, description="Seed of each tool's solver generator.")
+    seed: int = Field(
+        default=0, ge=0, le=MAX_SEED, description="Seed of each tool's solver generator."
+    )
     timeout_s: float | None = Field(
         default=None,
         gt=0,

@@ -15,6 +15,9 @@ from toolcog.errors import ToolcogError
 
 FloatArray = NDArray[np.float64]
 
+#: [m] RMS spread along a principal axis below which a cloud has no extent there
+DEGENERATE_SPREAD_M = 1e-6
+
 
 def check_cloud(points: ArrayLike, what: str = "point cloud", min_points: int = 1) -> FloatArray:
     """Return ``points`` as a float (N, 3) array, or raise ToolcogError naming the problem."""
@@ -33,6 +36,37 @@ def check_cloud(points: ArrayLike, what: str = "point cloud", min_points: int = 
             f"(first at index {int(np.argmax(bad))})"
         )
     return p
+
+
+def check_tool_cloud(points: FloatArray, what: str = "point cloud") -> None:
+    """Refuse what no tool's cloud is, before any work: coordinates or an extent beyond
+    toolcog.limits, or points that all lie on one point, line or plane (which leave no
+    surface to match, and break the Delaunay step of normal orientation)."""
+    from toolcog.limits import check_cloud_extent
+
+    check_cloud_extent(what, points)
+    centred = points - points.mean(axis=0)
+    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(centred.T @ centred / len(points)), 0.0))
+    flat = int(np.sum(spread < DEGENERATE_SPREAD_M))
+    if flat:
+        shape = {3: "coincide", 2: "lie on one line", 1: "lie in one plane"}[flat]
+        raise ToolcogError(
+            f"{what}: cannot detect on this cloud: its points {shape} (within "
+            f"{DEGENERATE_SPREAD_M * 1e6:g} µm), and a tool's surface spans three dimensions"
+        )
+
+
+def thin_cloud(
+    points: FloatArray, normals: FloatArray | None, max_points: int, rng: np.random.Generator
+) -> tuple[FloatArray, FloatArray | None]:
+    """At most ``max_points`` of the points (and their normals), drawn uniformly without
+    replacement by ``rng`` and kept in their order; a cloud already small enough is returned
+    unchanged. Uniform thinning keeps the cloud's noise and coverage as they were, only
+    sparser (a voxel grid would smooth the noise away and change what the detector sees)."""
+    if len(points) <= max_points:
+        return points, normals
+    keep = np.sort(rng.choice(len(points), max_points, replace=False))
+    return points[keep], (normals[keep] if normals is not None else None)
 
 
 def check_normals(normals: ArrayLike, n_points: int, what: str = "normals") -> FloatArray:
@@ -131,24 +165,38 @@ def fuse_views(
 def read_cloud(path: str | Path) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     """Read a point cloud file (.ply, .pcd, .xyz, .pts) into (points, normals or None, colours or None).
 
-    Raises ToolcogError for a missing file, a file open3d cannot read as a point cloud, or
-    a cloud with no points or non-finite points.
+    A .ply file is read by :func:`toolcog.perception.ply.read_ply`, which checks its header
+    against its size and body; the other formats by open3d, below a size bound. Raises
+    ToolcogError for a missing, lying or truncated file, or a cloud with no points,
+    non-finite points or more than ``toolcog.limits.MAX_CLOUD_POINTS``.
     """
     import open3d as o3d
+
+    from toolcog.limits import MAX_CLOUD_FILE_BYTES, check_cloud_size
+    from toolcog.perception.ply import read_ply
 
     p = Path(path)
     if not p.is_file():
         raise ToolcogError(f"{p}: no such point cloud file")
     if p.suffix.lower() not in {".ply", ".pcd", ".xyz", ".xyzn", ".xyzrgb", ".pts"}:
         raise ToolcogError(f"{p}: not a point cloud file (expected .ply, .pcd, .xyz or .pts)")
-    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
-    pcd = o3d.io.read_point_cloud(p)
-    points = np.asarray(pcd.points, dtype=float)
+    size = p.stat().st_size
+    if size > MAX_CLOUD_FILE_BYTES:
+        raise ToolcogError(f"{p}: {size} bytes, above the maximum {MAX_CLOUD_FILE_BYTES}")
+    if p.suffix.lower() == ".ply":
+        ply = read_ply(p)
+        points, normals, colours = ply.points, ply.normals, ply.colours
+    else:
+        o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+        pcd = o3d.io.read_point_cloud(p)
+        points = np.asarray(pcd.points, dtype=float)
+        normals = np.asarray(pcd.normals) if pcd.has_normals() else None
+        colours = np.asarray(pcd.colors, dtype=float) if pcd.has_colors() else None
     if len(points) == 0:
         raise ToolcogError(f"{p}: not a point cloud file, or a cloud with no points")
+    check_cloud_size(str(p), len(points))
     points = check_cloud(points, str(p))
-    normals = check_normals(np.asarray(pcd.normals), len(points)) if pcd.has_normals() else None
-    colours = np.asarray(pcd.colors, dtype=float) if pcd.has_colors() else None
+    normals = check_normals(normals, len(points), f"{p}: normals") if normals is not None else None
     return points, normals, colours
 
 

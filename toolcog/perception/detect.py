@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
-from toolcog.perception.cloud import check_cloud
+from toolcog.limits import MAX_DETECT_POINTS
+from toolcog.perception.cloud import check_cloud, check_normals, check_tool_cloud, thin_cloud
 from toolcog.perception.matching import (
     FunctionalityCandidate,
     MatchParams,
@@ -45,6 +46,8 @@ class DetectParams:
     viewpoint: the camera position (3,) [m] in the cloud's frame, for a single view without
     normals (the origin for a cloud in its camera's frame); when None, estimated normals are
     oriented along the surface instead.
+    max_points: a denser cloud is thinned to this many points, drawn uniformly by a
+    generator seeded with thin_seed (see toolcog.limits.MAX_DETECT_POINTS).
     """
 
     match: MatchParams | None = None
@@ -52,6 +55,8 @@ class DetectParams:
     T_cloud_plane: SE3 | None = None
     outline_resolution: float = 0.002
     viewpoint: FloatArray | None = None
+    max_points: int = MAX_DETECT_POINTS
+    thin_seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -128,9 +133,11 @@ def detect(
     """Functionality candidates of a template (or of a task's template set: the union of
     their candidates, best first) and grasp candidates on a segmented tool cloud.
 
-    points (N, 3) [m] in any frame; normals (N, 3) or None (then estimated). Raises
-    ToolcogError for an empty cloud, NaN/inf values, a template of another version, or a
-    cloud whose outline gives no valid 2D tool.
+    points (N, 3) [m] in any frame; normals (N, 3) or None (then estimated). A cloud of
+    more than ``toolcog.limits.MAX_DETECT_POINTS`` is first thinned on a grid of
+    ``DETECT_GRID_M``, as dense as the detector can use. Raises ToolcogError for an empty
+    cloud, NaN/inf values, one beyond the limits or with no 3D extent, a template of
+    another version, or a cloud whose outline gives no valid 2D tool.
     """
     from toolcog.planar.tool2d import Tool2D
 
@@ -139,6 +146,11 @@ def detect(
     for template in templates:
         check_version(template)
     p = check_cloud(points, "point cloud", min_points=3)
+    if normals is not None:
+        normals = check_normals(normals, len(p))
+    check_tool_cloud(p)
+    rng = np.random.default_rng(params.thin_seed)
+    p, normals = thin_cloud(p, normals, params.max_points, rng)
     candidates = detect_functionality(p, normals, templates, params.match, params.viewpoint)
     outline, frame = tool_outline(p, params.T_cloud_plane, resolution=params.outline_resolution)
     try:

@@ -9,6 +9,7 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
 from toolcog.config import load_model
+from toolcog.limits import MAX_VIA_DISTANCE, MIN_SWEEP_STEP_M
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,10 @@ class _ParamsFile(BaseModel):
     model_config = ConfigDict(extra="forbid")
     c2: FiniteFloat = Field(default=PlanarParams.c2, gt=0.0)
     beta: FiniteFloat = Field(default=PlanarParams.beta, ge=0.0)
-    via_distance: FiniteFloat = Field(default=PlanarParams.via_distance, gt=1.0)
-    sweep_step: FiniteFloat = Field(default=PlanarParams.sweep_step, gt=0.0)
+    via_distance: FiniteFloat = Field(
+        default=PlanarParams.via_distance, gt=1.0, le=MAX_VIA_DISTANCE
+    )
+    sweep_step: FiniteFloat = Field(default=PlanarParams.sweep_step, ge=MIN_SWEEP_STEP_M)
     contact_tolerance: FiniteFloat = Field(default=PlanarParams.contact_tolerance, ge=0.0)
     exploration: FiniteFloat = Field(default=PlanarParams.exploration, ge=0.0)
     template_face_min: FiniteFloat = Field(default=PlanarParams.template_face_min, ge=0.0)

@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
 from toolcog.config import parse_model, read_yaml
 from toolcog.errors import GeometryError
+from toolcog.limits import MAX_WORKSPACE_M, check_range, check_workspace_point
 from toolcog.planar.geometry2d import point_segment_distance
 
 FloatArray = NDArray[np.float64]
@@ -74,6 +75,7 @@ class _TaskFile(BaseModel):
 def parse_task(data: object, name: str = "task", source: str = "<task>") -> PlanarTask:
     """Validate a parsed task mapping and check its geometry is possible."""
     spec = parse_model(_TaskFile, data, source)
+    _check_workspace(spec, source)
     task = PlanarTask(
         name=spec.name or name,
         object=Circle(np.array(spec.object.position, dtype=float), spec.object.radius),
@@ -85,6 +87,20 @@ def parse_task(data: object, name: str = "task", source: str = "<task>") -> Plan
     )
     check_task_geometry(task, source)
     return task
+
+
+def _check_workspace(spec: _TaskFile, source: str) -> None:
+    """Every position and radius within the arm's workspace (toolcog.limits), before any work:
+    the work of a push grows with its length."""
+    circles = [("object", spec.object)] + [
+        (f"obstacles.{i}", o) for i, o in enumerate(spec.obstacles)
+    ]
+    for name, circle in circles:
+        check_workspace_point(f"{source}: {name}.position", circle.position)
+        check_range(f"{source}: {name}.radius", circle.radius, high=MAX_WORKSPACE_M, why="metres")
+    check_workspace_point(f"{source}: target", spec.target)
+    for i, wall in enumerate(spec.channel.walls if spec.channel else []):
+        check_workspace_point(f"{source}: channel.walls.{i}", wall)
 
 
 def load_task(path: str | Path) -> PlanarTask:

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
 from toolcog.config import parse_model, read_yaml
+from toolcog.limits import check_tool_outline
 from toolcog.planar.geometry2d import points_in_polygons, validate_outline
 from toolcog.planar.medial_axis import medial_axis_samples
 
@@ -192,8 +193,13 @@ class _ToolFile(BaseModel):
 
 
 def parse_tool(data: object, name: str, source: str = "<tool>") -> Tool2D:
-    """Build a Tool2D from the parsed YAML mapping; ``name`` is used unless the file names it."""
+    """Build a Tool2D from the parsed YAML mapping; ``name`` is used unless the file names it.
+
+    The outline and spacings are checked against ``toolcog.limits`` before any candidate is
+    built, so a 100 m outline or a 1e-7 m spacing is refused at once.
+    """
     spec = parse_model(_ToolFile, data, source)
+    check_tool_outline(spec.outline, spec.push_spacing, spec.grasp_spacing, source)
     return Tool2D.from_outline(
         np.array(spec.outline, dtype=float),
         spec.name or name,
