@@ -13,6 +13,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from toolcog.errors import ConfigError
+
 ENV_RUN_DIR = "TOOLCOG_RUN_DIR"
 DEFAULT_RUN_DIR = ".toolcog-run"
 
@@ -48,7 +50,15 @@ class RunDir:
         return self.path / "supervisor.log"
 
     def create(self) -> None:
-        self.log_dir.mkdir(parents=True, exist_ok=True)
+        """Make the folders, or raise ConfigError (one line) when the run folder cannot be."""
+        if self.path.exists() and not self.path.is_dir():
+            raise ConfigError(f"run folder {self.path}: exists and is not a folder")
+        try:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise ConfigError(
+                f"run folder {self.path}: cannot write there ({error.strerror})"
+            ) from None
 
     def try_lock(self) -> int | None:
         """An open descriptor holding the lock, or None if another process holds it."""

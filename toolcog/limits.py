@@ -44,7 +44,7 @@ MIN_SWEEP_STEP_M = 0.001
 #: MCTS simulations of one solve: a larger budget takes minutes per tool.
 MAX_NSIM = 200_000
 #: seeds per Nsim in the planar experiment's convergence study (the paper uses 20).
-MAX_SEEDS = 1000
+MAX_SEEDS = 100
 #: Nsim levels of the convergence study (default 4, plus 4 extra).
 MAX_LEVELS = 16
 #: largest seed of a numpy generator we accept (a 64-bit unsigned integer).
@@ -70,8 +70,8 @@ MAX_DETECT_POINTS = 20_000
 MIN_VOXEL_M = 0.002
 #: [m] coarsest voxel: a larger one is bigger than the hand's fingers.
 MAX_VOXEL_M = 0.05
-#: limb voxels a template may hold (a 20 cm hand at 2 mm is 1 M cells).
-MAX_VOXEL_CELLS = 2_000_000
+#: trials of one acquisition (each is seconds of simulation; the paper's converge in tens).
+MAX_TRIALS = 1000
 
 # --- files ---------------------------------------------------------------------------
 #: [bytes] largest YAML file: every toolcog file is a few kilobytes.
@@ -158,20 +158,6 @@ def check_workspace_point(field: str, point: ArrayLike) -> None:
         raise ConfigError(
             f"{field} is {distance:.3g} m from the arm's base, above the maximum "
             f"{MAX_WORKSPACE_M:g} m"
-        )
-
-
-def check_voxel_size(field: str, voxel_size: float) -> None:
-    check_range(field, voxel_size, MIN_VOXEL_M, MAX_VOXEL_M, "metres")
-
-
-def check_voxel_cells(field: str, extent: ArrayLike, voxel_size: float) -> None:
-    """The cells of a box of ``extent`` (3,) [m] cut at ``voxel_size`` [m], before allocating."""
-    cells = float(np.prod(np.ceil(np.asarray(extent, dtype=float) / voxel_size) + 1))
-    if cells > MAX_VOXEL_CELLS:
-        raise ConfigError(
-            f"{field} {voxel_size:g} m gives {cells:.3g} voxels, above the maximum "
-            f"{MAX_VOXEL_CELLS:g}"
         )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pydantic
@@ -44,11 +45,12 @@ def request_plan(bus: Bus, keys: Keys, request: SolveRequest, *, timeout_s: floa
     """
     if request.timeout_s is None:
         request = request.model_copy(update={"timeout_s": timeout_s})
+    start = time.monotonic()
     replies = bus.query(keys.augmentation_solve, encode(request), timeout_s=timeout_s)
     if not replies:
         raise ToolcogError(
-            f"no augmentation instance answered on {keys.augmentation_solve} within "
-            f"{timeout_s} s (is the stack up? see 'toolcog status')"
+            f"no augmentation instance serves {keys.augmentation_solve} (no answer after "
+            f"{time.monotonic() - start:.1f} s; is the stack up? see 'toolcog status')"
         )
     reply = replies[0]
     if reply.timed_out:

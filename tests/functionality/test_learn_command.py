@@ -59,7 +59,7 @@ def test_learn_bad_input(tmp_path, monkeypatch, capsys):
     for args, message in (
         (["juggle"], "unknown task 'juggle'"),
         (["lift", "--seed", "-1"], "--seed must be an integer >= 0, got -1"),
-        (["lift", "--trials", "0"], "--trials must be >= 1"),
+        (["lift", "--trials", "0"], "--trials 0 is below the minimum 1"),
     ):
         code, _, stderr = _learn_here(capsys, *args)
         assert code == 2 and message in stderr and len(stderr.strip().splitlines()) == 1

@@ -32,11 +32,12 @@ def run(args: argparse.Namespace) -> int:
     from toolcog.functionality.config import load_acquisition_config
     from toolcog.functionality.learn import acquisition_request, check_seed
     from toolcog.functionality.template import load_template, save_template, template_path
+    from toolcog.limits import MAX_TRIALS, check_output_dir, check_range
     from toolcog.motion.task_controllers import check_task
 
     task = check_task(args.task)
-    if args.trials is not None and args.trials < 1:
-        raise ToolcogError(f"--trials must be >= 1, got {args.trials}")
+    if args.trials is not None:
+        check_range("--trials", args.trials, 1, MAX_TRIALS, "simulated trials")
     try:
         check_seed(args.seed)
     except ToolcogError:
@@ -45,18 +46,22 @@ def run(args: argparse.Namespace) -> int:
     config = load_acquisition_config(args.config)
     n_trials = args.trials if args.trials is not None else config.trials
     request = acquisition_request(config, n_trials, args.seed)
+    picture = path.with_suffix(".png")
     stale = None
     if path.is_file() and not args.force:
         template = load_template(path)
-        if template.request == request:
+        if template.request == request and picture.is_file():
             _report(template, path, None, args.json, cached=True)
             return 0
         stale = (
             f"cached template {path} was made with {_describe(template.request)}; "
             f"relearning with {_describe(request)}"
+            if template.request != request
+            else f"cached template {path} has no picture {picture.name}; relearning"
         )
         if not args.json:
             print(f"{task}: {stale}", flush=True)
+    check_output_dir("--out" if args.out is not None else "template cache", path.parent)
 
     from tqdm import tqdm
 
@@ -73,8 +78,11 @@ def run(args: argparse.Namespace) -> int:
             bar.update(1)
 
         acq = acquire(task, config, args.seed, n_trials, progress)
+    # The template is written last, so a template on disk always has its own picture: an
+    # interrupted run leaves no template (the next run relearns) or both files.
+    path.unlink(missing_ok=True)
+    figure = save_acquisition_figure(acq, picture)
     save_template(acq.template, path)
-    figure = save_acquisition_figure(acq, path.with_suffix(".png"))
     _report(acq.template, path, figure, args.json, cached=False, stale=stale)
     return 0
 

@@ -72,7 +72,9 @@ def run_up(args: argparse.Namespace) -> int:
     from services import control
     from services.stack_config import load_stack
     from services.supervisor import PROJECT_ROOT, Supervisor, configure
+    from toolcog.limits import check_timeout
 
+    check_timeout(args.timeout, "--timeout")  # before anything starts
     run_dir = _run_dir(args)
     if args.config == DEFAULT_STACK and not Path(DEFAULT_STACK).exists():
         args.config = str(PROJECT_ROOT / DEFAULT_STACK)  # run from outside the checkout
@@ -108,12 +110,30 @@ def run_up(args: argparse.Namespace) -> int:
 
 def run_down(args: argparse.Namespace) -> int:
     from services import control
+    from toolcog.limits import check_timeout
 
+    check_timeout(args.timeout, "--timeout")
     print(control.down(_run_dir(args), timeout_s=args.timeout))
     return 0
 
 
+def _given_up(state: dict[str, Any], service: str | None = None) -> list[dict[str, Any]]:
+    """The services (of ``service``, or all) that the supervisor has given up on."""
+    return [
+        s
+        for s in state["services"]
+        if s["state"] == "failed" and (service is None or s["service"] == service)
+    ]
+
+
+def _with_given_up(state: dict[str, Any]) -> dict[str, Any]:
+    """The state as the user should read it: not ready while a service is given up."""
+    failed = [s["instance"] for s in _given_up(state)]
+    return {**state, "ready": bool(state["ready"]) and not failed, "given_up": failed}
+
+
 def _print_state(state: dict[str, Any]) -> None:
+    state = _with_given_up(state)
     print(
         f"supervisor pid {state['pid']}, router {', '.join(state['listen'])}, "
         f"namespace {state['namespace']}, ready {state['ready']}"
@@ -122,6 +142,10 @@ def _print_state(state: dict[str, Any]) -> None:
     for s in state["services"]:
         pid = s["pid"] if s["pid"] is not None else "-"
         print(f"{s['instance']:<24} {pid:>8} {s['state']:<9} {s['alive']!s:<6} {s['restarts']:>8}")
+    for s in _given_up(state):
+        print(
+            f"given up by the supervisor: {s['instance']} (last exit {s['last_exit']}; {s['log']})"
+        )
 
 
 def run_status(args: argparse.Namespace) -> int:
@@ -132,6 +156,7 @@ def run_status(args: argparse.Namespace) -> int:
     if state is None:
         print(f"no stack is running in {run_dir.path}", file=sys.stderr)
         return 1
+    state = _with_given_up(state)
     state["bus_alive"] = _alive_on_bus(state)
     if args.json:
         print(json.dumps(state, indent=1))
@@ -166,8 +191,12 @@ def run_plan(args: argparse.Namespace) -> int:
     from services.augmentation.client import request_from_files, request_plan
     from services.zenoh_bus import ZenohBus
     from toolcog.errors import ConfigError
+    from toolcog.limits import check_nsim, check_seed, check_timeout
     from toolcog.messages import Keys
 
+    check_nsim(args.nsim, "--nsim")
+    check_seed(args.seed, "--seed")
+    check_timeout(args.timeout, "--timeout")
     connect, namespace = args.connect, args.namespace
     if not connect:
         run_dir = _run_dir(args)
@@ -179,11 +208,15 @@ def run_plan(args: argparse.Namespace) -> int:
             )
         connect = [state["connect"]]
         namespace = namespace or state["namespace"]
+        failed = _given_up(state, "augmentation")
+        if failed and len(failed) == len(
+            [s for s in state["services"] if s["service"] == "augmentation"]
+        ):
+            raise ConfigError(
+                f"the supervisor has given up on the augmentation service ({failed[0]['log']}): "
+                "'toolcog down', fix the cause, then 'toolcog up'"
+            )
     namespace = namespace or "default"
-    if args.nsim < 1:
-        raise ConfigError(f"--nsim must be >= 1, got {args.nsim}")
-    if args.seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
     request = request_from_files(
         args.task, args.tool, method=args.method, nsim=args.nsim, seed=args.seed
     )

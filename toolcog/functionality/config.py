@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from toolcog.config import load_model
 from toolcog.errors import ToolcogError
+from toolcog.limits import MAX_TRIALS, MAX_VOXEL_M, MIN_VOXEL_M
 from toolcog.motion.task_controllers import TASKS
 
 #: The default parameter file.
@@ -102,10 +103,10 @@ class AcquisitionConfig(_Strict):
     version: int
     robot: str
     limb_frame: str
-    voxel_size: float = Field(gt=0)
+    voxel_size: float = Field(ge=MIN_VOXEL_M, le=MAX_VOXEL_M)
     contact_margin: float = Field(ge=0)
     spheres: SphereParams
-    trials: int = Field(ge=1)
+    trials: int = Field(ge=1, le=MAX_TRIALS)
     snapshots: tuple[int, ...]
     perturbation: float = Field(ge=0)
     nominal_object: tuple[float, float]
@@ -128,8 +129,8 @@ class AcquisitionConfig(_Strict):
         unknown = [t for t in self.tasks if t not in TASKS]
         if unknown:
             raise ValueError(f"unknown task(s) {unknown}; tasks: {', '.join(TASKS)}")
-        if any(s < 1 for s in self.snapshots):
-            raise ValueError("snapshots must be positive trial counts")
+        if any(s < 1 or s > MAX_TRIALS for s in self.snapshots):
+            raise ValueError(f"snapshots must be trial counts in [1, {MAX_TRIALS}]")
         return self
 
 

@@ -60,6 +60,8 @@ def save_acquisition_figure(acq: Acquisition, path: str | Path) -> Path:
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    partial = out.with_name(f".{out.stem}.partial{out.suffix}")  # atomic: no half-drawn picture
+    fig.savefig(partial, dpi=110)
     plt.close(fig)
+    partial.replace(out)
     return out
