@@ -12,6 +12,7 @@ import importlib
 import pkgutil
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from toolcog import __version__, commands
 from toolcog.errors import ToolcogError
@@ -19,10 +20,15 @@ from toolcog.errors import ToolcogError
 USER_ERROR_EXIT = 2
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors in one line (sub-command parsers inherit the class)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(USER_ERROR_EXIT, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="toolcog", description="First-time tool use for robots (see README.md)."
-    )
+    parser = _Parser(prog="toolcog", description="First-time tool use for robots (see README.md).")
     parser.add_argument("--version", action="version", version=f"toolcog {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):

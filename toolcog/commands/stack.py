@@ -187,6 +187,16 @@ def _alive_on_bus(state: dict[str, Any]) -> list[tuple[str, str]]:
     return [parsed for key in found if (parsed := keys.parse_alive(key)) is not None]
 
 
+def _check_request_files(task: str, tools: list[str], request: Any) -> None:
+    """The service's own checks (toolcog.limits) on the files, here, before the bus."""
+    from toolcog.planar.task import parse_task
+    from toolcog.planar.tool2d import check_tool_data
+
+    parse_task(request.task, source=task)
+    for path, spec in zip(tools, request.tools, strict=True):
+        check_tool_data(spec.data, source=path)
+
+
 def run_plan(args: argparse.Namespace) -> int:
     from services.augmentation.client import request_from_files, request_plan
     from services.zenoh_bus import ZenohBus
@@ -220,6 +230,7 @@ def run_plan(args: argparse.Namespace) -> int:
     request = request_from_files(
         args.task, args.tool, method=args.method, nsim=args.nsim, seed=args.seed
     )
+    _check_request_files(args.task, args.tool, request)
     keys = Keys(namespace)
     bus = ZenohBus.connect(connect)
     try:

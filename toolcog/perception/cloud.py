@@ -200,12 +200,14 @@ def read_cloud(path: str | Path) -> tuple[FloatArray, FloatArray | None, FloatAr
     return points, normals, colours
 
 
-def write_cloud(path: str | Path, points: FloatArray, normals: FloatArray | None = None) -> None:
-    """Write a cloud (and its normals) to a .ply file."""
+def write_cloud(
+    path: str | Path, points: FloatArray, normals: FloatArray | None = None, ascii: bool = False
+) -> None:
+    """Write a cloud (and its normals) to a .ply file, binary unless ``ascii``."""
     import open3d as o3d
 
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(check_cloud(points)))
     if normals is not None:
         pcd.normals = o3d.utility.Vector3dVector(check_normals(normals, len(points)))
-    if not o3d.io.write_point_cloud(Path(path), pcd):
+    if not o3d.io.write_point_cloud(Path(path), pcd, write_ascii=ascii):
         raise ToolcogError(f"{path}: cannot write point cloud")

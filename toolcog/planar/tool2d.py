@@ -192,14 +192,21 @@ class _ToolFile(BaseModel):
     grasp_spacing: FiniteFloat = Field(default=0.045, gt=0.0)
 
 
+def check_tool_data(data: object, source: str = "<tool>") -> _ToolFile:
+    """Validate a parsed tool mapping against its schema and ``toolcog.limits``, building
+    nothing (for a client that sends the tool to a service)."""
+    spec = parse_model(_ToolFile, data, source)
+    check_tool_outline(spec.outline, spec.push_spacing, spec.grasp_spacing, source)
+    return spec
+
+
 def parse_tool(data: object, name: str, source: str = "<tool>") -> Tool2D:
     """Build a Tool2D from the parsed YAML mapping; ``name`` is used unless the file names it.
 
     The outline and spacings are checked against ``toolcog.limits`` before any candidate is
     built, so a 100 m outline or a 1e-7 m spacing is refused at once.
     """
-    spec = parse_model(_ToolFile, data, source)
-    check_tool_outline(spec.outline, spec.push_spacing, spec.grasp_spacing, source)
+    spec = check_tool_data(data, source)
     return Tool2D.from_outline(
         np.array(spec.outline, dtype=float),
         spec.name or name,
