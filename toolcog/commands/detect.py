@@ -71,6 +71,11 @@ def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
     }
 
 
+def names_a_file(cloud: str) -> bool:
+    """Whether ``--cloud`` names a file (it exists, or has a suffix) rather than an object."""
+    return Path(cloud).exists() or bool(Path(cloud).suffix)
+
+
 def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
     """The tool cloud to detect on: a file's points (and normals), or a rendered object's
     segmented points with the camera as viewpoint."""
@@ -79,7 +84,7 @@ def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
     from toolcog.perception.cloud import check_tool_cloud, read_cloud
 
     path = Path(cloud)
-    if path.exists() or path.suffix:
+    if names_a_file(cloud):
         points, normals, _ = read_cloud(path)
         check_tool_cloud(points, str(path))
         return {"points": points, "normals": normals, "viewpoint": None, "scene": None}
@@ -102,6 +107,9 @@ def run(args: argparse.Namespace) -> int:
     check_seed(args.seed, "--seed")
     if args.picture is not None:
         check_output_file("--picture", args.picture)
+    # a file is read and checked first (cheap); a library object is rendered (seconds) only
+    # once the templates are known to be good
+    data = load_input(args.cloud, args.seed, args.depth_noise) if names_a_file(args.cloud) else None
     templates = load_surface_templates(args.template)
     template = templates[0]
     if template.name.startswith("pull") and all(t.is_flat() for t in templates):
@@ -111,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
             "curved face, hook or not; example:pull-back matches hook shapes",
             file=sys.stderr,
         )
-    data = load_input(args.cloud, args.seed, args.depth_noise)
+    if data is None:
+        data = load_input(args.cloud, args.seed, args.depth_noise)
     result = detect(
         data["points"], data["normals"], templates, DetectParams(viewpoint=data["viewpoint"])
     )

@@ -170,8 +170,6 @@ def read_cloud(path: str | Path) -> tuple[FloatArray, FloatArray | None, FloatAr
     ToolcogError for a missing, lying or truncated file, or a cloud with no points,
     non-finite points or more than ``toolcog.limits.MAX_CLOUD_POINTS``.
     """
-    import open3d as o3d
-
     from toolcog.limits import MAX_CLOUD_FILE_BYTES, check_cloud_size
     from toolcog.perception.ply import read_ply
 
@@ -187,6 +185,8 @@ def read_cloud(path: str | Path) -> tuple[FloatArray, FloatArray | None, FloatAr
         ply = read_ply(p)
         points, normals, colours = ply.points, ply.normals, ply.colours
     else:
+        import open3d as o3d
+
         o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
         pcd = o3d.io.read_point_cloud(p)
         points = np.asarray(pcd.points, dtype=float)

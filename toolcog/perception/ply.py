@@ -112,7 +112,7 @@ def _read_binary(
 ) -> NDArray[np.void]:
     if any(e.has_lists() for e in elements[:index]):
         raise ConfigError(f"{p}: PLY elements with lists before the vertices are not supported")
-    dtypes = [np.dtype([(n, order + t) for n, t in e.properties]) for e in elements]
+    dtypes = [np.dtype([(n, order + t) for n, t in e.properties]) for e in elements[: index + 1]]
     offset = sum(e.count * d.itemsize for e, d in zip(elements[:index], dtypes, strict=False))
     vertex, dtype = elements[index], dtypes[index]
     needed = offset + vertex.count * dtype.itemsize
