@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import os
 import resource
+import socket
 import subprocess
 import sys
 import time
@@ -332,6 +333,13 @@ def test_stack_commands_refuse_bad_arguments(tmp_path: Path, capsys) -> None:
     blocker.write_text("")
     for folder in (blocker, blocker / "below", Path("/proc/toolcog-no")):
         assert_refused(capsys, ["up", "--run-dir", str(folder)], "run folder")
+    with socket.socket() as taken:  # a port in use, and an address no machine has (TEST-NET-1)
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        for endpoint in (f"tcp/127.0.0.1:{port}", "tcp/192.0.2.1:17447", "tcp/127.0.0.1:0x1"):
+            argv = ["up", *run_dir, "--listen", endpoint, "--timeout", "20"]
+            assert_refused(capsys, argv, endpoint)
     plan = ["plan", "--connect", "tcp/127.0.0.1:9", "--task", str(TASK), "--tool"]
     for args, word in (
         (["--timeout", "-5"], "--timeout"),

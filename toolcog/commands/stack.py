@@ -70,6 +70,7 @@ def run_up(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from services import control
+    from services.listen_check import check_listen
     from services.stack_config import load_stack
     from services.supervisor import PROJECT_ROOT, Supervisor, configure
     from toolcog.limits import check_timeout
@@ -79,6 +80,7 @@ def run_up(args: argparse.Namespace) -> int:
     if args.config == DEFAULT_STACK and not Path(DEFAULT_STACK).exists():
         args.config = str(PROJECT_ROOT / DEFAULT_STACK)  # run from outside the checkout
     config = configure(load_stack(args.config), listen=args.listen, namespace=args.namespace)
+    check_listen(list(config.zenoh.listen))  # a port in use: one line, nothing started
     if args.foreground:
         import signal
 
