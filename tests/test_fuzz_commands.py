@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import copy
 import os
-import resource
 import socket
 import subprocess
 import sys
@@ -361,7 +360,7 @@ def test_stack_commands_refuse_bad_arguments(tmp_path: Path, capsys) -> None:
 
 
 def run_process(argv: list[str], env: dict[str, str] | None = None) -> tuple[int, str, int]:
-    """``toolcog ARGV`` as a process: (exit code, stderr, peak RSS [bytes])."""
+    """``toolcog ARGV`` as a process: (exit code, stderr, its own peak RSS [bytes])."""
     start = time.monotonic()
     process = subprocess.Popen(
         [sys.executable, "-m", "toolcog.cli", *argv],
@@ -369,11 +368,12 @@ def run_process(argv: list[str], env: dict[str, str] | None = None) -> tuple[int
         stderr=subprocess.PIPE,
         env={**os.environ, **(env or {})},
     )
-    _, err = process.communicate(timeout=SUBPROCESS_SECONDS)
-    elapsed = time.monotonic() - start
-    assert elapsed < SUBPROCESS_SECONDS
-    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-    return process.returncode, err.decode(), rss
+    assert process.stderr is not None
+    err = process.stderr.read()  # refusals write one line, so the pipe never fills
+    _, status, usage = os.wait4(process.pid, 0)  # this child's rusage, not the session's
+    process.returncode = os.waitstatus_to_exitcode(status)
+    assert time.monotonic() - start < SUBPROCESS_SECONDS
+    return process.returncode, err.decode(), usage.ru_maxrss * 1024
 
 
 def test_refusals_as_processes(tmp_path: Path, small_cloud) -> None:

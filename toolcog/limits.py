@@ -91,9 +91,14 @@ def check_range(
     if not math.isfinite(value):
         raise ConfigError(f"{field} must be a finite number, got {value}")
     if low is not None and value < low:
-        raise ConfigError(f"{field} {value:g} is below the minimum {low:g}{reason}")
+        raise ConfigError(f"{field} {_number(value)} is below the minimum {_number(low)}{reason}")
     if high is not None and value > high:
-        raise ConfigError(f"{field} {value:g} is above the maximum {high:g}{reason}")
+        raise ConfigError(f"{field} {_number(value)} is above the maximum {_number(high)}{reason}")
+
+
+def _number(value: float) -> str:
+    """An integer as written (200000, not 2e+05); a float in the shortest form."""
+    return str(value) if isinstance(value, int) else f"{value:g}"
 
 
 def check_nsim(nsim: int, field: str = "nsim") -> None:

@@ -111,5 +111,6 @@ def test_a_taken_port_is_reported(tmp_path: Path) -> None:
         done = toolcog(
             "up", "--run-dir", str(tmp_path / "run"), "--listen", f"tcp/127.0.0.1:{port}",
         )  # fmt: skip
-    assert done.returncode == 1 and "router cannot listen" in done.stderr
+    assert done.returncode == 2 and "cannot listen on" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
     assert toolcog("status", "--run-dir", str(tmp_path / "run")).returncode == 1

@@ -80,7 +80,8 @@ def run_up(args: argparse.Namespace) -> int:
     if args.config == DEFAULT_STACK and not Path(DEFAULT_STACK).exists():
         args.config = str(PROJECT_ROOT / DEFAULT_STACK)  # run from outside the checkout
     config = configure(load_stack(args.config), listen=args.listen, namespace=args.namespace)
-    check_listen(list(config.zenoh.listen))  # a port in use: one line, nothing started
+    if not run_dir.is_locked():  # a running stack holds its own port: "already running" below
+        check_listen(list(config.zenoh.listen))  # a port in use: one line, nothing started
     if args.foreground:
         import signal
 
