@@ -31,8 +31,9 @@ TOOL = ROOT / "config" / "planar" / "tools" / "tool1.yaml"
 WARM = (
     "toolcog.planar.solve toolcog.planar.tool2d toolcog.planar.task toolcog.planar.experiment "
     "toolcog.perception.detect toolcog.perception.from_acquisition toolcog.perception.cloud "
-    "toolcog.functionality.config toolcog.functionality.template services.augmentation.client "
-    "services.control services.stack_config tqdm"
+    "toolcog.functionality.config toolcog.functionality.template "
+    "toolcog_services.augmentation.client toolcog_services.control "
+    "toolcog_services.stack_config tqdm"
 )
 RUNNER = f"""
 import importlib, sys, time

@@ -20,7 +20,9 @@ acceptance and the template's free space clear), which is the one that counts fo
 distractors. OpenCV runs on the first ``--opencv-variants`` + 1 clouds of each object
 (it is slow); ``ours@cv`` is ours on those same clouds. Prints figures, asserts nothing.
 
-Run: OMP_NUM_THREADS=1 python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
+Run it in .venv-opencv, which scripts/setup.sh makes (OpenCV's contrib build, no SAPIEN: the two
+OpenCV distributions cannot share an environment, docs/install.md):
+    .venv-opencv/bin/python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.poses import SE3, rotation_z
 from toolcog.objects.library import (
     DISTRACTOR_NAMES,
     OBJECT_NAMES,
@@ -46,18 +48,13 @@ from toolcog.objects.library import (
 )
 from toolcog.objects.sampling import cast_view, look_at_camera, region_visible
 from toolcog.perception.cloud import estimate_normals
-from toolcog.perception.matching import (
-    MatchParams,
-    PreparedTemplate,
-    free_space_clear,
-    free_space_occupancy,
-    match_templates,
-    params_for_template,
-    prepare_template,
-    verify,
-)
+from toolcog.perception.free_space import free_space_clear, free_space_occupancy
+from toolcog.perception.match_params import MatchParams, params_for_template
+from toolcog.perception.matching import match_templates
+from toolcog.perception.prepared_template import PreparedTemplate, prepare_template
 from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import example_template_sets
+from toolcog.perception.verification import verify
 
 TASKS = {"push": "push-forward", "pull": "pull-back", "lift": "lift"}
 POS_TOL, ANG_TOL = 0.015, np.deg2rad(20.0)
@@ -74,8 +71,7 @@ class Cloud:
 
 def make_cloud(obj: ObjectModel, rng: np.random.Generator, max_points: int = 20000) -> Cloud:
     yaw = rng.uniform(-np.pi, np.pi)
-    c, s = np.cos(yaw), np.sin(yaw)
-    T_world_object = SE3(np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]), np.zeros(3))
+    T_world_object = SE3(rotation_z(yaw), np.zeros(3))
     centre = T_world_object.apply(obj.mesh.bounds.mean(axis=0))
     offset = rng.uniform(0, 2 * np.pi)
     cams = [
@@ -144,6 +140,11 @@ class OpenCVDetector:
     def __init__(self, prepared: PreparedTemplate, rng: np.random.Generator):
         import cv2
 
+        if not hasattr(cv2, "ppf_match_3d_PPF3DDetector"):
+            raise SystemExit(
+                "perception_ppf: this cv2 has no ppf_match_3d (SAPIEN's opencv-python); "
+                "run the benchmark with .venv-opencv/bin/python (scripts/setup.sh makes it)"
+            )
         t = prepared.template
         voxel = prepared.surfels.voxel_size
         rel = voxel / t.diameter
@@ -291,6 +292,10 @@ def main() -> None:
     print(
         "  "
         + ", ".join(f"{d} {lift_up[d]}/{n_clouds}" for d in args.objects if d in DISTRACTOR_NAMES)
+    )
+    print(
+        "\nnot a held-out measure: the example templates (shapes, free space) and the matching"
+        "\nparameters (params_for_template) were tuned on this same object library"
     )
     print("\nsummary")
     for task in TASKS:

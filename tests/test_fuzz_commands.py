@@ -175,9 +175,9 @@ def test_planar_refuses_bad_tools_tasks_and_budgets(tmp_path: Path, capsys) -> N
 
 def test_the_service_shares_the_cli_limits() -> None:
     """The augmentation service parses request tools with the same rule (and message)."""
-    from services.augmentation.solver import parse_request_tool
     from toolcog.errors import ConfigError
     from toolcog.messages.augmentation import ToolSpec
+    from toolcog_services.augmentation.solver import parse_request_tool
 
     for data in (square(5.0), {**square(0.2), "push_spacing": 1e-7}):
         with pytest.raises(ConfigError, match=r"above the maximum|below the minimum"):

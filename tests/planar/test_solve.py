@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.planar.arm import PlanarArm
+from toolcog.planar.experiment import WITHIN, ExperimentSettings
 from toolcog.planar.params import PlanarParams
 from toolcog.planar.routes import via_points
 from toolcog.planar.solve import PlanarResult, solve
@@ -66,21 +69,50 @@ def test_exhaustive_is_the_ground_truth_for_template_and_mcts(
     assert full.nsim is None and full.seed is None
 
 
-@pytest.mark.parametrize(("task_name", "tool_name"), [("task1", "tool1"), ("task3", "tool3")])
-def test_mcts_3200_reaches_the_exhaustive_optimum(
+# MCTS at the experiment's Nsim on every pair, against the exhaustive optimum. The experiment
+# runs 20 seeds per pair; the test runs the first five (about 10 s of CPU; all 20 take 35 s,
+# over a minute of wall time on a shared machine). Measured on seeds 0-19 (2026-12, MCTS with
+# the via-point bound): 179 of the 180 runs reach the optimum exactly; the other, Task 2 with
+# Tool 3 and seed 1 (in the test's range), reaches 0.9956 of it, within the experiment's 1 %.
+SEARCH_SEEDS = range(5)
+NOT_EXACT = {("task2", "tool3"): 1}  # pair: runs of SEARCH_SEEDS short of the exact optimum
+
+
+@pytest.fixture(scope="module")
+def ratios_at_experiment_nsim(
     tasks: dict[str, PlanarTask],
     tools: dict[str, Tool2D],
     arm: PlanarArm,
     params: PlanarParams,
     exhaustive: dict[tuple[str, str], PlanarResult],
-    task_name: str,
-    tool_name: str,
+) -> Callable[[str, str], list[float]]:
+    """best utility / exhaustive optimum of each search seed, per pair, computed once."""
+    nsim = ExperimentSettings().nsim
+
+    @functools.cache
+    def ratios(task_name: str, tool_name: str) -> list[float]:
+        optimum = exhaustive[(task_name, tool_name)].best_utility
+        found = []
+        for seed in SEARCH_SEEDS:
+            result = solve(
+                tasks[task_name], tools[tool_name], "mcts", nsim, seed, params=params, arm=arm
+            )
+            assert result.nsim == nsim == 3200  # the paper's and the experiment's budget
+            found.append(result.best_utility / optimum)
+        return found
+
+    return ratios
+
+
+@pytest.mark.parametrize(("task_name", "tool_name"), PAIRS)
+def test_mcts_at_the_experiment_nsim_reaches_the_optimum(
+    ratios_at_experiment_nsim: Callable[[str, str], list[float]], task_name: str, tool_name: str
 ) -> None:
-    result = solve(
-        tasks[task_name], tools[tool_name], "mcts", nsim=3200, seed=0, params=params, arm=arm
-    )
-    optimum = exhaustive[(task_name, tool_name)].best_utility
-    assert result.best_utility == pytest.approx(optimum, rel=1e-12)
+    ratios = ratios_at_experiment_nsim(task_name, tool_name)
+    assert max(ratios) <= 1 + 1e-12  # never above the optimum
+    assert min(ratios) >= WITHIN, ratios  # the experiment's "reaches the optimum"
+    short = sum(r < 1 - 1e-12 for r in ratios)
+    assert short <= NOT_EXACT.get((task_name, tool_name), 0), ratios
 
 
 def test_mcts_is_reproducible_per_seed(

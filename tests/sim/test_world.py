@@ -7,7 +7,8 @@ import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.sim.cameras import CameraSpec, look_at
-from toolcog.sim.world import WorldLayout, tabletop_scene
+from toolcog.sim.layout import WorldLayout
+from toolcog.sim.scenes import reset_tabletop, tabletop_scene
 
 LAYOUT = WorldLayout()
 SMALL = (
@@ -55,8 +56,14 @@ def test_state_round_trip_restores_the_scene(world):
 
 def test_point_cloud_is_in_the_world_frame(world):
     frame = world.capture("table")
+    # one pinhole model: the renderer's intrinsics are the spec's (to float32 precision)
+    np.testing.assert_allclose(frame.K, SMALL[0].pinhole.K, rtol=1e-6)
     points, colors = frame.point_cloud()
     assert points.shape[1] == 3 and colors.shape == points.shape
+    # every point projects back into the image, at its depth
+    T_optical_world = frame.T_world_camera.inverse()
+    in_camera = T_optical_world.apply(points)
+    assert frame.pinhole.in_image(frame.pinhole.project(in_camera)).all()
     on_table = points[(np.abs(points[:, 2] - LAYOUT.table_z) < 0.01)]
     assert len(on_table) > 0.3 * len(points)
     assert abs(np.median(on_table[:, 2]) - LAYOUT.table_z) < 1e-3
@@ -88,13 +95,13 @@ def test_bad_input_is_rejected(world):
 
 
 def test_reset_of_one_world_reproduces_the_observation(world):
-    world.reset(np.random.default_rng(11), 3)
+    reset_tabletop(world, np.random.default_rng(11), 3)
     first = world.capture("table")
     q = world.joint_positions()
     q[1] -= 0.4
     world.set_joint_targets(q)
     world.step(30)
-    world.reset(np.random.default_rng(11), 3)
+    reset_tabletop(world, np.random.default_rng(11), 3)
     again = world.capture("table")
     np.testing.assert_array_equal(first.depth, again.depth)
     np.testing.assert_array_equal(first.rgb, again.rgb)
@@ -141,7 +148,7 @@ def test_a_goal_marker_is_seen_but_not_felt():
 
 def test_random_table_objects_are_cubes_and_cylinders_of_the_configured_sizes():
     from toolcog.functionality.config import load_acquisition_config
-    from toolcog.sim.world import random_table_objects
+    from toolcog.sim.scenes import random_table_objects
 
     o = load_acquisition_config().objects
     objects = random_table_objects(np.random.default_rng(2), WorldLayout(), 30)

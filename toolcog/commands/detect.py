@@ -15,8 +15,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-RACK_CLUSTER_EPS = 0.03  # [m] DBSCAN radius of the rack tool's cluster
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -24,7 +22,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="find functionality and grasp candidates on a point cloud",
         description="Match a functionality template on a point cloud (PPF voting over voxel "
         "surfels) and list the functionality candidates and grasp candidates, in the cloud's "
-        "frame. --cloud may be a library object name, rendered on the rack in simulation.",
+        "frame. --cloud may be a library object name, rendered on the rack in simulation. The "
+        "example templates and the matching parameters were tuned on that same object library, "
+        "so its results there are not a measure on unseen objects.",
     )
     parser.add_argument(
         "--cloud", required=True, help="point cloud file, or a library object name (e.g. l_tool)"
@@ -52,22 +52,16 @@ def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
     import numpy as np
 
     from toolcog.objects.library import make_object
-    from toolcog.perception.cloud import fuse_views
-    from toolcog.perception.segmentation import segment_rack_tool
+    from toolcog.perception.rack import perceive_rack_tool
     from toolcog.sim.object_scene import render_rack_object
 
-    rng = np.random.default_rng(seed)
-    views, _ = render_rack_object(make_object(name), rng, depth_noise)
-    points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
-    colours = np.vstack([v.colours for v in views])
-    viewpoint = np.mean([v.viewpoint for v in views], axis=0)
-    # 3 cm clusters: seen from the rack camera, a pan's rim hides a strip of its handle
-    rack = segment_rack_tool(points, colours, viewpoint=viewpoint, cluster_eps=RACK_CLUSTER_EPS)
+    views, _ = render_rack_object(make_object(name), np.random.default_rng(seed), depth_noise)
+    rack = perceive_rack_tool(views)
     return {
-        "points": rack.tool.points,
-        "normals": normals[rack.tool.indices],
+        "points": rack.tool_points,
+        "normals": rack.tool_normals,
         "viewpoint": None,
-        "scene": points,
+        "scene": rack.points,
     }
 
 
@@ -79,6 +73,7 @@ def names_a_file(cloud: str) -> bool:
 def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
     """The tool cloud to detect on: a file's points (and normals), or a rendered object's
     segmented points with the camera as viewpoint."""
+    from toolcog.config import did_you_mean
     from toolcog.errors import ToolcogError
     from toolcog.objects.library import OBJECT_NAMES
     from toolcog.perception.cloud import check_tool_cloud, read_cloud
@@ -92,10 +87,7 @@ def load_input(cloud: str, seed: int, depth_noise: float) -> dict[str, Any]:
         if not (depth_noise >= 0 and depth_noise < 0.05):
             raise ToolcogError(f"--depth-noise must be in [0, 0.05) m, got {depth_noise}")
         return _rendered(cloud, seed, depth_noise)
-    import difflib
-
-    close = difflib.get_close_matches(cloud, OBJECT_NAMES, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else f" (objects: {', '.join(OBJECT_NAMES)})"
+    hint = did_you_mean(cloud, OBJECT_NAMES, "objects")
     raise ToolcogError(f"{cloud}: no such point cloud file, nor a library object{hint}")
 
 

@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
 
     from toolcog.functionality.figure import save_acquisition_figure
     from toolcog.functionality.learn import acquire
+    from toolcog.sim.contact_trial import sapien_trial_scene
 
     with tqdm(total=n_trials, desc=f"learn {task}", unit="trial", disable=args.json) as bar:
         successes = 0
@@ -77,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix(success=successes)
             bar.update(1)
 
-        acq = acquire(task, config, args.seed, n_trials, progress)
+        acq = acquire(task, config, args.seed, n_trials, progress, scenes=sapien_trial_scene)
     # The template is written last, so a template on disk always has its own picture: an
     # interrupted run leaves no template (the next run relearns) or both files.
     path.unlink(missing_ok=True)

@@ -16,14 +16,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.poses import SE3, unit_vector
 from toolcog.limits import MAX_DETECT_POINTS
 from toolcog.perception.cloud import check_cloud, check_normals, check_tool_cloud, thin_cloud
-from toolcog.perception.matching import (
-    FunctionalityCandidate,
-    MatchParams,
-    detect_functionality,
-)
+from toolcog.perception.match_params import MatchParams
+from toolcog.perception.matching import FunctionalityCandidate, detect_functionality
 from toolcog.perception.outline2d import tool_outline
 from toolcog.perception.template import SurfaceTemplate, check_version
 
@@ -38,7 +35,7 @@ class DetectParams:
     """Parameters of :func:`detect`.
 
     match: PPF matching parameters for every template (None: those tuned for each
-    template's name, see :func:`toolcog.perception.matching.params_for_template`).
+    template's name, see :func:`toolcog.perception.match_params.params_for_template`).
     grasp_spacing: medial-axis grasp interval [m] (0.03 as in Sec. 4.6).
     T_cloud_plane: the plane of the 2D tool (z its normal), e.g. the table for a tool lying
     on it; the tool's own dominant plane when None.
@@ -81,7 +78,7 @@ class DetectionResult:
     tool2d: Tool2D
 
     def to_json(self) -> dict[str, list[dict[str, object]]]:
-        """The ``toolcog detect --json`` object of DESIGN.md."""
+        """The ``toolcog detect --json`` object (README, "Commands")."""
         return {
             "candidates": [
                 {
@@ -119,7 +116,7 @@ def grasps_from_tool2d(
             z = 0.5 * (low + local[near, 2].max())
         position = T_cloud_plane.apply(np.array([p2[0], p2[1], z]))
         axis = T_cloud_plane.apply_direction(np.array([a2[0], a2[1], 0.0]))
-        out.append(GraspCandidate(position, axis / np.linalg.norm(axis)))
+        out.append(GraspCandidate(position, unit_vector(axis, "grasp axis")))
     return tuple(out)
 
 

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import plane_axes
+from toolcog.kinematics.poses import plane_axes, rotations_between, unit_vector, unit_vectors
 from toolcog.perception.template import (
     TEMPLATE_VERSION,
     SurfaceTemplate,
@@ -74,14 +74,9 @@ def splat(
 
 
 def rotation_z_to(direction: FloatArray) -> FloatArray:
-    """The rotation (3, 3) turning +z onto the unit ``direction`` (3,) (shortest arc)."""
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(z, direction)
-    s, c = float(np.linalg.norm(axis)), float(z @ direction)
-    if s < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    return np.eye(3) + k + k @ k * ((1.0 - c) / s**2)
+    """The rotation (3, 3) turning +z onto the unit ``direction`` (3,) (shortest arc; half
+    a turn about x for -z)."""
+    return rotations_between((0.0, 0.0, 1.0), direction, half_turn_axis=(1.0, 0.0, 0.0))
 
 
 FREE_SPACE_OF = {"push-sideways": "push-forward"}
@@ -140,12 +135,10 @@ def surface_template(
     normals = np.asarray(template.normals, dtype=float)
     if len(points) == 0:
         raise ToolcogError(f"learnt template {template.task!r} has no contact points")
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    if np.any(length < 1e-9):
+    if np.any(np.linalg.norm(normals, axis=1) < 1e-9):
         raise ToolcogError(f"learnt template {template.task!r} has zero-length normals")
-    normals = normals / length
-    direction = np.asarray(template.direction, dtype=float)
-    direction = direction / np.linalg.norm(direction)
+    normals = unit_vectors(normals, "template normal")
+    direction = unit_vector(template.direction, f"learnt template {template.task!r} direction")
     origin = contact_origin(points, direction, template.voxel_size)
     radius = PATCH_RADIUS.get(template.task, np.inf) if patch_radius is None else patch_radius
     if not radius > 0:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.kinematics.planar_ik import planar3_ik, planar3_manipulability
-from toolcog.kinematics.poses import FloatArray, wrap_angle
+from toolcog.kinematics.poses import FloatArray, rot2, wrap_angle
 from toolcog.planar import geometry2d as g2
 from toolcog.planar.arm import PlanarArm, joint_positions
 from toolcog.planar.params import PlanarParams
@@ -64,6 +64,7 @@ class PlanarProblem:
         self.legs, self.routes = plan_routes(task, self.params.via_distance)
         self.c1 = 1.0 / arm.max_manipulability
         self._tables: dict[tuple[int, int], FloatArray] = {}
+        self._legs: dict[tuple[int, int], LegOutcome] = {}
         self.pushes_checked = 0  # pushes run through evaluate_legs: the real compute
 
     # --- candidate sets -------------------------------------------------------------------
@@ -129,7 +130,7 @@ class PlanarProblem:
         # C1: the functionality frame (x along the outward normal) meets X_task; eq. 12.
         normal = tool.push_normals[p]
         psi = heading - np.arctan2(normal[:, 1], normal[:, 0])  # tool heading (M,)
-        rot = _rotations(psi)  # (M, 2, 2)
+        rot = rot2(psi)  # (M, 2, 2)
         push_world = np.einsum("mij,mj->mi", rot, tool.push_points[p])
         tool_origin = contacts[None, :, :] - push_world[:, None, :]  # (M, K, 2)
         # The hand: X_g = T_w->t theta_g, eq. 19.
@@ -236,6 +237,35 @@ class PlanarProblem:
         u = (self.c1 * lmin + self.params.c2) * np.exp(-self.params.beta * penalty)
         return np.max(np.where(f1 & f2, u, 0.0), axis=(-1, -2))  # best elbow-branch pair
 
+    def leg_outcome(self, go: int, leg: int) -> LegOutcome:
+        """Every push point of grasp ``go`` along ``leg``, checked once and cached."""
+        key = (go, leg)
+        outcome = self._legs.get(key)
+        if outcome is None:
+            points = np.arange(self.tool.n_push)
+            outcome = self.evaluate_legs(np.full(len(points), go), points, leg)
+            self._legs[key] = outcome
+        return outcome
+
+    def push_utility(self, go: int, route: int, k: int) -> FloatArray:
+        """(P,) Alg. 4 utility of the ``k``-th push of ``route`` alone, 0 under the hand."""
+        outcome = self.leg_outcome(go, self.routes[route].legs[k])
+        return np.where(
+            self.valid_push(go), self.single_leg_utility(outcome.feasible, outcome.lmin), 0.0
+        )
+
+    def first_push_utility(self, go: int, route: int) -> FloatArray:
+        """(P,) Alg. 4 utility of the first push of ``route`` alone, 0 under the hand.
+
+        It bounds the utility of any action starting with that push: a via action's utility
+        (c1 min(L1, L2) + c2) exp(-beta penalty) never exceeds c1 L1 + c2, and it is 0 when
+        the first push is infeasible. MCTS uses it to prune and order (``PlanarSpace.bound``).
+        """
+        first = self.leg_outcome(go, self.routes[route].legs[0])
+        return np.where(
+            self.valid_push(go), self.single_leg_utility(first.feasible, first.lmin), 0.0
+        )
+
     def route_table(self, go: int, route: int) -> FloatArray:
         """Utilities of every push choice for grasp ``go`` on ``route``: (P,) or (P, P).
 
@@ -245,9 +275,7 @@ class PlanarProblem:
         key = (go, route)
         table = self._tables.get(key)
         if table is None:
-            points = np.arange(self.tool.n_push)
-            grasp = np.full(len(points), go)
-            legs = [self.evaluate_legs(grasp, points, leg) for leg in self.routes[route].legs]
+            legs = [self.leg_outcome(go, leg) for leg in self.routes[route].legs]
             valid = self.valid_push(go)
             if len(legs) == 1:
                 table = np.where(
@@ -309,9 +337,3 @@ class PushPoses:
 def _in_limits(q: FloatArray, arm: PlanarArm) -> BoolArray:
     """(...) whether configurations q (..., 3) respect the joint limits."""
     return np.all((q >= arm.lower) & (q <= arm.upper), axis=-1)
-
-
-def _rotations(angles: FloatArray) -> FloatArray:
-    """Rotation matrices (M, 2, 2) of angles (M,) [rad]."""
-    c, s = np.cos(angles), np.sin(angles)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
