@@ -3,7 +3,7 @@
 Every case runs ``toolcog`` in its own process. Printed per case: the exit code; the wall
 time of the whole process (interpreter start and imports included); the time of the
 command itself, measured inside the process around ``toolcog.cli.main`` with the modules the
-commands use already imported; the process's peak RSS (from ``wait4``); and its stderr.
+commands use already imported; the process's peak RSS (its VmHWM); and its stderr.
 The dense cloud is not refused: it is thinned, and its time, memory and candidate count are
 printed beside those of the same surface seen at 20 k points.
 
@@ -46,13 +46,15 @@ try:
 except SystemExit as stop:
     code = int(stop.code or 0)
 sys.stderr.write(f"\\n@command_s {{time.perf_counter() - start:.4f}}\\n")
+# VmHWM starts afresh at exec (wait4's rusage would also count the forking parent)
+sys.stderr.write("@" + next(l for l in open("/proc/self/status") if l.startswith("VmHWM")))
 sys.exit(code)
 """
 
 
 def run_measured(argv: list[str], env: dict[str, str] | None = None) -> dict[str, object]:
     """One ``toolcog ARGV`` process: exit code, wall and command times [s], the peak RSS
-    of that process [MB] (from ``wait4``), stderr lines and stdout."""
+    of that process [MB] (its VmHWM), stderr lines and stdout."""
     start = time.perf_counter()
     process = subprocess.Popen(
         [sys.executable, "-c", RUNNER, *argv],
@@ -63,17 +65,17 @@ def run_measured(argv: list[str], env: dict[str, str] | None = None) -> dict[str
     assert process.stdout is not None and process.stderr is not None
     out = process.stdout.read()
     err = process.stderr.read()
-    _, status, usage = os.wait4(process.pid, 0)
-    process.returncode = os.waitstatus_to_exitcode(status)
+    process.wait()
     wall = time.perf_counter() - start
     lines = [line for line in err.decode(errors="replace").splitlines() if line.strip()]
     command_s = next((float(x.split()[1]) for x in lines if x.startswith("@command_s")), None)
+    rss_kb = next((int(x.split()[1]) for x in lines if x.startswith("@VmHWM")), 0)
     return {
         "code": process.returncode,
         "wall_s": wall,
         "command_s": command_s,
-        "rss_mb": usage.ru_maxrss / 1024,
-        "stderr": [x for x in lines if not x.startswith("@command_s")],
+        "rss_mb": rss_kb / 1024,
+        "stderr": [x for x in lines if not x.startswith("@")],
         "stdout": out.decode(errors="replace"),
     }
 

@@ -359,21 +359,35 @@ def test_stack_commands_refuse_bad_arguments(tmp_path: Path, capsys) -> None:
 # --- a few as real processes: the exit code and the single stderr line ----------------------
 
 
+#: runs toolcog in a child and reports its own peak RSS (VmHWM, which starts afresh at exec;
+#: the rusage of wait4 would count the pytest process the child was forked from)
+RUNNER = """
+import sys
+from toolcog.cli import main
+try:
+    code = main(sys.argv[1:])
+except SystemExit as stop:
+    code = int(stop.code or 0)
+hwm = next(l for l in open("/proc/self/status") if l.startswith("VmHWM"))
+sys.stderr.write("@" + hwm)
+sys.exit(code)
+"""
+
+
 def run_process(argv: list[str], env: dict[str, str] | None = None) -> tuple[int, str, int]:
-    """``toolcog ARGV`` as a process: (exit code, stderr, its own peak RSS [bytes])."""
-    start = time.monotonic()
-    process = subprocess.Popen(
-        [sys.executable, "-m", "toolcog.cli", *argv],
+    """``toolcog ARGV`` as a process: (exit code, stderr without the RSS line, its own peak
+    RSS [bytes])."""
+    done = subprocess.run(
+        [sys.executable, "-c", RUNNER, *argv],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         env={**os.environ, **(env or {})},
+        timeout=SUBPROCESS_SECONDS,
     )
-    assert process.stderr is not None
-    err = process.stderr.read()  # refusals write one line, so the pipe never fills
-    _, status, usage = os.wait4(process.pid, 0)  # this child's rusage, not the session's
-    process.returncode = os.waitstatus_to_exitcode(status)
-    assert time.monotonic() - start < SUBPROCESS_SECONDS
-    return process.returncode, err.decode(), usage.ru_maxrss * 1024
+    lines = done.stderr.decode().splitlines()
+    rss = next(int(line.split()[1]) * 1024 for line in lines if line.startswith("@VmHWM"))
+    err = "\n".join(line for line in lines if not line.startswith("@VmHWM"))
+    return done.returncode, err, rss
 
 
 def test_refusals_as_processes(tmp_path: Path, small_cloud) -> None:

@@ -8,6 +8,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,19 @@ PLANAR = ROOT / "config" / "planar"
 TASKS = [PLANAR / f"task{i}.yaml" for i in (1, 2, 3)]
 TOOLS = [PLANAR / "tools" / f"tool{i}.yaml" for i in (1, 2, 3)]
 NSIM = 60  # small: the tests check the runtime, the planar tests check the solver
+
+
+def request(task: int, tools: list[int], **extra: Any) -> Any:
+    """A SolveRequest of planar task ``task`` with ``tools`` (indices), small nsim, seed 1."""
+    from toolcog.messages.augmentation import SolveRequest, ToolSpec
+
+    return SolveRequest(
+        task=load(TASKS[task]),
+        tools=[ToolSpec(name=TOOLS[t].stem, data=load(TOOLS[t])) for t in tools],
+        nsim=NSIM,
+        seed=1,
+        **extra,
+    )
 
 
 def free_port() -> int:
@@ -67,16 +81,19 @@ def reference(request: Any) -> list[dict[str, Any]]:
 PROBE = b"probe"
 
 
-def wait_subscribed(probed: Any, key: str, endpoint: str, timeout: float = 20.0) -> None:
+def wait_subscribed(
+    probed: Any, key: str, endpoint: str, credentials: Any = None, timeout: float = 20.0
+) -> None:
     """Wait until a subscription on ``key`` gets what the router routes to it.
 
     Publishes PROBE on ``key`` from a session of its own (a session's own samples never
-    leave it) until ``probed()`` says the subscriber saw one; the subscriber must set
-    that on PROBE and otherwise ignore probes.
+    leave it, and it logs in with ``credentials``, which must allow the put) until
+    ``probed()`` says the subscriber saw one; the subscriber must set that on PROBE and
+    otherwise ignore probes.
     """
     from toolcog_services.zenoh_bus import ZenohBus
 
-    prober = ZenohBus.connect([endpoint])
+    prober = ZenohBus.connect([endpoint], credentials)
     try:
         deadline = time.monotonic() + timeout
         while not probed():
@@ -86,6 +103,33 @@ def wait_subscribed(probed: Any, key: str, endpoint: str, timeout: float = 20.0)
             time.sleep(0.05)
     finally:
         prober.close()
+
+
+class Recorder:
+    """Every sample on a key, decoded later; returns once the router routes the key to it."""
+
+    def __init__(self, bus: Any, key: str, stack: Stack) -> None:
+        self.samples: list[bytes] = []
+        self._lock = threading.Lock()
+        self._probed = threading.Event()
+        bus.subscribe(key, self._on_sample)
+        wait_subscribed(self._probed.is_set, key, stack.endpoint, stack.credentials("service"))
+
+    def _on_sample(self, key: str, payload: bytes) -> None:
+        if payload == PROBE:
+            self._probed.set()
+            return
+        with self._lock:
+            self.samples.append(payload)
+
+    def wait(self, n: int, timeout: float = 30.0) -> list[bytes]:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                if len(self.samples) >= n:
+                    return list(self.samples)
+            time.sleep(0.02)
+        raise AssertionError(f"{len(self.samples)} samples arrived, expected {n}")
 
 
 def toolcog(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
@@ -123,6 +167,18 @@ class Stack:
         )  # fmt: skip
         self.remember()
         return done
+
+    def credentials(self, user: str = "client") -> Any:
+        """The credentials ``toolcog up`` made for ``user`` (service, client)."""
+        from toolcog_services.access import access_folder, credentials_file, read_credentials
+
+        return read_credentials(credentials_file(access_folder(self.run_dir), user))
+
+    def connect(self, user: str = "client") -> Any:
+        """A bus logged in to this stack as ``user``."""
+        from toolcog_services.zenoh_bus import ZenohBus
+
+        return ZenohBus.connect([self.endpoint], self.credentials(user))
 
     def state(self) -> dict[str, Any]:
         state = json.loads((self.run_dir / "state.json").read_text())
@@ -163,10 +219,21 @@ class Stack:
                 os.kill(pid, signal.SIGKILL)
 
 
-def write_stack(path: Path, instances: int = 1, **restart: Any) -> Path:
+def write_stack(
+    path: Path,
+    instances: int = 1,
+    *,
+    env: dict[str, str] | None = None,
+    users: dict[str, str] | None = None,
+    **restart: Any,
+) -> Path:
+    """The shipped stack file with ``instances``, extra service ``env``, access ``users``
+    and restart options changed."""
     data = load(ROOT / "config" / "stack.yaml")
     service = data["services"]["augmentation"]
     service["instances"] = instances
+    service["env"].update(env or {})
+    data["access"]["users"] = users or {}
     service["restart"].update({"backoff_s": 0.2, **restart})
     path.write_text(yaml.safe_dump(data))
     return path

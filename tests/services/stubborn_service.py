@@ -12,7 +12,13 @@ import subprocess
 import time
 
 from toolcog.messages import Keys
-from toolcog_services.runtime import ENV_INSTANCE, ENV_NAMESPACE, endpoints, service_arguments
+from toolcog_services.runtime import (
+    ENV_INSTANCE,
+    ENV_NAMESPACE,
+    credentials,
+    endpoints,
+    service_arguments,
+)
 from toolcog_services.zenoh_bus import ZenohBus
 
 signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -20,7 +26,7 @@ args = service_arguments("stubborn").parse_args([])
 child = subprocess.Popen(["sleep", "300"])
 with open(os.environ["STUBBORN_CHILD_FILE"], "w") as out:
     out.write(f"{child.pid}\n")
-bus = ZenohBus.connect(endpoints(args))
+bus = ZenohBus.connect(endpoints(args), credentials(args))
 bus.declare_alive(Keys(os.environ[ENV_NAMESPACE]).alive("stubborn", os.environ[ENV_INSTANCE]))
 while True:
     time.sleep(1)

@@ -61,6 +61,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     plan.add_argument("--connect", action="append", help="router endpoint (default: the run dir's)")
     plan.add_argument("--namespace", help="key namespace (default: the run dir's)")
+    plan.add_argument(
+        "--credentials",
+        help="credentials file {user, password} to log in with (default $TOOLCOG_CREDENTIALS, "
+        "else the run dir's access/client.json)",
+    )
     _run_dir_option(plan)
     plan.add_argument("--timeout", type=float, default=600.0, help="wait for the answer [s]")
     plan.set_defaults(handler=run_plan)
@@ -137,9 +142,11 @@ def _with_given_up(state: dict[str, Any]) -> dict[str, Any]:
 
 def _print_state(state: dict[str, Any]) -> None:
     state = _with_given_up(state)
+    access = f"on, credentials in {state['access']}" if state.get("access") else "off"
     print(
         f"supervisor pid {state['pid']}, router {', '.join(state['listen'])}, "
-        f"namespace {state['namespace']}, ready {state['ready']}"
+        f"namespace {state['namespace']}, ready {state['ready']}, "
+        f"access control {access}"
     )
     print(f"{'instance':<24} {'pid':>8} {'state':<9} {'alive':<6} {'restarts':>8}")
     for s in state["services"]:
@@ -163,7 +170,7 @@ def run_status(args: argparse.Namespace) -> int:
         print(f"no stack is running in {run_dir.path}", file=sys.stderr)
         return 1
     state = _with_given_up(state)
-    alive, unreachable = _alive_on_bus(state)
+    alive, unreachable = _alive_on_bus(state, control.client_credentials(None, state))
     state["bus_reachable"] = unreachable is None
     state["bus_alive"] = alive
     if args.json:
@@ -180,7 +187,9 @@ def run_status(args: argparse.Namespace) -> int:
     return 0
 
 
-def _alive_on_bus(state: dict[str, Any]) -> tuple[list[tuple[str, str]] | None, str | None]:
+def _alive_on_bus(
+    state: dict[str, Any], credentials: Any
+) -> tuple[list[tuple[str, str]] | None, str | None]:
     """(service, instance) of every liveliness token on the stack's bus, remote ones too;
     or None and a one-line message naming the endpoint when the bus cannot be reached."""
     from toolcog.errors import ToolcogError
@@ -190,7 +199,7 @@ def _alive_on_bus(state: dict[str, Any]) -> tuple[list[tuple[str, str]] | None, 
     keys = Keys(state["namespace"])
     endpoint = state["connect"]
     try:
-        bus = ZenohBus.connect([endpoint])
+        bus = ZenohBus.connect([endpoint], credentials)
     except ToolcogError:
         return None, (
             f"toolcog status: cannot reach the stack's bus at {endpoint}: "
@@ -217,13 +226,14 @@ def run_plan(args: argparse.Namespace) -> int:
     from toolcog.errors import ConfigError
     from toolcog.limits import check_nsim, check_seed, check_timeout
     from toolcog.messages import Keys
+    from toolcog_services import control
     from toolcog_services.augmentation.client import request_from_files, request_plan
     from toolcog_services.zenoh_bus import ZenohBus
 
     check_nsim(args.nsim, "--nsim")
     check_seed(args.seed, "--seed")
     check_timeout(args.timeout, "--timeout")
-    connect, namespace = args.connect, args.namespace
+    connect, namespace, state = args.connect, args.namespace, None
     if not connect:
         run_dir = _run_dir(args)
         state = run_dir.read_state() if run_dir.is_locked() else None
@@ -248,7 +258,7 @@ def run_plan(args: argparse.Namespace) -> int:
     )
     _check_request_files(args.task, args.tool, request)
     keys = Keys(namespace)
-    bus = ZenohBus.connect(connect)
+    bus = ZenohBus.connect(connect, control.client_credentials(args.credentials, state))
     try:
         plan = request_plan(bus, keys, request, timeout_s=args.timeout)
     finally:
