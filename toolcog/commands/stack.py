@@ -74,14 +74,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_up(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from toolcog.limits import check_timeout
     from toolcog_services import control
+    from toolcog_services.listen_check import check_listen
     from toolcog_services.stack_config import load_stack
     from toolcog_services.supervisor import PROJECT_ROOT, Supervisor, configure
 
+    check_timeout(args.timeout, "--timeout")  # before anything starts
     run_dir = _run_dir(args)
     if args.config == DEFAULT_STACK and not Path(DEFAULT_STACK).exists():
         args.config = str(PROJECT_ROOT / DEFAULT_STACK)  # run from outside the checkout
     config = configure(load_stack(args.config), listen=args.listen, namespace=args.namespace)
+    if not run_dir.is_locked():  # a running stack holds its own port: "already running" below
+        check_listen(list(config.zenoh.listen))  # a port in use: one line, nothing started
     if args.foreground:
         import signal
 
@@ -112,13 +117,31 @@ def run_up(args: argparse.Namespace) -> int:
 
 
 def run_down(args: argparse.Namespace) -> int:
+    from toolcog.limits import check_timeout
     from toolcog_services import control
 
+    check_timeout(args.timeout, "--timeout")
     print(control.down(_run_dir(args), timeout_s=args.timeout))
     return 0
 
 
+def _given_up(state: dict[str, Any], service: str | None = None) -> list[dict[str, Any]]:
+    """The services (of ``service``, or all) that the supervisor has given up on."""
+    return [
+        s
+        for s in state["services"]
+        if s["state"] == "failed" and (service is None or s["service"] == service)
+    ]
+
+
+def _with_given_up(state: dict[str, Any]) -> dict[str, Any]:
+    """The state as the user should read it: not ready while a service is given up."""
+    failed = [s["instance"] for s in _given_up(state)]
+    return {**state, "ready": bool(state["ready"]) and not failed, "given_up": failed}
+
+
 def _print_state(state: dict[str, Any]) -> None:
+    state = _with_given_up(state)
     access = f"on, credentials in {state['access']}" if state.get("access") else "off"
     print(
         f"supervisor pid {state['pid']}, router {', '.join(state['listen'])}, "
@@ -129,6 +152,10 @@ def _print_state(state: dict[str, Any]) -> None:
     for s in state["services"]:
         pid = s["pid"] if s["pid"] is not None else "-"
         print(f"{s['instance']:<24} {pid:>8} {s['state']:<9} {s['alive']!s:<6} {s['restarts']:>8}")
+    for s in _given_up(state):
+        print(
+            f"given up by the supervisor: {s['instance']} (last exit {s['last_exit']}; {s['log']})"
+        )
 
 
 def run_status(args: argparse.Namespace) -> int:
@@ -142,6 +169,7 @@ def run_status(args: argparse.Namespace) -> int:
     if state is None:
         print(f"no stack is running in {run_dir.path}", file=sys.stderr)
         return 1
+    state = _with_given_up(state)
     alive, unreachable = _alive_on_bus(state, control.client_credentials(None, state))
     state["bus_reachable"] = unreachable is None
     state["bus_alive"] = alive
@@ -184,13 +212,27 @@ def _alive_on_bus(
     return [parsed for key in found if (parsed := keys.parse_alive(key)) is not None], None
 
 
+def _check_request_files(task: str, tools: list[str], request: Any) -> None:
+    """The service's own checks (toolcog.limits) on the files, here, before the bus."""
+    from toolcog.planar.task import parse_task
+    from toolcog.planar.tool2d import check_tool_data
+
+    parse_task(request.task, source=task)
+    for path, spec in zip(tools, request.tools, strict=True):
+        check_tool_data(spec.data, source=path)
+
+
 def run_plan(args: argparse.Namespace) -> int:
     from toolcog.errors import ConfigError
+    from toolcog.limits import check_nsim, check_seed, check_timeout
     from toolcog.messages import Keys
     from toolcog_services import control
     from toolcog_services.augmentation.client import request_from_files, request_plan
     from toolcog_services.zenoh_bus import ZenohBus
 
+    check_nsim(args.nsim, "--nsim")
+    check_seed(args.seed, "--seed")
+    check_timeout(args.timeout, "--timeout")
     connect, namespace, state = args.connect, args.namespace, None
     if not connect:
         run_dir = _run_dir(args)
@@ -202,14 +244,19 @@ def run_plan(args: argparse.Namespace) -> int:
             )
         connect = [state["connect"]]
         namespace = namespace or state["namespace"]
+        failed = _given_up(state, "augmentation")
+        if failed and len(failed) == len(
+            [s for s in state["services"] if s["service"] == "augmentation"]
+        ):
+            raise ConfigError(
+                f"the supervisor has given up on the augmentation service ({failed[0]['log']}): "
+                "'toolcog down', fix the cause, then 'toolcog up'"
+            )
     namespace = namespace or "default"
-    if args.nsim < 1:
-        raise ConfigError(f"--nsim must be >= 1, got {args.nsim}")
-    if args.seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
     request = request_from_files(
         args.task, args.tool, method=args.method, nsim=args.nsim, seed=args.seed
     )
+    _check_request_files(args.task, args.tool, request)
     keys = Keys(namespace)
     bus = ZenohBus.connect(connect, control.client_credentials(args.credentials, state))
     try:
