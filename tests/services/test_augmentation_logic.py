@@ -267,22 +267,22 @@ def test_a_request_with_more_tools_than_allowed_is_refused_before_any_work(bus: 
         service.stop()
 
 
+def long_request() -> SolveRequest:
+    """Several seconds of work on any machine. MCTS stops once it has closed a tool's whole
+    tree (well under a second per Task 2 tool even at nsim 200,000), so it is made of many
+    such tools: 15 Task 2 searches."""
+    one = three_tool_request(task=1, nsim=200_000)
+    tools = [ToolSpec(name=f"{t.name}-{k}", data=t.data) for k in range(5) for t in one.tools]
+    return SolveRequest(task=one.task, tools=tools, nsim=200_000, seed=3)
+
+
 def test_a_request_over_its_budget_is_stopped_mid_tool_and_a_small_one_goes_first(
     bus: LocalBus,
 ) -> None:
     budget_s = 2.0
     service = bounded(bus, "one", budget_s=budget_s)
     try:
-        # MCTS stops once it has closed a tool's whole tree (well under a second per Task 2
-        # tool even at nsim 200,000), so the large request is made of many such tools: 15
-        # Task 2 searches, several seconds of work on any machine.
-        one = three_tool_request(task=1, nsim=200_000)
-        tools = [
-            ToolSpec(name=f"{tool.name}-{k}", data=tool.data)
-            for k in range(5)
-            for tool in one.tools
-        ]
-        large = SolveRequest(task=one.task, tools=tools, nsim=200_000, seed=3)
+        large = long_request()
         small = SolveRequest(task=load(TASKS[1]), tools=large.tools[:1], nsim=NSIM)
         answers: dict[str, tuple[float, Any]] = {}
 
@@ -315,7 +315,7 @@ def test_more_requests_than_max_pending_are_refused_as_busy(bus: LocalBus) -> No
     try:
         first = threading.Thread(
             target=bus.query,
-            args=(KEYS.augmentation_solve, encode(three_tool_request(nsim=200_000))),
+            args=(KEYS.augmentation_solve, encode(long_request())),
             kwargs={"timeout_s": 30},
         )
         first.start()
