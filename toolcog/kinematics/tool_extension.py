@@ -5,19 +5,27 @@ fixed frame, rigidly attached to a parent frame (usually the end effector), so t
 ``forward_kinematics(with_tool, q, name) == forward_kinematics(robot, q, parent) @
 T_parent_tool``. The tool can also bring collision geometry, checked against the rest of
 the robot except the gripper that holds it.
+
+A tool held after perception is known by its cloud only: :func:`attach_perceived_tool`
+builds its collision geometry as convex pieces of voxel cells of that cloud
+(:mod:`toolcog.kinematics.tool_geometry`), never from a simulator's mesh, and attaches it
+at the planned grasp; :func:`corrected_tool_pose` gives the pose to re-attach it at once
+the tool's measured pose in the hand shows it slipped.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import coal
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from toolcog.errors import GeometryError
 from toolcog.kinematics.kinematics import se3_to_pin
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import LinkPair, RobotModel
+from toolcog.kinematics.tool_geometry import convex_pieces
 
 
 def _descends_from(model: pin.Model, joint: int, ancestor: int) -> bool:
@@ -92,3 +100,79 @@ def attach_tool(
         collision_model=collision_model,
         ignored_pairs=tuple(sorted(ignored)),
     )
+
+
+#: A tool's collision pieces: each a Coal shape and its pose in the tool frame.
+ToolPieces = tuple[tuple[coal.CollisionGeometry, SE3], ...]
+
+
+def attach_tool_pieces(
+    robot: RobotModel,
+    parent_frame: str,
+    T_parent_tool: SE3,
+    pieces: ToolPieces,
+    name: str = "tool",
+    frames: Mapping[str, SE3] | None = None,
+) -> RobotModel:
+    """:func:`attach_tool` for a tool made of several collision pieces.
+
+    Frame ``name`` at ``T_parent_tool``; piece 0 is object ``name``, piece k frame and
+    object ``{name}_{k}`` (at identity in the tool frame); ``frames`` adds more named frames
+    on the tool (e.g. its functionality frame), each given by its pose in the tool frame.
+    Every piece collides with the robot but the gripper, never with another piece.
+    """
+    held = robot
+    if not pieces:
+        held = attach_tool(robot, parent_frame, T_parent_tool, None, name)
+    for index, (shape, T_tool_shape) in enumerate(pieces):
+        if index == 0:
+            held = attach_tool(
+                robot, parent_frame, T_parent_tool, shape, name, T_tool_geometry=T_tool_shape
+            )
+        else:
+            held = attach_tool(
+                held, name, SE3.identity(), shape, f"{name}_{index}", T_tool_geometry=T_tool_shape
+            )
+    for frame_name, T_tool_frame in (frames or {}).items():
+        held = attach_tool(held, name, T_tool_frame, None, frame_name)
+    return held
+
+
+def perceived_tool_pieces(
+    points_tool: ArrayLike, cell: float = 0.04, margin: float = 0.005
+) -> ToolPieces:
+    """Collision pieces of a tool from its perceived cloud (N, 3) in the tool frame [m]:
+    the convex pieces of :func:`toolcog.kinematics.tool_geometry.convex_pieces` (voxel
+    cells of side ``cell``, grown by ``margin``), each at identity in the tool frame."""
+    return tuple((piece, SE3.identity()) for piece in convex_pieces(points_tool, cell, margin))
+
+
+def attach_perceived_tool(
+    robot: RobotModel,
+    parent_frame: str,
+    T_parent_tool: SE3,
+    points_tool: ArrayLike,
+    name: str = "tool",
+    frames: Mapping[str, SE3] | None = None,
+    cell: float = 0.04,
+    margin: float = 0.005,
+) -> RobotModel:
+    """``robot`` holding a tool known only from its perceived cloud (N, 3, tool frame [m]):
+    frame ``name`` at ``T_parent_tool`` (the planned grasp, or the measured in-hand pose
+    after a slip: see :func:`corrected_tool_pose`), collision pieces from the cloud, and the
+    tool's named ``frames`` (pose in the tool frame each)."""
+    pieces = perceived_tool_pieces(points_tool, cell, margin)
+    return attach_tool_pieces(robot, parent_frame, T_parent_tool, pieces, name, frames)
+
+
+def corrected_tool_pose(
+    T_parent_tool_planned: SE3, T_parent_body_planned: SE3, T_parent_body_measured: SE3
+) -> SE3:
+    """The tool frame in the parent frame after the tool slipped in the hand.
+
+    ``T_parent_body_*`` are poses of one frame fixed on the tool (e.g. where it was seen)
+    in the parent frame: as the plan expected it, and as measured in the hand. The tool
+    frame moves with it: ``T_parent_body_measured @ T_parent_body_planned^-1 @
+    T_parent_tool_planned``. Re-attach with :func:`attach_perceived_tool` at that pose.
+    """
+    return T_parent_body_measured @ T_parent_body_planned.inverse() @ T_parent_tool_planned

@@ -18,7 +18,8 @@ from scipy.spatial import ConvexHull
 from toolcog.errors import ToolcogError
 from toolcog.functionality.objects import ObjectSpec, Shape
 from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.sim.assets import ensure_runtime_dir, robot_files, sapien_urdf
+from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.sim.assets import ensure_runtime_dir, sapien_urdf
 from toolcog.sim.cameras import CameraFrame, CameraSpec, capture, look_at
 from toolcog.sim.sapien_pose import sapien_from_se3, se3_from_sapien
 
@@ -98,7 +99,12 @@ class WorldState:
 
 
 class World:
-    """A SAPIEN scene holding the robot, the table, the rack, objects and cameras."""
+    """A SAPIEN scene holding the robot, the table, the rack, objects and cameras.
+
+    ``robot`` names a robot configuration (``config/robots/<name>.yaml``, see
+    :mod:`toolcog.kinematics.robot_config`): its URDF, base pose (and pedestal), home and
+    camera frames; ``robot_config`` keeps it.
+    """
 
     def __init__(
         self,
@@ -115,13 +121,20 @@ class World:
         self.time = 0.0
         self._build_table()
         self._build_rack()
-        self.robot = self._load_robot(robot)
+        self.robot_config = load_robot_config(robot)
+        self.robot = self._load_robot(self.robot_config)
         self.joint_names = [j.name for j in self.robot.get_active_joints()]
         self.objects: dict[str, sapien.Entity] = {}
         self.cameras = {}
-        for spec in cameras if cameras is not None else default_cameras(self.layout):
+        if cameras is None:
+            mounts = set(self.robot_config.cameras.values())
+            cameras = tuple(
+                c for c in default_cameras(self.layout) if c.mount_link in mounts | {None}
+            )
+        for spec in cameras:
             self.cameras[spec.name] = self._add_camera(spec)
-        self.home = OLIVIA_HOME.copy() if robot == "olivia" else np.zeros(self.robot.dof)
+        names = self.robot_config.robot.joint_names
+        self.home = np.array([self.robot_config.home[names.index(n)] for n in self.joint_names])
         self.set_joint_positions(self.home)
 
     # -- building -----------------------------------------------------------------------
@@ -160,12 +173,15 @@ class World:
         post = np.array([half[0], half[1], (lo.rack_z - 0.02) / 2])
         self._box("rack_base", post, np.array([*lo.rack_center, post[2]]), (0.3, 0.3, 0.35, 1.0))
 
-    def _load_robot(self, name: str) -> sapien.physx.PhysxArticulation:
-        urdf, srdf = robot_files(name)
+    def _load_robot(self, config: RobotConfig) -> sapien.physx.PhysxArticulation:
         loader = self.scene.create_urdf_loader()
         loader.fix_root_link = True
-        robot = loader.load(str(sapien_urdf(urdf)), srdf_file=str(srdf) if srdf else None)
-        robot.set_root_pose(sapien.Pose())
+        robot = loader.load(str(sapien_urdf(config.robot.urdf_path)))
+        robot.set_root_pose(sapien_from_se3(config.T_world_base))
+        if config.pedestal_size is not None:
+            base = config.T_world_base.translation
+            half = np.array([*config.pedestal_size, base[2]]) / 2
+            self._box("pedestal", half, np.array([base[0], base[1], half[2]]), (0.3, 0.3, 0.3, 1))
         for link in robot.get_links():
             link.disable_gravity = True
             # No self-collision in simulation: the planner checks it (Coal, with the SRDF's

@@ -1,0 +1,112 @@
+"""The grasp as plain poses: gripper frame from a candidate, the key poses, slip."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3
+from toolcog.motion.grasp_sequence import (
+    GraspParams,
+    choose_candidate,
+    grasp_pose,
+    grasp_rotation,
+    plan_grasp_sequence,
+    plan_tool_grasp,
+    straight_move,
+)
+from toolcog.motion.slip import in_hand_pose, slip_between
+from toolcog.perception.detect import GraspCandidate
+
+
+def bar_cloud(rng: np.random.Generator) -> np.ndarray:
+    """The top face of a 40 x 3 cm bar lying on z = 0 (2.5 cm thick), along x, as seen
+    from above: points at z = 0.025."""
+    x = rng.uniform(0.0, 0.4, 4000)
+    y = rng.uniform(-0.015, 0.015, 4000)
+    return np.column_stack([x, y, np.full(4000, 0.025)])
+
+
+def test_grasp_rotation_axes() -> None:
+    R = grasp_rotation((0, 0, -1), (1, 0.0, 0))
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) > 0
+    np.testing.assert_allclose(R[:, 2], [0, 0, -1])  # z: the approach
+    assert abs(R[:, 1] @ [1, 0, 0]) < 1e-12  # y: across the tool
+    with pytest.raises(ToolcogError, match="along the tool"):
+        grasp_rotation((1, 0, 0), (1, 0, 0))
+
+
+def test_grasp_pose_sinks_into_the_seen_surface_across_the_bar() -> None:
+    rng = np.random.default_rng(0)
+    cloud = bar_cloud(rng)
+    # a noisy medial-axis tangent: the axis is re-estimated from the cloud
+    candidate = GraspCandidate(np.array([0.2, 0.0, 0.0125]), np.array([0.97, 0.24, 0.0]))
+    params = GraspParams(depth=0.01)
+    T = grasp_pose(candidate, cloud, (0, 0, -1), params)
+    np.testing.assert_allclose(T.translation, [0.2, 0.0, 0.015], atol=1e-3)
+    assert abs(T.rotation[:, 1] @ [1.0, 0.0, 0.0]) < 0.02  # fingers close across y
+    seq = plan_grasp_sequence(T, params)
+    np.testing.assert_allclose(
+        seq.pre_grasp.translation, T.translation + np.array([0, 0, params.pre_grasp])
+    )
+    np.testing.assert_allclose(
+        seq.lifted.translation, T.translation + np.array([0, 0, params.lift])
+    )
+    # the retreat goes back against the approach, from the lifted pose
+    np.testing.assert_allclose(
+        seq.retreated.translation, seq.lifted.translation + np.array([0, 0, params.retreat])
+    )
+    for pose in (seq.pre_grasp, seq.lifted, seq.retreated):
+        np.testing.assert_allclose(pose.rotation, T.rotation)
+
+
+def test_the_chosen_candidate_is_nearest_the_centroid_slid_towards_it() -> None:
+    cands = [
+        GraspCandidate(np.array([x, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
+        for x in (0.1, 0.13, 0.25)
+    ]
+    points = np.array([[0.14, 0.01, 0.0], [0.16, -0.01, 0.0]])  # centroid (0.15, 0, 0)
+    chosen = choose_candidate(cands, points)
+    np.testing.assert_allclose(chosen.position, [0.145, 0.0, 0.0])  # 0.13 + at most 1.5 cm
+    with pytest.raises(ToolcogError, match="no grasp candidate"):
+        choose_candidate([], points)
+
+
+def test_a_tool_grasp_from_a_cloud_alone() -> None:
+    rng = np.random.default_rng(1)
+    cloud = bar_cloud(rng)
+    table = SE3.identity()  # the bar lies on z = 0
+    seq = plan_tool_grasp(cloud, (0, 0, -1), GraspParams(), T_cloud_plane=table)
+    # near the middle of the bar (its centroid), 12 mm under its top face, closing across it
+    assert abs(seq.grasp.translation[0] - 0.2) < 0.02
+    assert abs(seq.grasp.translation[1]) < 0.003
+    assert abs(seq.grasp.translation[2] - 0.013) < 0.002
+    assert abs(seq.grasp.rotation[:, 1] @ [1.0, 0.0, 0.0]) < 0.05
+
+
+def test_straight_move() -> None:
+    a = SE3.from_translation([0.0, 0.0, 0.0])
+    b = SE3.from_translation([0.1, 0.0, 0.0])
+    motion = straight_move(a, b, speed=0.05)
+    assert motion.duration == pytest.approx(2.0)
+    np.testing.assert_allclose(motion.pose_at(1.0).translation, [0.05, 0.0, 0.0])
+    with pytest.raises(ToolcogError, match="orientation"):
+        straight_move(a, SE3(pin.exp3(np.array([0.0, 0.0, 0.1])), [0.1, 0, 0]), 0.05)
+
+
+def test_slip_in_the_hand_frame() -> None:
+    T_world_hand = SE3(pin.exp3(np.array([0.3, -0.2, 1.0])), [0.4, 0.1, 1.0])
+    T_hand_tool = SE3.from_translation([0.2, 0.0, 0.0])
+    ref = in_hand_pose(T_world_hand, T_world_hand @ T_hand_tool)
+    np.testing.assert_allclose(ref.as_matrix(), T_hand_tool.as_matrix(), atol=1e-12)
+    # the tool turned by 2 degrees about the hand's y axis at the grasp point (hand origin)
+    turn = SE3(pin.exp3(np.array([0.0, np.radians(2.0), 0.0])), np.zeros(3))
+    now = turn @ T_hand_tool
+    at_grasp = slip_between(ref, now, ref.inverse().translation)
+    assert at_grasp.mm == pytest.approx(0.0, abs=1e-9)
+    assert at_grasp.deg == pytest.approx(2.0)
+    at_origin = slip_between(ref, now)
+    assert at_origin.mm == pytest.approx(200.0 * np.radians(2.0), rel=1e-3)

@@ -1,0 +1,71 @@
+"""Collision geometry of a tool from its perceived point cloud: convex pieces of voxel cells.
+
+The cloud (in the tool frame) is binned into cubic cells of side ``cell``; the points of
+each cell holding at least ``min_points`` give one convex piece, the convex hull of those
+points grown by ``margin`` (each point moved to the eight corners of a cube of half-side
+``margin``, so the piece covers the points with at least that clearance). A long tool
+becomes a chain of small hulls that follows its bends (an L's corner, a hook) where one
+hull of the whole cloud would fill them in. Nothing comes from a simulator's mesh: what
+the camera did not see (a tool's back face) is only covered as far as the hull over the
+seen faces and the margin reach. Metres.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import coal
+import numpy as np
+from numpy.typing import ArrayLike
+
+from toolcog.errors import GeometryError
+from toolcog.kinematics.poses import FloatArray
+
+_CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))  # (8, 3)
+
+
+def convex_hull(points: ArrayLike) -> coal.ConvexBase:
+    """Coal convex hull of points (k, 3), k >= 4 and not all in a plane [m]."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    vertices = coal.StdVec_Vec3s()
+    for v in p:
+        vertices.append(v)
+    return coal.Convex.convexHull(vertices, False, None)
+
+
+def voxel_cells(points: ArrayLike, cell: float, min_points: int = 10) -> list[FloatArray]:
+    """The points (N, 3) grouped by cubic cell of side ``cell`` [m], cells holding fewer
+    than ``min_points`` left out; in order of their cell index."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    if not cell > 0:
+        raise GeometryError(f"voxel cell must be positive, got {cell}")
+    keys = np.floor((p - p.min(axis=0)) / cell).astype(np.int64)
+    _, group, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    group = group.reshape(-1)
+    return [p[group == g] for g in np.flatnonzero(counts >= min_points)]
+
+
+def convex_pieces(
+    points: ArrayLike, cell: float = 0.04, margin: float = 0.005, min_points: int = 10
+) -> tuple[coal.ConvexBase, ...]:
+    """Convex pieces (Coal) covering a tool cloud (N, 3), one per occupied voxel cell.
+
+    Args:
+        points: the perceived tool points in the tool frame [m].
+        cell: voxel side [m].
+        margin: growth of each piece beyond its points [m] (> 0: also makes a flat patch
+            of points a solid).
+        min_points: cells with fewer points are noise and left out.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(p) < min_points or not np.all(np.isfinite(p)):
+        raise GeometryError(f"a tool's geometry needs >= {min_points} finite points, got {len(p)}")
+    if not margin > 0:
+        raise GeometryError(f"piece margin must be positive, got {margin}")
+    pieces = []
+    for cell_points in voxel_cells(p, cell, min_points):
+        grown = (cell_points[:, None, :] + margin * _CORNERS[None]).reshape(-1, 3)
+        pieces.append(convex_hull(grown))
+    if not pieces:
+        raise GeometryError(f"no voxel cell of {cell} m holds {min_points} points")
+    return tuple(pieces)

@@ -1,0 +1,160 @@
+"""A tool grasp as plain poses: where the gripper goes, from a perceived grasp candidate.
+
+The gripper's grasp frame (TCP) has z along the approach and y along the fingers' closing
+motion (olivia's ``tcp``, the Panda's ``panda_hand_tcp``). A grasp candidate of
+:mod:`toolcog.perception.detect` is a point on the tool's medial axis with the tool's axis
+there; the gripper comes along ``approach`` (e.g. towards the rack board, or down onto the
+table), closes across the tool's axis and sinks ``depth`` past the tool's seen surface.
+The sequence: pre-grasp (``pre_grasp`` back along the approach), straight in to the grasp,
+close, lift (``lift`` along ``lift_direction``), retreat (``retreat`` along
+``retreat_direction``). World frame, metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3, FloatArray, unit_vector
+from toolcog.motion.task_controllers import TaskMotion
+from toolcog.perception.detect import GraspCandidate
+from toolcog.perception.tool_grasps import grasp_candidates, local_axis
+
+
+@dataclass(frozen=True)
+class GraspParams:
+    """Distances and speed of a grasp.
+
+    Fields:
+        pre_grasp: stand-off of the pre-grasp pose before the grasp, along the approach [m].
+        depth: how far the TCP goes past the tool's seen surface along the approach [m].
+        lift: lift distance after closing [m].
+        retreat: distance moved away after the lift [m].
+        speed: mean speed of the straight Cartesian moves [m/s].
+        neighbourhood: radius of the tool points that give a candidate's surface [m].
+    """
+
+    pre_grasp: float = 0.10
+    depth: float = 0.012
+    lift: float = 0.05
+    retreat: float = 0.15
+    speed: float = 0.08
+    neighbourhood: float = 0.015
+
+    def __post_init__(self) -> None:
+        for name in ("pre_grasp", "depth", "speed", "neighbourhood"):
+            if not getattr(self, name) > 0:
+                raise ToolcogError(f"grasp {name} must be positive, got {getattr(self, name)}")
+        for name in ("lift", "retreat"):
+            if not getattr(self, name) >= 0:
+                raise ToolcogError(f"grasp {name} must be >= 0, got {getattr(self, name)}")
+
+
+def grasp_rotation(approach: ArrayLike, tool_axis: ArrayLike) -> FloatArray:
+    """R_world_tcp (3, 3): z along ``approach``, y across the tool (the closing direction,
+    perpendicular to the approach and to the tool's axis), x = y × z."""
+    z = unit_vector(approach, "approach")
+    axis = unit_vector(tool_axis, "tool axis")
+    y = np.cross(z, axis)
+    norm = float(np.linalg.norm(y))
+    if norm < 1e-6:
+        raise ToolcogError("the approach runs along the tool's axis: no closing direction")
+    y /= norm
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def choose_candidate(
+    candidates: Sequence[GraspCandidate], points: ArrayLike, slide: float = 0.015
+) -> GraspCandidate:
+    """The candidate nearest the tool cloud's centroid (the best guess of its centre of
+    mass from what was seen: the least torque in the hand), slid along its axis towards
+    the centroid by at most ``slide`` [m] (half the candidates' spacing)."""
+    if not candidates:
+        raise ToolcogError("no grasp candidate on the tool")
+    centre = np.asarray(points, dtype=float).reshape(-1, 3).mean(axis=0)
+    best = min(candidates, key=lambda c: float(np.linalg.norm(c.position - centre)))
+    shift = float(np.clip((centre - best.position) @ best.axis, -slide, slide))
+    return GraspCandidate(best.position + shift * best.axis, best.axis)
+
+
+def grasp_pose(
+    candidate: GraspCandidate, points: ArrayLike, approach: ArrayLike, params: GraspParams
+) -> SE3:
+    """``T_world_tcp`` grasping ``candidate``: rotation from :func:`grasp_rotation` with the
+    tool's axis re-estimated from the cloud there, origin on the candidate's line along the
+    approach, ``params.depth`` past the tool surface seen within ``params.neighbourhood`` of
+    it (the candidate itself when none is)."""
+    R = grasp_rotation(approach, local_axis(points, candidate, approach))
+    z = R[:, 2]
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    offset = p - candidate.position
+    along = offset @ z
+    across = np.linalg.norm(offset - along[:, None] * z, axis=1)
+    near = across < params.neighbourhood
+    surface = float(np.min(along[near])) if np.any(near) else 0.0
+    return SE3(R, candidate.position + (surface + params.depth) * z)
+
+
+@dataclass(frozen=True)
+class GraspSequence:
+    """The gripper's key poses, ``T_world_tcp`` each: pre_grasp, grasp, lifted, retreated."""
+
+    pre_grasp: SE3
+    grasp: SE3
+    lifted: SE3
+    retreated: SE3
+
+
+def plan_grasp_sequence(
+    T_world_grasp: SE3,
+    params: GraspParams,
+    lift_direction: ArrayLike = (0.0, 0.0, 1.0),
+    retreat_direction: ArrayLike | None = None,
+) -> GraspSequence:
+    """Key poses around ``T_world_grasp``; the retreat goes back along the approach
+    (``retreat_direction`` None) or along the given direction."""
+    z = T_world_grasp.rotation[:, 2]
+    up = unit_vector(lift_direction, "lift direction")
+    back = -z if retreat_direction is None else unit_vector(retreat_direction, "retreat direction")
+    R = T_world_grasp.rotation
+    grasp = T_world_grasp.translation
+    lifted = grasp + params.lift * up
+    return GraspSequence(
+        pre_grasp=SE3(R, grasp - params.pre_grasp * z),
+        grasp=T_world_grasp,
+        lifted=SE3(R, lifted),
+        retreated=SE3(R, lifted + params.retreat * back),
+    )
+
+
+def plan_tool_grasp(
+    points: ArrayLike,
+    approach: ArrayLike,
+    params: GraspParams,
+    T_cloud_plane: SE3 | None = None,
+    lift_direction: ArrayLike = (0.0, 0.0, 1.0),
+    retreat_direction: ArrayLike | None = None,
+) -> GraspSequence:
+    """The grasp sequence of a perceived tool cloud (N, 3), world frame: the medial-axis
+    candidate nearest its centroid, approached along ``approach``; ``T_cloud_plane`` as in
+    :func:`toolcog.perception.tool_grasps.grasp_candidates`."""
+    candidates, _ = grasp_candidates(points, T_cloud_plane)
+    candidate = choose_candidate(candidates, points)
+    T_world_grasp = grasp_pose(candidate, points, approach, params)
+    return plan_grasp_sequence(T_world_grasp, params, lift_direction, retreat_direction)
+
+
+def straight_move(T_start: SE3, T_end: SE3, speed: float, settle: float = 0.0) -> TaskMotion:
+    """A straight line of the TCP from ``T_start`` to ``T_end`` (same orientation) at mean
+    ``speed`` [m/s], minimum-jerk in time, still for ``settle`` [s] after it."""
+    if not np.allclose(T_start.rotation, T_end.rotation, atol=1e-9):
+        raise ToolcogError("a straight move keeps the orientation: start and end differ")
+    if not speed > 0:
+        raise ToolcogError(f"move speed must be positive, got {speed}")
+    length = float(np.linalg.norm(T_end.translation - T_start.translation))
+    move = max(length / speed, 0.05)
+    return TaskMotion(T_start.rotation, T_start.translation, T_end.translation, 0.0, move, settle)
