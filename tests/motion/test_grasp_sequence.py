@@ -110,3 +110,24 @@ def test_slip_in_the_hand_frame() -> None:
     assert at_grasp.deg == pytest.approx(2.0)
     at_origin = slip_between(ref, now)
     assert at_origin.mm == pytest.approx(200.0 * np.radians(2.0), rel=1e-3)
+
+
+def test_the_push_frame_sits_on_the_far_end_face_with_the_hand_above() -> None:
+    from toolcog.motion.tool_frames import cloud_in_tool_frame, end_push_frame
+
+    rng = np.random.default_rng(2)
+    # a bar from x = -0.1 to 0.3 in the grasp frame, 3 cm across (y), 2.5 cm deep (z)
+    points = np.column_stack(
+        [
+            rng.uniform(-0.1, 0.3, 3000),
+            rng.uniform(-0.015, 0.015, 3000),
+            rng.uniform(-0.0125, 0.0125, 3000),
+        ]
+    )
+    T_world_grasp = SE3(pin.exp3(np.array([0.2, -0.4, 1.0])), [0.5, -0.2, 0.9])
+    tool = cloud_in_tool_frame(T_world_grasp.apply(points), T_world_grasp)
+    np.testing.assert_allclose(tool, points, atol=1e-12)
+    T = end_push_frame(tool)
+    np.testing.assert_allclose(T.translation, [0.3, 0.0, 0.0], atol=2e-3)
+    np.testing.assert_allclose(T.rotation[:, 2], [1.0, 0.0, 0.0])  # out of the far end
+    np.testing.assert_allclose(T.rotation[:, 0], [0.0, 0.0, -1.0])  # back towards the hand

@@ -11,7 +11,7 @@ The slip of the tool in the hand (pose change in the TCP frame) is measured on t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import sapien
@@ -21,9 +21,11 @@ from toolcog.kinematics.ik import solve_ik
 from toolcog.kinematics.kinematics import forward_kinematics
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import GripperSpec, RobotConfig
+from toolcog.kinematics.robot_model import RobotModel
 from toolcog.motion.cartesian_tracking import JointPath, lock_joints, track_motion
 from toolcog.motion.grasp_sequence import GraspSequence, straight_move
 from toolcog.motion.slip import NO_SLIP, Slip, in_hand_pose, slip_between
+from toolcog.motion.task_controllers import TaskMotion
 from toolcog.sim.world import World
 
 #: Friction of the finger pads (rubber).
@@ -111,7 +113,18 @@ class PickReport:
     tracking_error: float = 0.0
     reason: str = ""
     T_tcp_tool_grasped: SE3 | None = None
-    log: list[str] = field(default_factory=list)
+
+
+@dataclass
+class PushReport:
+    """What happened during a push with a held tool: ``done`` (the motion ran), the worst
+    slip of the tool in the hand during the push and while carrying it to the push's start,
+    and why it did not run ("" when it did)."""
+
+    done: bool = False
+    slip: Slip = NO_SLIP
+    slip_carry: Slip = NO_SLIP
+    reason: str = ""
 
 
 class Picker:
@@ -245,30 +258,67 @@ class Picker:
         zeros = np.zeros(len(times))
         return JointPath(times, q, zeros, zeros, True)
 
-    def straight(self, T_start: SE3, T_end: SE3, q0: FloatArray, speed: float) -> JointPath:
-        """Joint path moving the TCP on a straight line (IK tracking from ``q0``)."""
+    def straight(
+        self,
+        T_start: SE3,
+        T_end: SE3,
+        q0: FloatArray,
+        speed: float,
+        model: RobotModel | None = None,
+        frame: str | None = None,
+    ) -> JointPath:
+        """Joint path moving ``frame`` (default the TCP) of ``model`` (default the robot's)
+        on a straight line (IK tracking from ``q0``), non-arm joints held."""
+        model = model or self.robot
         held = {n: float(q0[self.robot.joint_names.index(n)]) for n in self.held}
-        return track_motion(
-            self.robot, self.tcp, straight_move(T_start, T_end, speed), q0, fixed_joints=held
-        )
+        motion = straight_move(T_start, T_end, speed)
+        return track_motion(model, frame or self.tcp, motion, q0, fixed_joints=held)
 
-    def grasp_configuration(
-        self, T_world_tcp: SE3, rng: np.random.Generator, restarts: int = 30
+    def solve(
+        self,
+        T_world_frame: SE3,
+        rng: np.random.Generator,
+        model: RobotModel | None = None,
+        frame: str | None = None,
+        restarts: int = 30,
     ) -> FloatArray | None:
-        """An IK solution (nq,) for the TCP at ``T_world_tcp`` with the fingers open, or
-        None."""
+        """An IK solution (nq,) putting ``frame`` (default the TCP) of ``model`` (default the
+        robot's) at ``T_world_frame``, non-arm joints as commanded now; None when none."""
+        model = model or self.robot
         q0 = self.world.joint_targets()
-        q0[self.fingers] = self.gripper.open
+        q0[self.fingers] = self.world.joint_positions()[self.fingers]
         held = {n: float(q0[self.robot.joint_names.index(n)]) for n in self.held}
-        model, kept = lock_joints(self.robot, held) if held else (self.robot, np.arange(len(q0)))
+        reduced, kept = lock_joints(model, held) if held else (model, np.arange(len(q0)))
         result = solve_ik(
-            model, self.tcp, T_world_tcp, q0[kept], rng=rng, restarts=restarts, tol=1e-4
+            reduced, frame or self.tcp, T_world_frame, q0[kept], rng=rng, restarts=restarts
         )
         if not result.success:
             return None
         q = q0.copy()
         q[kept] = result.q
         return q
+
+    def straight_in(
+        self,
+        T_target: SE3,
+        T_outside: SE3,
+        rng: np.random.Generator,
+        speed: float,
+        model: RobotModel | None = None,
+        frame: str | None = None,
+    ) -> JointPath | None:
+        """A straight joint path of ``frame`` from ``T_outside`` in to ``T_target``, found
+        from an IK solution at the target tracked back out (so the target is reached on
+        the branch it was solved on); None when there is none."""
+        q_target = self.solve(T_target, rng, model, frame)
+        if q_target is None:
+            return None
+        out = self.straight(T_target, T_outside, q_target, speed, model, frame)
+        if not out.success:
+            return None
+        return JointPath(
+            out.times, out.q[::-1].copy(), out.position_error[::-1], out.rotation_error[::-1], True
+        )
 
     # -- the pick ------------------------------------------------------------------------------
     def pick(
@@ -283,23 +333,11 @@ class Picker:
         report = PickReport()
         lift_height = float(sequence.lifted.translation[2] - sequence.grasp.translation[2])
         start_z = self.world.object_pose(tool).translation[2]
-        q_grasp = self.grasp_configuration(sequence.grasp, rng)
-        if q_grasp is None:
-            report.reason = "no IK solution for the grasp pose"
-            return report
-        approach = self.straight(sequence.grasp, sequence.pre_grasp, q_grasp, speed)
-        if not approach.success:
-            report.reason = "the straight approach has no IK path"
-            return report
-        # the approach is tracked from the grasp back out, then run forwards
-        inward = JointPath(
-            approach.times,
-            approach.q[::-1].copy(),
-            approach.position_error[::-1],
-            approach.rotation_error[::-1],
-            True,
-        )
         self.open_gripper()
+        inward = self.straight_in(sequence.grasp, sequence.pre_grasp, rng, speed)
+        if inward is None:
+            report.reason = "no IK path straight in to the grasp"
+            return report
         err = self.execute(self.joint_move(inward.q[0]))
         err = max(err, self.execute(inward))
         self.close_gripper()
@@ -307,7 +345,6 @@ class Picker:
         self.watch(tool)
         lift = self.straight(sequence.grasp, sequence.lifted, inward.q[-1], speed)
         err = max(err, self.execute(lift))
-        report.log.append(f"after lift: {self.worst}")
         retreat = self.straight(sequence.lifted, sequence.retreated, lift.q[-1], speed)
         err = max(err, self.execute(retreat))
         report.slip_carry = self.worst
@@ -322,4 +359,41 @@ class Picker:
             report.reason = "the lift or retreat has no IK path"
         elif not report.lifted:
             report.reason = "the tool did not come up with the hand"
+        return report
+
+    # -- tool use ----------------------------------------------------------------------------
+    def push(
+        self,
+        tool: str,
+        held: RobotModel,
+        frame: str,
+        motion: TaskMotion,
+        rng: np.random.Generator,
+        clearance: float = 0.3,
+        speed: float = 0.1,
+    ) -> PushReport:
+        """Push with the held ``tool``: ``held`` is the robot model holding it (the tool's
+        ``frame`` on it, eq. 20); the frame goes to ``clearance`` [m] above the motion's
+        start, straight down to it, then along ``motion`` (a task controller's), tracked
+        exactly as the hand's own frames are. The slip is measured during the push."""
+        report = PushReport()
+        start = motion.pose_at(0.0)
+        above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
+        down = self.straight_in(start, above, rng, speed, held, frame)
+        if down is None:
+            report.reason = "no IK path down to the push's start"
+            return report
+        self.watch(tool)
+        self.execute(self.joint_move(down.q[0]))
+        self.execute(down)
+        report.slip_carry = self.worst
+        held_joints = {n: float(down.q[-1][self.robot.joint_names.index(n)]) for n in self.held}
+        path = track_motion(held, frame, motion, down.q[-1], fixed_joints=held_joints)
+        if not path.success:
+            report.reason = "the push has no IK path"
+            return report
+        self.watch(tool)
+        self.execute(path)
+        report.slip = self.worst
+        report.done = True
         return report

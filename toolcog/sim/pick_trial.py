@@ -13,25 +13,35 @@ from typing import Literal
 
 import numpy as np
 
+from toolcog.functionality.objects import ObjectSpec
+from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.tool_extension import attach_perceived_tool, corrected_tool_pose
 from toolcog.motion.grasp_sequence import GraspParams, GraspSequence, plan_tool_grasp
+from toolcog.motion.task_controllers import MotionParams, plan_push
+from toolcog.motion.tool_frames import cloud_in_tool_frame, end_push_frame
 from toolcog.objects.library import ObjectModel, make_object
-from toolcog.sim.grasp import Picker, PickReport
+from toolcog.sim.grasp import Picker, PickReport, PushReport
 from toolcog.sim.object_scene import rack_cameras, table_cameras
 from toolcog.sim.tool_perception import SeenTool, see_rack_tool, see_table_tool
 from toolcog.sim.tool_rack import hang_on_pegs, lay_on_table
-from toolcog.sim.world import World, WorldLayout
+from toolcog.sim.world import PlacedObject, World, WorldLayout
 
 Place = Literal["rack", "table"]
 
 
 @dataclass
 class PickTrial:
-    """A world with a tool ready to pick, what the robot saw of it, and the grasp it plans."""
+    """A world with a tool ready to pick, what the robot saw of it, and the grasp it plans.
+
+    ``T_world_tool_seen`` is where the simulator had the tool when it was seen: it stands in
+    for re-perceiving the tool in the hand (the in-hand pose measurement), nothing else.
+    """
 
     world: World
     tool: ObjectModel
     seen: SeenTool
     sequence: GraspSequence
+    T_world_tool_seen: SE3
 
 
 def pick_trial(
@@ -56,10 +66,56 @@ def pick_trial(
         lay_on_table(world, tool, table_xy, float(rng.uniform(-0.3, 0.3)))
         seen = see_table_tool(world, rng)
     sequence = plan_tool_grasp(seen.points, seen.approach, params, seen.T_world_plane)
-    return PickTrial(world, tool, seen, sequence)
+    return PickTrial(world, tool, seen, sequence, world.object_pose(tool.name))
 
 
 def run_pick(trial: PickTrial, rng: np.random.Generator, hold: float = 2.0) -> PickReport:
     """The robot of ``trial.world`` picks the tool and holds it up for ``hold`` [s]."""
     picker = Picker(trial.world)
     return picker.pick(trial.tool.name, trial.sequence, rng, hold=hold)
+
+
+#: The box the held tool pushes: 5 x 5 x 7 cm [m], 0.1 kg.
+PUSHED_BOX = ObjectSpec("box", (0.05, 0.05, 0.07), density=600.0)
+
+#: The push: 8 cm/s, the tool kept 1.5 cm clear of the table (it must not drag on it).
+PUSH_MOTION = MotionParams(speed=0.08, table_clearance=0.015)
+
+
+def push_with_held_tool(
+    trial: PickTrial,
+    picker: Picker,
+    rng: np.random.Generator,
+    box_xy: tuple[float, float] = (0.6, -0.5),
+    distance: float = 0.08,
+) -> tuple[PushReport, float]:
+    """After the pick: a box on the table at ``box_xy``, pushed ``distance`` [m] along +x by
+    the end of the held tool (eq. 20: the tool attached to the kinematics at its measured
+    pose in the hand, its push frame the touching frame of the same push controller).
+    Returns the push report and how far the box moved along x [m]."""
+    world, name = trial.world, trial.tool.name
+    T_world_grasp = trial.sequence.grasp
+    points_tool = cloud_in_tool_frame(trial.seen.points, T_world_grasp)
+    T_tool_push = end_push_frame(points_tool)
+    T_tcp_tool = corrected_tool_pose(
+        SE3.identity(), T_world_grasp.inverse() @ trial.T_world_tool_seen, picker.in_hand(name)
+    )
+    held = attach_perceived_tool(
+        picker.robot, picker.tcp, T_tcp_tool, points_tool, frames={"tool_push": T_tool_push}
+    )
+    z = world.layout.table_z
+    size = PUSHED_BOX.size
+    centre = np.array([*box_xy, z + size[2] / 2])
+    world.add_object(
+        PlacedObject(
+            "pushed", PUSHED_BOX, SE3.from_translation(centre + np.array([0.0, 0.0, 1e-4]))
+        )
+    )
+    body = T_tool_push.inverse().apply(points_tool)
+    motion = plan_push(
+        (1.0, 0.0, 0.0), centre, size[0] / 2, size[2], z, body, distance, PUSH_MOTION
+    )
+    start = world.object_pose("pushed").translation
+    report = picker.push(name, held, "tool_push", motion, rng)
+    moved = float(world.object_pose("pushed").translation[0] - start[0])
+    return report, moved
