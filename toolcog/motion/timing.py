@@ -49,12 +49,13 @@ class TimingOptions:
     """How a path is timed.
 
     Fields:
-        period: sample period of the result [s] (the executor's control period).
+        period: sample period of the result [s]: the executor's control period (250 Hz,
+            one physics step of the simulated World).
         max_deviation: largest Euclidean joint-space distance [rad] of the timed motion from
             the piecewise-linear path; corners are cut by at most this much.
     """
 
-    period: float = 0.008
+    period: float = 0.004
     max_deviation: float = 0.02
 
     def __post_init__(self) -> None:
@@ -403,5 +404,5 @@ def time_path(
         rest = np.zeros((1, limits.n))
         return TimedTrajectory(tuple(names), opts.period, np.zeros(1), way.copy(), rest, rest)
     q, qd, qdd = _sample(_pieces(way, limits, opts.max_deviation), way[-1], opts.period)
-    times = opts.period * np.arange(len(q))
+    times: FloatArray = opts.period * np.arange(len(q), dtype=np.float64)
     return TimedTrajectory(tuple(names), opts.period, times, q, qd, qdd)

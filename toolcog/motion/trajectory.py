@@ -8,12 +8,16 @@ prismatic joint) per second, per second squared.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import FloatArray
+
+if TYPE_CHECKING:
+    from toolcog.kinematics.robot_config import RobotConfig
 
 
 def _positive_vector(values: ArrayLike, what: str) -> FloatArray:
@@ -61,9 +65,7 @@ class JointLimits:
         """These limits with every entry multiplied by ``factor`` (> 0), e.g. a safety margin."""
         if not factor > 0:
             raise ToolcogError(f"a limit scale factor must be positive, got {factor}")
-        return JointLimits(
-            self.velocity * factor, self.acceleration * factor, self.jerk * factor
-        )
+        return JointLimits(self.velocity * factor, self.acceleration * factor, self.jerk * factor)
 
 
 @dataclass(frozen=True)
@@ -134,12 +136,7 @@ class TimedTrajectory:
         s = (t - self.times[k]) / h
         h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
         h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-        q = (
-            h00 * self.q[k]
-            + h10 * h * self.qd[k]
-            + h01 * self.q[k + 1]
-            + h11 * h * self.qd[k + 1]
-        )
+        q = h00 * self.q[k] + h10 * h * self.qd[k] + h01 * self.q[k + 1] + h11 * h * self.qd[k + 1]
         qd = (1 - s) * self.qd[k] + s * self.qd[k + 1]
         qdd = (1 - s) * self.qdd[k] + s * self.qdd[k + 1]
         return JointState(q, qd, qdd)
@@ -147,3 +144,8 @@ class TimedTrajectory:
     def jerk(self) -> FloatArray:
         """(T - 1, n) jerk by finite differences of the sampled accelerations [rad/s^3]."""
         return np.diff(self.qdd, axis=0) / self.period
+
+
+def robot_limits(config: RobotConfig) -> JointLimits:
+    """The velocity, acceleration and jerk limits of a robot's planning joints (its YAML)."""
+    return JointLimits(config.velocity.copy(), config.acceleration.copy(), config.jerk.copy())
