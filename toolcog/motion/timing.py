@@ -125,21 +125,26 @@ def ramp_time(dv: float, acc: float, jerk: float) -> float:
 
 
 def speed_reachable(v0: float, length: float, acc: float, jerk: float) -> float:
-    """Largest speed reachable from speed ``v0`` over ``length`` [rad] along a line (a speed
-    change of a symmetric acceleration pulse covers its duration times the mean speed)."""
+    """Largest speed reachable from speed ``v0`` over ``length`` [rad] along a line.
 
-    def needed(v1: float) -> float:
-        return 0.5 * (v0 + v1) * ramp_time(v1 - v0, acc, jerk)
-
+    A speed change dv by a symmetric acceleration pulse covers its duration
+    (:func:`ramp_time`) times the mean speed v0 + dv / 2; solved for dv in closed form: a
+    cubic in sqrt(dv) while the pulse is a triangle, a quadratic in dv once it is a
+    trapezoid.
+    """
     if length <= 0:
         return v0
-    lo, hi = v0, v0 + 1.0
-    while needed(hi) < length:
-        lo, hi = hi, 2.0 * hi
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if needed(mid) <= length else (lo, mid)
-    return lo
+    # Triangle: length = (2 v0 + x^2) x / sqrt(jerk), x = sqrt(dv); Cardano's real root.
+    p, q = 2.0 * v0, length * np.sqrt(jerk)
+    root = np.sqrt(q * q / 4.0 + p**3 / 27.0)
+    x = np.cbrt(q / 2.0 + root) + np.cbrt(q / 2.0 - root)
+    dv = x * x
+    if dv > acc * acc / jerk:
+        # Trapezoid: dv^2 / (2 acc) + dv (v0 / acc + acc / (2 jerk)) + v0 acc / jerk = length.
+        b = v0 / acc + acc / (2.0 * jerk)
+        c = v0 * acc / jerk - length
+        dv = acc * (-b + np.sqrt(b * b - 2.0 * c / acc))
+    return v0 + float(dv)
 
 
 def blend_ramp(change: FloatArray, duration: FloatArray, limits: JointLimits) -> FloatArray:
@@ -187,10 +192,25 @@ class _Line:
         self.trajectory, self.start, self.direction = trajectory, start, direction
         self.duration = float(trajectory.duration)
 
+    def _profile(self, t: FloatArray) -> FloatArray:
+        """s, sd, sdd (k, 3) at times ``t``: Ruckig's seven constant-jerk phases evaluated
+        at once (its ``at_time`` one time per call, for the rare profile with a pre-phase)."""
+        profile = self.trajectory.profiles[0][0]
+        if profile.brake.duration > 0 or profile.accel.duration > 0:
+            return np.array([[x[0] for x in self.trajectory.at_time(float(ti))] for ti in t])
+        ends = np.cumsum(profile.t)
+        phase = np.minimum(np.searchsorted(ends, t, side="right"), 6)
+        dt = t - np.concatenate([[0.0], ends])[phase]
+        j = np.asarray(profile.j)[phase]
+        a, v, p = (np.asarray(x)[phase] for x in (profile.a, profile.v, profile.p))
+        return np.column_stack(
+            [p + v * dt + a * dt**2 / 2 + j * dt**3 / 6, v + a * dt + j * dt**2 / 2, a + j * dt]
+        )
+
     def states(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Positions, velocities, accelerations (k, n) at times ``t`` (k,) [s] from the
         piece's start."""
-        s = np.array([[x[0] for x in self.trajectory.at_time(float(ti))] for ti in t])
+        s = self._profile(t)
         u = self.direction
         return self.start + np.outer(s[:, 0], u), np.outer(s[:, 1], u), np.outer(s[:, 2], u)
 
