@@ -79,11 +79,12 @@ def toppra_duration(points: np.ndarray, limits: JointLimits, gridpoints: int = 1
 
 @dataclass(frozen=True)
 class TimingRow:
-    """One path: our time [ms] and duration [s], TOPP-RA's durations [s] on the same curve
+    """One path: our wall-clock and CPU time [ms] and duration [s], TOPP-RA's durations [s] on the same curve
     and on the waypoint spline, and how far that spline strays from the path [rad]."""
 
     family: str
     ms: float
+    cpu_ms: float
     ours: float
     toppra_same_curve: float
     toppra_waypoint_spline: float
@@ -93,15 +94,16 @@ class TimingRow:
 def time_one(
     family: str, path: np.ndarray, limits: JointLimits, options: TimingOptions
 ) -> TimingRow:
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     trajectory = time_path(path, limits, options=options)
-    ms = 1e3 * (time.perf_counter() - start)
+    ms, cpu_ms = 1e3 * (time.perf_counter() - start), 1e3 * (time.process_time() - cpu)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     spline = toppra.SplineInterpolator(arc / arc[-1], path)
     deviation = float(np.max(path_distance(spline(np.linspace(0.0, 1.0, 2000)), path)))
     return TimingRow(
         family,
         ms,
+        cpu_ms,
         trajectory.duration,
         toppra_duration(trajectory.q, limits),
         toppra_duration(path, limits),
@@ -132,7 +134,7 @@ def run_timing(
         f"the path, against TOPP-RA (acceleration-limited)"
     )
     print(
-        f"{'paths':>10} {'n':>3} {'ours ms':>9} {'ms p95':>7} {'ratio same curve':>17} "
+        f"{'paths':>10} {'n':>3} {'ours ms':>9} {'ms p95':>7} {'cpu ms':>7} {'ratio same curve':>17} "
         f"{'ratio wp spline':>16} {'wp spline dev':>14}"
     )
     print(
@@ -141,11 +143,12 @@ def run_timing(
     for family in dict.fromkeys(r.family for r in rows):
         sel = [r for r in rows if r.family == family]
         ms = np.array([r.ms for r in sel])
+        cpu = np.mean([r.cpu_ms for r in sel])
         same = np.array([r.ours / r.toppra_same_curve for r in sel])
         spline = np.array([r.ours / r.toppra_waypoint_spline for r in sel])
         dev = max(r.waypoint_spline_deviation for r in sel)
         print(
-            f"{family:>10} {len(sel):>3} {ms.mean():>9.2f} {np.percentile(ms, 95):>7.2f} "
+            f"{family:>10} {len(sel):>3} {ms.mean():>9.2f} {np.percentile(ms, 95):>7.2f} {cpu:>7.2f} "
             f"{same.mean():>8.2f} / {same.max():<6.2f} {spline.mean():>7.2f} / {spline.max():<6.2f} "
             f"{dev:>14.2f}"
         )

@@ -14,6 +14,7 @@ from toolcog.motion.trajectory_checks import (
     deviation_from_path,
     first_invalid_time,
     limit_ratios,
+    time_path_checked,
 )
 
 # Finite-difference jerk of the sampled accelerations: the accelerations are piecewise
@@ -176,3 +177,39 @@ def test_bad_input_is_refused_with_a_clear_error(limits):
         TimingOptions(period=0.0)
     with pytest.raises(ToolcogError, match="joint names"):
         time_path(path, limits, joint_names=("a", "b"))
+
+
+def test_retiming_cuts_corners_less_until_the_recheck_passes():
+    limits = JointLimits(np.full(2, 1.0), np.full(2, 2.0), np.full(2, 20.0))
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    centre, radius = np.array([0.96, 0.04]), 0.02
+
+    def is_valid(q):
+        return bool(np.linalg.norm(q - centre) > radius)
+
+    wide = TimingOptions(max_deviation=0.05)
+    trajectory = time_path_checked(path, limits, is_valid, 0.005, options=wide)
+    assert trajectory is not None
+    assert first_invalid_time(trajectory, is_valid, 0.002) is None
+    assert deviation_from_path(trajectory, path) < 0.03
+    # A disc on the path itself cannot be avoided by timing: no trajectory.
+    assert (
+        time_path_checked(
+            path, limits, lambda q: bool(np.linalg.norm(q - [0.5, 0.0]) > 0.01), 0.005
+        )
+        is None
+    )
+
+
+def test_reversals_and_collinear_waypoints(limits):
+    a = np.zeros(limits.n)
+    b = np.full(limits.n, 0.2)
+    for path in (np.array([a, b, a]), np.array([a, 0.5 * b, b]), np.array([a, b, b, 2 * b])):
+        trajectory = time_path(path, limits)
+        assert deviation_from_path(trajectory, path) <= 0.02
+        np.testing.assert_allclose(trajectory.q[-1], path[-1], atol=1e-12)
+        v, acc, j = limit_ratios(trajectory, limits)
+        assert max(v, acc) <= 1 + 1e-9 and j <= 1 + JERK_TOL
+    # Collinear waypoints are passed without slowing down: as fast as the plain segment.
+    straight = time_path(np.array([a, b]), limits).duration
+    assert time_path(np.array([a, 0.5 * b, b]), limits).duration <= straight + 0.01

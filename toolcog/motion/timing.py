@@ -10,7 +10,8 @@ exactly within the per-joint velocity, acceleration and jerk limits:
   jerk-limited S-shape over T = 2 r / s, so the blend stays in the plane of the corner,
   inside the triangle (a, p, b), and no farther from p than the parabolic blend, whose
   midpoint lies r sin(theta / 2) / 2 from p (theta: the turn). The radius is chosen from
-  that so the blend keeps within ``max_deviation`` of the path.
+  that so the blend keeps within ``max_deviation`` of the path, and takes at most 40 % of
+  either segment.
 - **straight pieces** between blends are timed by Ruckig as one degree of freedom along
   the line (with the line's own limits, the tightest of the joints' scaled by the
   direction), so the motion stays exactly on the line and is time-optimal on it.
@@ -39,8 +40,13 @@ from toolcog.motion.trajectory import JointLimits, TimedTrajectory
 # never needs to overshoot to meet a target speed that rounding made barely unreachable.
 _MARGIN = 0.97
 _MIN_SEGMENT = 1e-9  # [rad] waypoints closer than this are merged
+_STRAIGHT = 1e-9  # a change of unit direction below this is no corner
 _BLEND_SAMPLES = 65  # points (odd: the midpoint is one) at which a blend is re-measured
 _MAX_REFINEMENTS = 12
+# A blend takes at most this share of each of its two segments, so at least a fifth of every
+# segment stays straight for the speed to change between blends (blends meeting
+# mid-segment would pin every blend of a dense path to the speed of the first).
+_SHARE = 0.4
 _WIDEN = 0.95  # blends are widened or narrowed to this fraction of the allowed deviation
 
 
@@ -78,12 +84,19 @@ def check_path(path: ArrayLike, limits: JointLimits) -> FloatArray:
 
 
 def distinct_waypoints(path: FloatArray) -> FloatArray:
-    """``path`` without waypoints that repeat the previous one."""
+    """``path`` without waypoints that repeat the previous one or lie on the straight line
+    through their neighbours (neither is a corner to blend)."""
     keep = [0]
     for i in range(1, len(path)):
         if np.linalg.norm(path[i] - path[keep[-1]]) > _MIN_SEGMENT:
             keep.append(i)
-    return path[keep]
+    way = path[keep]
+    if len(way) < 3:
+        return way
+    delta = np.diff(way, axis=0)
+    units = delta / np.linalg.norm(delta, axis=1)[:, None]
+    corner = np.linalg.norm(np.diff(units, axis=0), axis=1) > _STRAIGHT
+    return way[np.concatenate([[True], corner, [True]])]
 
 
 def segment_distance(points: FloatArray, start: FloatArray, end: FloatArray) -> FloatArray:
@@ -287,7 +300,7 @@ def _corners(way: FloatArray, max_deviation: float) -> tuple[FloatArray, FloatAr
     radius = np.zeros(len(way))
     for i in range(1, len(way) - 1):
         half_turn = 0.5 * np.linalg.norm(units[i] - units[i - 1])  # sin(theta / 2)
-        r = 0.5 * min(lengths[i - 1], lengths[i])  # blends meet at most at mid-segment
+        r = _SHARE * min(lengths[i - 1], lengths[i])
         if half_turn > 1e-12:
             r = min(r, 2.0 * max_deviation / half_turn)
         radius[i] = r
@@ -362,7 +375,7 @@ def _pieces(way: FloatArray, limits: JointLimits, max_deviation: float) -> list[
     bound is narrowed in proportion until none is.
     """
     units, lengths, radius = _corners(way, max_deviation)
-    half = 0.5 * np.minimum(np.concatenate([[0.0], lengths]), np.concatenate([lengths, [0.0]]))
+    half = _SHARE * np.minimum(np.concatenate([[0.0], lengths]), np.concatenate([lengths, [0.0]]))
     pieces, deviation = _build(way, units, lengths, radius, limits)
     slack = (deviation > 0) & (deviation < _WIDEN * max_deviation)
     if np.any(slack):

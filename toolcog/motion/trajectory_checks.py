@@ -2,19 +2,21 @@
 
 A timed trajectory cuts the corners of its piecewise-linear path (by at most the timing's
 ``max_deviation``), so the planner's collision checks of the path do not cover it by
-themselves: :func:`first_invalid_time` re-checks the trajectory itself, densely.
+themselves: :func:`first_invalid_time` re-checks the trajectory itself, densely, and
+:func:`time_path_checked` times a path again with smaller corner cuts until it passes.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import FloatArray
-from toolcog.motion.timing import path_distance
+from toolcog.motion.timing import TimingOptions, path_distance, time_path
 from toolcog.motion.trajectory import JointLimits, TimedTrajectory
 
 
@@ -59,4 +61,25 @@ def first_invalid_time(
             q = trajectory.q[k + 1] if s == 1.0 else trajectory.at(t).q
             if not is_valid(q):
                 return t
+    return None
+
+
+def time_path_checked(
+    path: ArrayLike,
+    limits: JointLimits,
+    is_valid: Callable[[FloatArray], bool],
+    resolution: float,
+    joint_names: tuple[str, ...] | None = None,
+    options: TimingOptions | None = None,
+    attempts: int = 5,
+) -> TimedTrajectory | None:
+    """:func:`time_path`, re-checked densely; while the timed motion is invalid somewhere,
+    timed again cutting corners half as much. None if the last attempt still fails (the
+    piecewise-linear path itself is then invalid between the planner's checks)."""
+    opts = options or TimingOptions()
+    for _ in range(attempts):
+        trajectory = time_path(path, limits, joint_names, opts)
+        if first_invalid_time(trajectory, is_valid, resolution) is None:
+            return trajectory
+        opts = replace(opts, max_deviation=0.5 * opts.max_deviation)
     return None
