@@ -1,11 +1,10 @@
-"""Execution in SAPIEN: tracking error of timed trajectories streamed to olivia's drives.
+"""Execution in SAPIEN: tracking error of planned, timed trajectories streamed to the drives.
 
-Twenty seeded random motions, each from where the last one ended through a random via
-configuration to a random goal: both segments straight in joint space and checked
-collision-free with Coal (table and rack inflated by a margin, since SAPIEN collides the
-links' convex hulls), timed with ``time_path`` within the robot's configured limits and
-executed by the ``Executor`` at 250 Hz on the World's PD drives. Each timed trajectory is
-also re-checked densely (``first_invalid_time``), since it cuts the via corner.
+Twenty seeded random motions, each from where the last one ended to a random
+collision-free goal: planned by the OMPL ``MotionPlanner`` among the table and the rack,
+timed with ``time_path_checked`` within the robot's configured limits (re-checked densely,
+finer than the planner's resolution, since the timing cuts corners) and executed by the
+``Executor`` at 250 Hz on the World's PD drives.
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/motion_execution.py [--motions 20]
 """
@@ -16,159 +15,104 @@ import argparse
 import time
 from dataclasses import dataclass
 
-import coal
 import numpy as np
-import pinocchio as pin
 
-from toolcog.kinematics.collision import CollisionChecker
-from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
-from toolcog.kinematics.robot_model import RobotModel
 from toolcog.motion.executor import Executor
-from toolcog.motion.timing import time_path
+from toolcog.motion.planning import MotionPlanner
+from toolcog.motion.planning_scene import tabletop_obstacles
 from toolcog.motion.trajectory import robot_limits
-from toolcog.motion.trajectory_checks import first_invalid_time
-from toolcog.sim.world import World, WorldLayout
+from toolcog.motion.trajectory_checks import time_path_checked
+from toolcog.sim.world import World
 from toolcog.sim.world_drive import WorldJointDrive
 
-CHECK_RESOLUTION = 0.01  # [rad] joint-space step of the collision checks
 
-
-def world_boxes(layout: WorldLayout) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """The World's static boxes: (name, half extents (3,), centre (3,)) [m], world frame."""
-    top, centre = layout.table_top()
-    rx, ry = layout.rack_center
-    half = np.array([layout.rack_size[0] / 2, layout.rack_size[1] / 2, 0.01])
-    post = np.array([half[0], half[1], (layout.rack_z - 0.02) / 2])
-    return [
-        ("table", top, centre),
-        ("rack_shelf", half, np.array([rx, ry, layout.rack_z - 0.01])),
-        ("rack_board", np.array([half[0], 0.01, 0.35]), np.array([rx, ry - half[1] - 0.01, layout.rack_z + 0.35])),
-        ("rack_base", post, np.array([rx, ry, post[2]])),
-    ]  # fmt: skip
-
-
-def without_pairs_touching_at(robot: RobotModel, q: np.ndarray) -> RobotModel:
-    """``robot`` without the self-collision pairs that already touch at ``q`` (olivia's
-    upper arm touches its head at home in the collision model; its SRDF does not disable
-    the pair), as a setup assistant's "default" pairs."""
-    geometry = robot.collision_model.copy()
-    data = geometry.createData()
-    pin.computeCollisions(robot.model, robot.data, geometry, data, q, False)
-    touching = [
-        pair
-        for k, pair in enumerate(geometry.collisionPairs)
-        if data.collisionResults[k].isCollision()
-    ]
-    for pair in touching:
-        geometry.removeCollisionPair(pair)
-    return RobotModel(robot.name, robot.urdf_path, robot.model, geometry, robot.ignored_pairs)
-
-
-def world_checker(config: RobotConfig, layout: WorldLayout, margin: float) -> CollisionChecker:
-    """Coal checks of the robot against itself and the World's boxes grown by ``margin``."""
-    checker = CollisionChecker(without_pairs_touching_at(config.robot, config.home))
-    for name, half, centre in world_boxes(layout):
-        checker.add_obstacle(name, coal.Box(*(2 * (half + margin))), SE3.from_translation(centre))
-    return checker
-
-
-def segment_free(
-    checker: CollisionChecker, config: RobotConfig, a: np.ndarray, b: np.ndarray
-) -> bool:
-    """Whether the straight joint-space segment a-b (planning joints) is collision-free."""
-    count = max(1, int(np.ceil(np.linalg.norm(b - a) / CHECK_RESOLUTION)))
-    return not any(
-        checker.in_collision(config.full_from_planning(a + s * (b - a)))
-        for s in np.linspace(0.0, 1.0, count + 1)
-    )
-
-
-def random_motion(
-    rng: np.random.Generator,
-    checker: CollisionChecker,
-    config: RobotConfig,
-    start: np.ndarray,
-    spread: float,
+def random_goal(
+    rng: np.random.Generator, planner: MotionPlanner, config: RobotConfig, spread: float
 ) -> np.ndarray:
-    """A collision-free path (3, n) start -> via -> goal, via and goal drawn within
-    ``spread`` [rad] of home in each joint (and the joint limits)."""
+    """A collision-free configuration of the planning joints (n,) within ``spread`` [rad] of
+    home in each joint (and the joint limits)."""
     home = config.planning_from_full(config.home)
-    lo = np.maximum(config.lower[config.planning_q], home - spread)
-    hi = np.minimum(config.upper[config.planning_q], home + spread)
+    lo, hi = np.maximum(config.lower, home - spread), np.minimum(config.upper, home + spread)
     for _ in range(10_000):
-        via, goal = rng.uniform(lo, hi), rng.uniform(lo, hi)
-        if segment_free(checker, config, start, via) and segment_free(checker, config, via, goal):
-            return np.array([start, via, goal])
-    raise RuntimeError(f"no collision-free random motion from {start.round(3).tolist()}")
+        goal = rng.uniform(lo, hi)
+        if planner.is_valid(config.full_from_planning(goal)):
+            return goal
+    raise RuntimeError("no collision-free random goal")
 
 
 @dataclass(frozen=True)
 class ExecutionRow:
-    """One executed motion: duration [s], outcome, tracking error max / RMS [rad], whether
-    the dense re-check passed, and the simulation's wall time [s]."""
+    """One motion: outcome ("completed", a stop reason, or "no plan" / "no timing"),
+    waypoints, duration [s], tracking error max / RMS [rad] and simulation wall time [s]."""
 
-    duration: float
     reason: str
+    waypoints: int
+    duration: float
     max_error: float
     rms_error: float
-    recheck_ok: bool
     wall: float
 
 
 def run_execution(
-    robot: str = "olivia",
-    n_motions: int = 20,
-    seed: int = 0,
-    spread: float = 0.8,
-    margin: float = 0.03,
+    robot: str = "olivia", n_motions: int = 20, seed: int = 0, spread: float = 1.2
 ) -> list[ExecutionRow]:
-    """Execute ``n_motions`` random timed motions in SAPIEN; print and return the rows."""
+    """Plan, time and execute ``n_motions`` random motions in SAPIEN; print and return rows."""
     config = load_robot_config(robot)
     limits = robot_limits(config)
     world = World(cameras=())
-    checker = world_checker(config, world.layout, margin)
+    planner = MotionPlanner(config, tabletop_obstacles(world.layout))
+    resolution = 0.5 * planner.options.resolution
     drive = WorldJointDrive(world)
     executor = Executor(drive)
     rng = np.random.default_rng(seed)
     world.set_joint_positions(config.home)
     rows = []
     for _ in range(n_motions):
-        start = drive.joint_positions(config.planning_joints)
-        path = random_motion(rng, checker, config, start, spread)
-        trajectory = time_path(path, limits, config.planning_joints)
-        hit = first_invalid_time(
-            trajectory,
-            lambda q: not checker.in_collision(config.full_from_planning(q)),
-            CHECK_RESOLUTION,
+        q_now = world.joint_positions()
+        plan = planner.plan(q_now, random_goal(rng, planner, config, spread))
+        if not plan.success:
+            rows.append(ExecutionRow(f"no plan: {plan.reason}", 0, 0.0, 0.0, 0.0, 0.0))
+            continue
+        trajectory = time_path_checked(
+            plan.path,
+            limits,
+            lambda q, rest=q_now: planner.is_valid(config.full_from_planning(q, rest)),
+            resolution,
+            config.planning_joints,
         )
+        if trajectory is None:
+            rows.append(ExecutionRow("no timing", len(plan.path), 0.0, 0.0, 0.0, 0.0))
+            continue
         t0 = time.perf_counter()
         result = executor.execute(trajectory)
         wall = time.perf_counter() - t0
         error = result.tracking_error
         rows.append(
             ExecutionRow(
-                trajectory.duration, result.reason, error.max, error.rms, hit is None, wall
+                result.reason, len(plan.path), trajectory.duration, error.max, error.rms, wall
             )
         )
         if not result.success:
-            world.set_joint_positions(config.full_from_planning(path[0]))
+            world.set_joint_positions(q_now)
     done = [r for r in rows if r.reason == "completed"]
     print(
         f"Execution on {robot} in SAPIEN at {1 / drive.control_period:.0f} Hz ({len(rows)} motions)"
     )
-    print(f"  completed {len(done)}/{len(rows)}; reasons: {sorted({r.reason for r in rows})}")
-    print(f"  dense re-check collision-free: {sum(r.recheck_ok for r in rows)}/{len(rows)}")
+    reasons = {reason: sum(r.reason == reason for r in rows) for reason in {r.reason for r in rows}}
+    print(f"  completed {len(done)}/{len(rows)}; outcomes: {reasons}")
     if done:
         maxima = np.array([r.max_error for r in done])
         rms = np.sqrt(np.mean([r.rms_error**2 for r in done]))
+        waypoints = np.mean([r.waypoints for r in done])
         print(
             f"  tracking error: max {1e3 * maxima.max():.2f} mrad (median of per-motion max "
             f"{1e3 * np.median(maxima):.2f}), RMS {1e3 * rms:.2f} mrad"
         )
-        sim = sum(r.duration for r in done) / sum(r.wall for r in done)
+        total = sum(r.duration for r in done)
         print(
-            f"  motion time {sum(r.duration for r in done):.1f} s, simulated {sim:.1f}x real time"
+            f"  {waypoints:.1f} waypoints per path, motion time {total:.1f} s, simulated "
+            f"{total / sum(r.wall for r in done):.1f}x real time"
         )
     return rows
 

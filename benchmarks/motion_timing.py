@@ -9,8 +9,9 @@ geometries:
 - "waypoint spline": TOPP-RA times a cubic spline through the waypoints, the usual way to
   use it (e.g. mplib); that spline may leave the collision-checked piecewise-linear path by
   far more than our deviation bound (its largest deviation is printed).
-Path families: "smooth" (random walks, steps of ~0.3 rad turning a little) and "corners"
-(3-7 waypoints anywhere within the joint limits, like a planner's shortcut path).
+Path families: "smooth" (random walks, steps of ~0.3 rad turning a little), "corners"
+(3-7 waypoints anywhere within the joint limits) and "planner" (the OMPL planner's paths on
+the planning benchmark's tabletop queries).
 The target is a mean ratio within 1.5 while jerk-limited.
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/motion_timing.py [--paths 20]
@@ -29,8 +30,11 @@ import toppra.algorithm
 import toppra.constraint
 
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.motion.planning import MotionPlanner, PlannerOptions
+from toolcog.motion.planning_scene import tabletop_obstacles
 from toolcog.motion.timing import TimingOptions, path_distance, time_path
 from toolcog.motion.trajectory import JointLimits, robot_limits
+from toolcog.sim.world import WorldLayout
 
 toppra.setup_logging("WARNING")
 
@@ -38,7 +42,7 @@ toppra.setup_logging("WARNING")
 def smooth_path(rng: np.random.Generator, config: RobotConfig, n_points: int = 12) -> np.ndarray:
     """A random walk (n_points, n) from a random configuration, steps of 0.15-0.45 rad whose
     direction turns a little each time, kept inside the joint limits."""
-    lo, hi = config.lower[config.planning_q], config.upper[config.planning_q]
+    lo, hi = config.lower, config.upper
     direction = rng.normal(size=len(lo))
     points = [rng.uniform(0.7 * lo + 0.3 * hi, 0.3 * lo + 0.7 * hi)]
     for _ in range(n_points - 1):
@@ -51,8 +55,26 @@ def smooth_path(rng: np.random.Generator, config: RobotConfig, n_points: int = 1
 
 def corner_path(rng: np.random.Generator, config: RobotConfig) -> np.ndarray:
     """3-7 waypoints (k, n) drawn uniformly within the joint limits."""
-    lo, hi = config.lower[config.planning_q], config.upper[config.planning_q]
+    lo, hi = config.lower, config.upper
     return rng.uniform(lo, hi, (int(rng.integers(3, 8)), len(lo)))
+
+
+def planner_paths(config: RobotConfig, count: int, seed: int) -> list[np.ndarray]:
+    """Paths (k, n) of the OMPL planner on the planning benchmark's seeded tabletop queries
+    (table, rack and three random obstacles; ``benchmarks/motion.py``), the failed ones
+    left out."""
+    from motion import make_queries  # the planning benchmark's queries, beside this file
+
+    paths = []
+    for scene, start, goal in make_queries(
+        config, tabletop_obstacles(WorldLayout()), None, count, seed
+    ):
+        plan = MotionPlanner(config, scene, options=PlannerOptions(seed=seed)).plan(
+            start, config.planning_from_full(goal)
+        )
+        if plan.success:
+            paths.append(plan.path)
+    return paths
 
 
 def toppra_duration(points: np.ndarray, limits: JointLimits, gridpoints: int = 1000) -> float:
@@ -116,16 +138,19 @@ def run_timing(
     n_paths: int = 20,
     seed: int = 0,
     max_deviation: float = 0.02,
+    n_planned: int = 20,
     extra_paths: Sequence[tuple[str, np.ndarray]] = (),
 ) -> list[TimingRow]:
-    """Time ``n_paths`` smooth and ``n_paths`` corner paths (plus ``extra_paths``, e.g.
-    planner paths as (family, (N, n) array)) with ours and TOPP-RA; print and return rows."""
+    """Time ``n_paths`` smooth and ``n_paths`` corner paths, the planner's paths of
+    ``n_planned`` tabletop queries (plus ``extra_paths`` as (family, (N, n) array)) with ours
+    and TOPP-RA; print and return the rows."""
     config = load_robot_config(robot)
     limits = robot_limits(config)
     options = TimingOptions(max_deviation=max_deviation)
     rng = np.random.default_rng(seed)
     paths = [("smooth", smooth_path(rng, config)) for _ in range(n_paths)]
     paths += [("corners", corner_path(rng, config)) for _ in range(n_paths)]
+    paths += [("planner", p) for p in planner_paths(config, n_planned, seed)] if n_planned else []
     paths += list(extra_paths)
     time_path(paths[0][1], limits, options=options)  # warm-up
     rows = [time_one(family, path, limits, options) for family, path in paths]
@@ -158,11 +183,12 @@ def run_timing(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robot", default="olivia")
-    parser.add_argument("--paths", type=int, default=20, help="paths per family")
+    parser.add_argument("--paths", type=int, default=20, help="random paths per family")
+    parser.add_argument("--planned", type=int, default=20, help="planner queries")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-deviation", type=float, default=0.02, help="[rad]")
     args = parser.parse_args()
-    run_timing(args.robot, args.paths, args.seed, args.max_deviation)
+    run_timing(args.robot, args.paths, args.seed, args.max_deviation, args.planned)
 
 
 if __name__ == "__main__":

@@ -38,11 +38,11 @@ def world():
 
 
 @pytest.fixture()
-def fresh(world):
-    """The world with the robot at home and no objects."""
+def fresh(world, olivia):
+    """The world with the robot at its configured home and no objects."""
     for name in list(world.objects):
         world.remove_object(name)
-    world.set_joint_positions(world.home)
+    world.set_joint_positions(olivia.home)
     return world
 
 
@@ -76,7 +76,7 @@ def test_an_obstacle_in_the_way_stops_it_with_the_contact(fresh, olivia):
     # A box where the hand passes half way out.
     fresh.set_joint_positions(olivia.full_from_planning(0.5 * (path[0] + path[1])))
     where = fresh.link_pose("panda_hand").translation
-    fresh.set_joint_positions(fresh.home)
+    fresh.set_joint_positions(olivia.home)
     box = PlacedObject(
         "obstacle", ObjectSpec("box", (0.08, 0.08, 0.08)), SE3.from_translation(where)
     )
@@ -87,7 +87,7 @@ def test_an_obstacle_in_the_way_stops_it_with_the_contact(fresh, olivia):
     assert {c.other for c in result.contacts} == {"obstacle"}
     assert 0.0 < result.time < 0.5 * trajectory.duration
     # Allowed to touch it, the robot is blocked by it instead: the tracking error stops it.
-    fresh.set_joint_positions(fresh.home)
+    fresh.set_joint_positions(olivia.home)
     blocked = Executor(WorldJointDrive(fresh)).execute(trajectory, allowed_contacts={"obstacle"})
     assert blocked.reason == "tracking_error", blocked.message
 
@@ -107,7 +107,7 @@ def test_a_robot_away_from_the_start_does_not_move(fresh, olivia):
     result = Executor(WorldJointDrive(fresh)).execute(trajectory)
     assert result.reason == "start_mismatch"
     assert result.tracking_error.cycles == 0
-    np.testing.assert_allclose(fresh.joint_positions(), fresh.home, atol=1e-6)
+    np.testing.assert_allclose(fresh.joint_positions(), olivia.home, atol=1e-6)
 
 
 def test_a_period_other_than_the_drives_is_refused(fresh, olivia):
@@ -130,7 +130,7 @@ def test_a_tracked_push_runs_on_the_executor(fresh, olivia):
     held = {"torso_lift_joint": 0.1, "torso_pitch_joint": 0.2}
     held |= {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     # A tight IK tolerance: the 1 mm default lets samples jitter, which is jerk.
-    path = track_motion(robot, "palm", motion, fresh.home, rate=50, fixed_joints=held, tol=1e-5)
+    path = track_motion(robot, "palm", motion, olivia.home, rate=50, fixed_joints=held, tol=1e-5)
     assert path.success
     limits = robot_limits(olivia)
     trajectory = timed_from_joint_path(

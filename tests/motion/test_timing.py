@@ -46,8 +46,8 @@ def random_walk(rng: np.random.Generator, n_points: int, n: int, step: float = 0
 def random_corners(rng: np.random.Generator, olivia) -> np.ndarray:
     """A planner-like path: 3-7 waypoints anywhere within the joint limits."""
     return rng.uniform(
-        olivia.lower[olivia.planning_q],
-        olivia.upper[olivia.planning_q],
+        olivia.lower,
+        olivia.upper,
         (rng.integers(3, 8), olivia.n_planning),
     )
 
