@@ -62,7 +62,7 @@ def run_execution(
     limits = robot_limits(config)
     world = World(cameras=())
     planner = MotionPlanner(config, tabletop_obstacles(world.layout))
-    resolution = 0.5 * planner.options.resolution
+    resolution = 0.5 * planner.resolution
     drive = WorldJointDrive(world)
     executor = Executor(drive)
     rng = np.random.default_rng(seed)

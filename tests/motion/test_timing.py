@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 
 from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import load_robot_config
+from toolcog.motion.planning import MotionPlanner
+from toolcog.motion.planning_scene import Box, tabletop_obstacles
 from toolcog.motion.timing import TimingOptions, path_distance, time_path
 from toolcog.motion.trajectory import JointLimits, robot_limits
 from toolcog.motion.trajectory_checks import (
@@ -16,6 +19,7 @@ from toolcog.motion.trajectory_checks import (
     limit_ratios,
     time_path_checked,
 )
+from toolcog.sim.world import WorldLayout
 
 # Finite-difference jerk of the sampled accelerations: the accelerations are piecewise
 # linear in time, so their differences stay within the limit up to rounding.
@@ -213,3 +217,28 @@ def test_reversals_and_collinear_waypoints(limits):
     # Collinear waypoints are passed without slowing down: as fast as the plain segment.
     straight = time_path(np.array([a, b]), limits).duration
     assert time_path(np.array([a, 0.5 * b, b]), limits).duration <= straight + 0.01
+
+
+def test_a_planned_timed_trajectory_passes_a_dense_recheck(olivia, limits):
+    # The hand, pointing down over the table, moves from the left of a post to its right:
+    # the planner's path bends around it; timed, it is re-checked at a quarter of the
+    # planner's resolution with the planner's own validity.
+    scene = tabletop_obstacles(WorldLayout()).with_obstacles(
+        Box("post", (0.1, 0.1, 0.6), SE3.from_translation([0.6, -0.1, 1.02]))
+    )
+    planner = MotionPlanner(olivia, scene)
+    left = [0.0, 0.301, 0.155, -1.715, -0.938, 2.326, -2.303, 1.62, 2.634, 0.387]
+    right = [0.006, -0.172, 0.229, -0.157, 0.46, 0.035, -2.612, -0.088, 3.299, 0.574]
+    start = olivia.full_from_planning(np.array(left))
+    plan = planner.plan(start, np.array(right))
+    assert plan.success, plan.reason
+    assert len(plan.path) >= 3
+
+    def is_valid(q):
+        return planner.is_valid(olivia.full_from_planning(q, start))
+
+    resolution = 0.25 * planner.resolution
+    trajectory = time_path_checked(plan.path, limits, is_valid, resolution, olivia.planning_joints)
+    assert trajectory is not None
+    assert first_invalid_time(trajectory, is_valid, resolution) is None
+    np.testing.assert_allclose(trajectory.q[-1], right, atol=1e-9)
