@@ -1,10 +1,12 @@
 """Execution in SAPIEN: tracking error of planned, timed trajectories streamed to the drives.
 
-Twenty seeded random motions, each from where the last one ended to a random
-collision-free goal: planned by the OMPL ``MotionPlanner`` among the table and the rack,
-timed with ``time_path_checked`` within the robot's configured limits (re-checked densely,
-finer than the planner's resolution, since the timing cuts corners) and executed by the
-``Executor`` at 250 Hz on the World's PD drives.
+The planning benchmark's seeded tabletop queries (``benchmarks/motion.py``: table, rack and
+three random boxes or cylinders on the table; start and goal with the hand over the table,
+pointing down), on olivia: the obstacles are put into the SAPIEN world too, the path is
+planned by the OMPL ``MotionPlanner``, timed with ``time_path_checked`` within the robot's
+configured limits (re-checked densely at half the planner's resolution for contact of the
+planner's collision model without its margin, since the timing cuts corners) and executed by the ``Executor`` at 250 Hz on the World's PD drives, which
+stops on any contact of the robot with the world.
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/motion_execution.py [--motions 20]
 """
@@ -17,28 +19,33 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.functionality.objects import ObjectSpec
+from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.motion.executor import Executor
-from toolcog.motion.planning import MotionPlanner
-from toolcog.motion.planning_scene import tabletop_obstacles
+from toolcog.motion.planning import MotionPlanner, PlannerOptions, scene_checker
+from toolcog.motion.planning_scene import Box, Cylinder, PlanningScene, tabletop_obstacles
 from toolcog.motion.trajectory import robot_limits
 from toolcog.motion.trajectory_checks import time_path_checked
-from toolcog.sim.world import World
+from toolcog.sim.world import PlacedObject, World
 from toolcog.sim.world_drive import WorldJointDrive
 
 
-def random_goal(
-    rng: np.random.Generator, planner: MotionPlanner, config: RobotConfig, spread: float
-) -> np.ndarray:
-    """A collision-free configuration of the planning joints (n,) within ``spread`` [rad] of
-    home in each joint (and the joint limits)."""
-    home = config.planning_from_full(config.home)
-    lo, hi = np.maximum(config.lower, home - spread), np.minimum(config.upper, home + spread)
-    for _ in range(10_000):
-        goal = rng.uniform(lo, hi)
-        if planner.is_valid(config.full_from_planning(goal)):
-            return goal
-    raise RuntimeError("no collision-free random goal")
+def place_obstacles(world: World, scene: PlanningScene, base: PlanningScene) -> None:
+    """Put the scene's obstacles that are not in ``base`` into the world (kinematic), in
+    place of the last query's."""
+    for name in list(world.objects):
+        world.remove_object(name)
+    for primitive in scene.obstacles:
+        if primitive.name in base.names:
+            continue
+        if isinstance(primitive, Box):
+            spec = ObjectSpec("box", primitive.size)
+        elif isinstance(primitive, Cylinder):
+            d = 2.0 * primitive.radius
+            spec = ObjectSpec("cylinder", (d, d, primitive.length))
+        else:
+            raise TypeError(f"no SAPIEN stand-in for {type(primitive).__name__}")
+        world.add_object(PlacedObject(primitive.name, spec, primitive.pose), kinematic=True)
 
 
 @dataclass(frozen=True)
@@ -54,31 +61,34 @@ class ExecutionRow:
     wall: float
 
 
-def run_execution(
-    robot: str = "olivia", n_motions: int = 20, seed: int = 0, spread: float = 1.2
-) -> list[ExecutionRow]:
-    """Plan, time and execute ``n_motions`` random motions in SAPIEN; print and return rows."""
+def run_execution(robot: str = "olivia", n_motions: int = 20, seed: int = 0) -> list[ExecutionRow]:
+    """Plan, time and execute ``n_motions`` seeded tabletop queries in SAPIEN; print and
+    return the rows."""
+    from motion import make_queries  # the planning benchmark's queries, beside this file
+
     config = load_robot_config(robot)
     limits = robot_limits(config)
     world = World(cameras=())
-    planner = MotionPlanner(config, tabletop_obstacles(world.layout))
-    resolution = 0.5 * planner.resolution
+    base = tabletop_obstacles(world.layout)
     drive = WorldJointDrive(world)
     executor = Executor(drive)
-    rng = np.random.default_rng(seed)
-    world.set_joint_positions(config.home)
     rows = []
-    for _ in range(n_motions):
-        q_now = world.joint_positions()
-        plan = planner.plan(q_now, random_goal(rng, planner, config, spread))
+    for scene, start, goal in make_queries(config, base, None, n_motions, seed):
+        place_obstacles(world, scene, base)
+        world.set_joint_positions(start)
+        planner = MotionPlanner(config, scene, options=PlannerOptions(seed=seed))
+        plan = planner.plan(start, config.planning_from_full(goal))
         if not plan.success:
             rows.append(ExecutionRow(f"no plan: {plan.reason}", 0, 0.0, 0.0, 0.0, 0.0))
             continue
+        # Collision-free means no contact of the planner's convex hulls, without its margin
+        # (which covers the motion between the planner's own checks).
+        exact = scene_checker(planner.robot, planner.scene)
         trajectory = time_path_checked(
             plan.path,
             limits,
-            lambda q, rest=q_now: planner.is_valid(config.full_from_planning(q, rest)),
-            resolution,
+            lambda q, rest=start, c=exact: not c.in_collision(config.full_from_planning(q, rest)),
+            0.5 * planner.resolution,
             config.planning_joints,
         )
         if trajectory is None:
@@ -93,8 +103,6 @@ def run_execution(
                 result.reason, len(plan.path), trajectory.duration, error.max, error.rms, wall
             )
         )
-        if not result.success:
-            world.set_joint_positions(q_now)
     done = [r for r in rows if r.reason == "completed"]
     print(
         f"Execution on {robot} in SAPIEN at {1 / drive.control_period:.0f} Hz ({len(rows)} motions)"

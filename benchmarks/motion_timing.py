@@ -163,7 +163,7 @@ def run_timing(
         f"{'ratio wp spline':>16} {'wp spline dev':>14}"
     )
     print(
-        f"{'':>10} {'':>3} {'mean':>9} {'':>7} {'mean / max':>17} {'mean / max':>16} {'max rad':>14}"
+        f"{'':>10} {'':>3} {'mean':>9} {'':>7} {'mean':>7} {'mean / max':>17} {'mean / max':>16} {'max rad':>14}"
     )
     for family in dict.fromkeys(r.family for r in rows):
         sel = [r for r in rows if r.family == family]

@@ -57,9 +57,13 @@ def test_a_timed_trajectory_is_tracked_closely(fresh, olivia):
     trajectory = time_path(
         swing(olivia), robot_limits(olivia), olivia.planning_joints, TimingOptions(period=PERIOD)
     )
-    result = Executor(WorldJointDrive(fresh)).execute(trajectory)
+    hand: list[np.ndarray] = []
+    result = Executor(WorldJointDrive(fresh)).execute(
+        trajectory, on_cycle=lambda t: hand.append(fresh.link_pose("panda_hand").translation)
+    )
     assert result.success, result.message
     assert result.reason == "completed"
+    assert len(hand) == result.tracking_error.cycles
     error = result.tracking_error
     assert error.max < TRACKING_BOUND
     assert error.rms < 0.5 * TRACKING_BOUND

@@ -9,9 +9,15 @@ import pytest
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import load_robot_config
-from toolcog.motion.planning import MotionPlanner
+from toolcog.motion.planning import MotionPlanner, scene_checker
 from toolcog.motion.planning_scene import Box, tabletop_obstacles
-from toolcog.motion.timing import TimingOptions, path_distance, time_path
+from toolcog.motion.timing import (
+    TimingOptions,
+    path_distance,
+    ramp_time,
+    speed_reachable,
+    time_path,
+)
 from toolcog.motion.trajectory import JointLimits, robot_limits
 from toolcog.motion.trajectory_checks import (
     deviation_from_path,
@@ -222,7 +228,7 @@ def test_reversals_and_collinear_waypoints(limits):
 def test_a_planned_timed_trajectory_passes_a_dense_recheck(olivia, limits):
     # The hand, pointing down over the table, moves from the left of a post to its right:
     # the planner's path bends around it; timed, it is re-checked at a quarter of the
-    # planner's resolution with the planner's own validity.
+    # planner's resolution with the planner's collision model.
     scene = tabletop_obstacles(WorldLayout()).with_obstacles(
         Box("post", (0.1, 0.1, 0.6), SE3.from_translation([0.6, -0.1, 1.02]))
     )
@@ -234,11 +240,24 @@ def test_a_planned_timed_trajectory_passes_a_dense_recheck(olivia, limits):
     assert plan.success, plan.reason
     assert len(plan.path) >= 3
 
+    exact = scene_checker(planner.robot, planner.scene)  # no margin: touching is colliding
+
     def is_valid(q):
-        return planner.is_valid(olivia.full_from_planning(q, start))
+        return not exact.in_collision(olivia.full_from_planning(q, start))
 
     resolution = 0.25 * planner.resolution
     trajectory = time_path_checked(plan.path, limits, is_valid, resolution, olivia.planning_joints)
     assert trajectory is not None
     assert first_invalid_time(trajectory, is_valid, resolution) is None
     np.testing.assert_allclose(trajectory.q[-1], right, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("v0", "length", "acc", "jerk"),
+    [(0.0, 0.01, 5.0, 50.0), (0.5, 0.3, 5.0, 50.0), (1.0, 2.0, 2.5, 25.0), (0.0, 5.0, 0.5, 5.0)],
+)
+def test_the_reachable_speed_takes_exactly_the_length(v0, length, acc, jerk):
+    # Closed form against its definition: the speed change's duration times its mean speed.
+    v1 = speed_reachable(v0, length, acc, jerk)
+    assert v1 > v0
+    assert 0.5 * (v0 + v1) * ramp_time(v1 - v0, acc, jerk) == pytest.approx(length, rel=1e-9)

@@ -9,7 +9,7 @@ something not allowed. Positions in radians (metres for prismatic joints), time 
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -113,7 +113,10 @@ class Executor:
         self.options = options or ExecutorOptions()
 
     def execute(
-        self, trajectory: TimedTrajectory, allowed_contacts: Collection[str] = ()
+        self,
+        trajectory: TimedTrajectory,
+        allowed_contacts: Collection[str] = (),
+        on_cycle: Callable[[float], None] | None = None,
     ) -> ExecutionResult:
         """Stream ``trajectory`` to the drive, stopping on a tracking error or contact.
 
@@ -121,6 +124,8 @@ class Executor:
             trajectory: sampled at the drive's control period.
             allowed_contacts: names of things the robot may touch on the way (a grasped
                 tool, the object a task motion pushes).
+            on_cycle: called after each control cycle with the trajectory time [s] (e.g. to
+                record a held tool's pose while it is carried).
         """
         drive, opts = self.drive, self.options
         if not np.isclose(trajectory.period, drive.control_period, rtol=1e-9, atol=1e-12):
@@ -150,6 +155,8 @@ class Executor:
             q = drive.joint_positions(names)
             errors[cycle] = q - trajectory.q[k]
             t = (cycle + 1) * trajectory.period
+            if on_cycle is not None:
+                on_cycle(t)
             touched = drive.contacts(allowed_contacts)
             if touched:
                 self._hold(names, q)

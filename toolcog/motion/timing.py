@@ -375,12 +375,12 @@ def _pieces(way: FloatArray, limits: JointLimits, max_deviation: float) -> list[
     bound is narrowed in proportion until none is.
     """
     units, lengths, radius = _corners(way, max_deviation)
-    half = _SHARE * np.minimum(np.concatenate([[0.0], lengths]), np.concatenate([lengths, [0.0]]))
+    widest = _SHARE * np.minimum(np.concatenate([[0.0], lengths]), np.concatenate([lengths, [0.0]]))
     pieces, deviation = _build(way, units, lengths, radius, limits)
     slack = (deviation > 0) & (deviation < _WIDEN * max_deviation)
     if np.any(slack):
         gain = _WIDEN * max_deviation / np.where(slack, deviation, 1.0)
-        radius = np.where(slack, np.minimum(half, radius * gain), radius)
+        radius = np.where(slack, np.minimum(widest, radius * gain), radius)
         pieces, deviation = _build(way, units, lengths, radius, limits)
     for _ in range(_MAX_REFINEMENTS):
         over = deviation > max_deviation
