@@ -50,7 +50,7 @@ def run_grasp(n: int = 20, seed: int = 0, push: bool = True) -> dict[str, object
             print(f"seed {k}: {row['reason']}")
             continue
         picker = Picker(trial.world)
-        report = picker.pick(trial.tool.name, trial.sequence, rng, hold=2.0)
+        report = picker.pick(trial.tool.name, trial.sequence, rng, trial.obstacles(), hold=2.0)
         row |= {
             "lifted": report.lifted,
             "reason": report.reason,

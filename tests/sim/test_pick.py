@@ -24,7 +24,7 @@ def test_robot_picks_the_tool_and_holds_it_up(robot: str, place: str) -> None:
     assert not body.kinematic and not body.disable_gravity  # a free body: gravity, contact
     rest = world.object_pose(name).translation
     picker = Picker(world)
-    report = picker.pick(name, trial.sequence, rng, hold=2.0)
+    report = picker.pick(name, trial.sequence, rng, trial.obstacles(), hold=2.0)
     assert report.lifted, report.reason
     assert world.object_pose(name).translation[2] - rest[2] > 0.04  # up off its support
     assert report.slip_carry.mm < MAX_SLIP_MM and report.slip_carry.deg < MAX_SLIP_DEG

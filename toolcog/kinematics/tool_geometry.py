@@ -30,7 +30,7 @@ def convex_hull(points: ArrayLike) -> coal.ConvexBase:
     vertices = coal.StdVec_Vec3s()
     for v in p:
         vertices.append(v)
-    return coal.Convex.convexHull(vertices, False, None)
+    return coal.Convex.convexHull(vertices, False, "Qt")
 
 
 def voxel_cells(points: ArrayLike, cell: float, min_points: int = 10) -> list[FloatArray]:
@@ -57,15 +57,23 @@ def convex_pieces(
             of points a solid).
         min_points: cells with fewer points are noise and left out.
     """
+    return tuple(convex_hull(v) for v in grown_cells(points, cell, margin, min_points))
+
+
+def grown_cells(
+    points: ArrayLike, cell: float = 0.04, margin: float = 0.005, min_points: int = 10
+) -> list[FloatArray]:
+    """The vertices (k_i, 3) of :func:`convex_pieces`' pieces before their hulls are taken:
+    each occupied cell's points moved to the corners of a cube of half-side ``margin``."""
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(p) < min_points or not np.all(np.isfinite(p)):
         raise GeometryError(f"a tool's geometry needs >= {min_points} finite points, got {len(p)}")
     if not margin > 0:
         raise GeometryError(f"piece margin must be positive, got {margin}")
-    pieces = []
-    for cell_points in voxel_cells(p, cell, min_points):
-        grown = (cell_points[:, None, :] + margin * _CORNERS[None]).reshape(-1, 3)
-        pieces.append(convex_hull(grown))
-    if not pieces:
+    cells = [
+        (c[:, None, :] + margin * _CORNERS[None]).reshape(-1, 3)
+        for c in voxel_cells(p, cell, min_points)
+    ]
+    if not cells:
         raise GeometryError(f"no voxel cell of {cell} m holds {min_points} points")
-    return tuple(pieces)
+    return cells

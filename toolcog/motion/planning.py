@@ -46,7 +46,7 @@ from toolcog.kinematics.ik import IKSolver
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig
 from toolcog.kinematics.robot_model import RobotModel
-from toolcog.kinematics.tool_extension import attach_tool
+from toolcog.kinematics.tool_extension import attach_tool_pieces
 from toolcog.motion.planning_scene import PlanningScene, pedestal, to_coal
 
 ou.setLogLevel(ou.LOG_ERROR)
@@ -204,26 +204,7 @@ def planning_robot(
     robot = with_convex_hulls(config.robot) if convex else config.robot
     if tool is None:
         return robot
-    for index, (shape, T_tool_shape) in enumerate(tool.pieces):
-        if index == 0:
-            robot = attach_tool(
-                robot,
-                tool.parent_frame,
-                tool.T_parent_tool,
-                shape,
-                tool.name,
-                T_tool_geometry=T_tool_shape,
-            )
-        else:
-            robot = attach_tool(
-                robot,
-                tool.name,
-                SE3.identity(),
-                shape,
-                f"{tool.name}_{index}",
-                T_tool_geometry=T_tool_shape,
-            )
-    return robot
+    return attach_tool_pieces(robot, tool.parent_frame, tool.T_parent_tool, tool.pieces, tool.name)
 
 
 def scene_checker(

@@ -18,6 +18,7 @@ import numpy as np
 
 from toolcog.errors import GeometryError
 from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.tool_geometry import convex_hull
 
 
 @dataclass(frozen=True)
@@ -102,24 +103,23 @@ def to_coal(primitive: Primitive) -> coal.CollisionGeometry:
     return convex_hull(primitive.vertices)
 
 
-def convex_hull(vertices: FloatArray) -> coal.ConvexBase:
-    """Coal's convex hull of points (k, 3) [m]."""
-    points = coal.StdVec_Vec3s()
-    for point in np.asarray(vertices, dtype=float):
-        points.append(point)
-    return coal.Convex.convexHull(points, False, "Qt")
-
-
 class TabletopLayout(Protocol):
     """The numbers of a table-and-rack world (``toolcog.sim.world.WorldLayout`` has them)."""
 
-    table_center: tuple[float, float]
-    table_size: tuple[float, float]
-    table_z: float
-    table_thickness: float
-    rack_center: tuple[float, float]
-    rack_size: tuple[float, float]
-    rack_z: float
+    @property
+    def table_center(self) -> tuple[float, float]: ...
+    @property
+    def table_size(self) -> tuple[float, float]: ...
+    @property
+    def table_z(self) -> float: ...
+    @property
+    def table_thickness(self) -> float: ...
+    @property
+    def rack_center(self) -> tuple[float, float]: ...
+    @property
+    def rack_size(self) -> tuple[float, float]: ...
+    @property
+    def rack_z(self) -> float: ...
 
 
 def tabletop_obstacles(layout: TabletopLayout, *, legs: bool = True) -> PlanningScene:

@@ -1,95 +1,44 @@
-"""A physical grasp in SAPIEN: the fingers close with a bounded force on a free tool and
-friction carries it; nothing welds, attaches or teleports the tool.
+"""A physical pick in SAPIEN: the robot goes to a pre-grasp along an OMPL-planned, Ruckig-
+timed path, moves straight in, closes its fingers with the configured force on the tool,
+lifts it off its support and retreats; friction carries the tool, nothing welds it.
 
-The gripper's finger joints get PD drives whose force is capped at the grip force, so
-commanding them past the tool's width squeezes it with that force; their pads and the tool
-get high-friction PhysX materials. :class:`Picker` runs a :class:`GraspSequence`: the arm
-goes to the pre-grasp, straight in, the fingers close, the arm lifts and retreats; every
-arm motion goes through :meth:`Picker.execute`, the one place that streams joint targets.
-The slip of the tool in the hand (pose change in the TCP frame) is measured on the way.
+Every arm motion goes through the executor (:class:`toolcog.motion.executor.Executor` on
+the World's joint drives): free-space moves are planned (:class:`~toolcog.motion.planning.
+MotionPlanner`, the perceived tool an obstacle before the grasp and attached to the
+kinematics after it) and timed (:func:`~toolcog.motion.trajectory_checks.
+time_path_checked`); Cartesian moves (approach, lift, retreat, a push with the held tool)
+are tracked by IK (:func:`~toolcog.motion.cartesian_tracking.track_motion`) and timed by
+:func:`~toolcog.motion.task_trajectory.timed_from_joint_path`. The slip of the tool in the
+hand (its pose change in the TCP frame) is measured at every control cycle.
 """
 
 from __future__ import annotations
 
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import sapien
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.ik import solve_ik
 from toolcog.kinematics.kinematics import forward_kinematics
 from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.kinematics.robot_config import GripperSpec, RobotConfig
+from toolcog.kinematics.robot_config import RobotConfig
 from toolcog.kinematics.robot_model import RobotModel
 from toolcog.motion.cartesian_tracking import JointPath, lock_joints, track_motion
+from toolcog.motion.executor import ExecutionResult, Executor
 from toolcog.motion.grasp_sequence import GraspSequence, straight_move
+from toolcog.motion.planning import MotionPlanner, ToolAttachment
+from toolcog.motion.planning_scene import PlanningScene, Primitive, tabletop_obstacles
 from toolcog.motion.slip import NO_SLIP, Slip, in_hand_pose, slip_between
 from toolcog.motion.task_controllers import TaskMotion
+from toolcog.motion.task_trajectory import timed_from_joint_path
+from toolcog.motion.timing import TimingOptions
+from toolcog.motion.trajectory import TimedTrajectory, robot_limits
+from toolcog.motion.trajectory_checks import time_path_checked
+from toolcog.sim.gripper import GripperDrive, prepare_gripper
 from toolcog.sim.world import World
-
-#: Friction of the finger pads (rubber).
-PAD_FRICTION = 1.2
-#: Radius of the pads' contact patch for torsional friction [m] (PhysX models none at a
-#: point contact; a rubber pad squeezed flat resists twisting).
-PAD_PATCH_RADIUS = 0.005
-
-
-@dataclass(frozen=True)
-class GripperDrive:
-    """The gripper as SAPIEN drives it: its fingers coupled as one mechanism that squeezes
-    with a set force.
-
-    Every physics step each finger's drive target is the fingers' mean position less
-    ``force / stiffness``: a stiff spring keeps the fingers symmetric (as the one motor
-    and its linkage of a parallel gripper do) and squeezes with ``force`` once they touch;
-    ``damping`` sets the free closing speed to about ``force / damping``.
-
-    Fields:
-        joints: finger joint names.
-        open: joint position of each finger when open [m].
-        force: grip force [N].
-        speed: free closing speed [m/s].
-        stiffness: finger drive stiffness [N/m].
-    """
-
-    joints: tuple[str, ...]
-    open: float
-    force: float
-    speed: float = 0.05
-    stiffness: float = 1.0e5
-
-    @property
-    def damping(self) -> float:
-        """Drive damping [N s/m] giving the closing speed."""
-        return self.force / self.speed
-
-    @staticmethod
-    def from_spec(spec: GripperSpec) -> GripperDrive:
-        """The drives of a configured gripper: its open width as joint positions, its grip
-        force."""
-        return GripperDrive(
-            joints=spec.joints, open=spec.joint_per_width * spec.open_width, force=spec.force
-        )
-
-
-def prepare_gripper(world: World, gripper: GripperDrive, friction: float = PAD_FRICTION) -> None:
-    """Force-capped drives on the finger joints and rubber pads on the finger links."""
-    joints = {j.name: j for j in world.robot.get_active_joints()}
-    missing = [n for n in gripper.joints if n not in joints]
-    if missing:
-        raise ToolcogError(f"the robot has no joint(s) {missing}; joints: {', '.join(joints)}")
-    material = sapien.physx.PhysxMaterial(friction, friction, 0.0)
-    for name in gripper.joints:
-        joint = joints[name]
-        # the cap leaves room for the centring spring on top of the squeeze
-        joint.set_drive_property(
-            gripper.stiffness, gripper.damping, force_limit=3.0 * gripper.force, mode="force"
-        )
-        for shape in joint.child_link.get_collision_shapes():
-            shape.set_physical_material(material)
-            shape.set_patch_radius(PAD_PATCH_RADIUS)
-            shape.set_min_patch_radius(PAD_PATCH_RADIUS)
+from toolcog.sim.world_drive import WorldJointDrive
 
 
 @dataclass
@@ -132,10 +81,16 @@ class Picker:
 
     The arm moves the configured planning joints; the gripper is the configured one; the
     TCP's pose in the simulation is that of the end-effector link composed with the
-    model's fixed ``T_ee_tcp``.
+    model's fixed ``T_ee_tcp``. ``scene`` holds the planner's obstacles (default: the
+    table and the rack of the world's layout).
     """
 
-    def __init__(self, world: World, config: RobotConfig | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        config: RobotConfig | None = None,
+        scene: PlanningScene | None = None,
+    ) -> None:
         config = config or world.robot_config
         robot = config.robot
         if list(world.joint_names) != robot.joint_names:
@@ -143,6 +98,7 @@ class Picker:
                 f"world joints {world.joint_names} differ from the model's {robot.joint_names}"
             )
         self.world, self.config, self.robot = world, config, robot
+        self.scene = scene if scene is not None else tabletop_obstacles(world.layout)
         self.tcp = config.tcp
         self.gripper = GripperDrive.from_spec(config.gripper)
         self.arm = np.asarray(config.planning_q, dtype=int)
@@ -152,26 +108,54 @@ class Picker:
             forward_kinematics(robot, config.home, config.tcp)
         )
         prepare_gripper(world, self.gripper)
+        self.drive = WorldJointDrive(world)
+        self.executor = Executor(self.drive)
+        self.limits = robot_limits(config)
         self.squeezing = False
-        self._watch: list[tuple[str, SE3, FloatArray]] = []  # (tool name, T_tcp_tool reference)
+        self.tracking_error = 0.0
+        self._watch: list[tuple[str, SE3, FloatArray]] = []  # (tool, T_tcp_tool ref, point)
         self.worst = NO_SLIP
 
     # -- the one place that moves the arm ------------------------------------------------
-    def execute(self, path: JointPath) -> float:
-        """Stream ``path`` to the joint drives at the physics rate; returns the largest arm
-        tracking error seen [rad]."""
-        world = self.world
-        dt = world.layout.timestep
-        worst = 0.0
-        for k in range(int(np.ceil(path.times[-1] / dt))):
-            q = path.at((k + 1) * dt)
-            self._command(q[self.arm])
-            world.step()
-            self._measure()
-            worst = max(
-                worst, float(np.max(np.abs(world.joint_positions()[self.arm] - q[self.arm])))
-            )
-        return worst
+    def run(self, trajectory: TimedTrajectory, allowed: Collection[str] = ()) -> ExecutionResult:
+        """Stream a timed trajectory of the planning joints through the executor (stops on
+        a tracking error or a contact with anything not ``allowed``), measuring slip."""
+        return self.executor.execute(trajectory, allowed, on_cycle=lambda _t: self._measure())
+
+    def follow(self, path: JointPath, allowed: Collection[str] = ()) -> ExecutionResult:
+        """Execute a tracked Cartesian motion's joint path (timed at the control period)."""
+        trajectory = timed_from_joint_path(
+            path, self.arm, self.config.planning_joints, self.limits, self.drive.control_period
+        )
+        return self.run(trajectory, allowed)
+
+    def move_to(
+        self,
+        q_goal: FloatArray,
+        tool: ToolAttachment | None = None,
+        obstacles: Sequence[Primitive] = (),
+        allowed: Collection[str] = (),
+    ) -> str:
+        """Plan (OMPL), time (jerk-limited, re-checked densely) and execute a free-space move
+        of the planning joints to those of ``q_goal`` (nq,); the held ``tool`` attached to
+        the planner's kinematics, ``obstacles`` added to the scene. Returns "" or why not."""
+        planner = MotionPlanner(self.config, self.scene.with_obstacles(*obstacles), tool=tool)
+        q_start = self.world.joint_positions()
+        plan = planner.plan(q_start, np.asarray(q_goal, dtype=float)[self.arm])
+        if not plan.success:
+            return f"planning: {plan.reason}"
+        trajectory = time_path_checked(
+            plan.path,
+            self.limits,
+            lambda qp: planner.is_valid(planner.full(qp, q_start)),
+            0.5 * planner.resolution,
+            self.config.planning_joints,
+            TimingOptions(period=self.drive.control_period),
+        )
+        if trajectory is None:
+            return "timing: no timed motion passes the dense re-check"
+        result = self.run(trajectory, allowed)
+        return "" if result.success else f"execution: {result.message}"
 
     def _command(self, q_arm: FloatArray) -> None:
         targets = self.world.joint_targets()
@@ -245,19 +229,6 @@ class Picker:
             self.worst = self.worst.worst(slip_between(ref, self.in_hand(tool), point))
 
     # -- paths ---------------------------------------------------------------------------------
-    def joint_move(self, q_goal: FloatArray, speed: float = 0.6) -> JointPath:
-        """Minimum-jerk joint interpolation from the current targets to ``q_goal``, the
-        fastest joint at mean ``speed`` [rad/s] (to be replaced by a planned, timed path)."""
-        q0 = self.world.joint_targets()
-        q1 = np.asarray(q_goal, dtype=float)
-        duration = max(0.5, float(np.max(np.abs(q1 - q0)[self.arm])) / speed)
-        times = np.linspace(0.0, duration, max(2, int(duration * 50) + 1))
-        s = times / duration
-        s = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
-        q = q0 + s[:, None] * (q1 - q0)
-        zeros = np.zeros(len(times))
-        return JointPath(times, q, zeros, zeros, True)
-
     def straight(
         self,
         T_start: SE3,
@@ -321,16 +292,28 @@ class Picker:
         )
 
     # -- the pick ------------------------------------------------------------------------------
+    def _cartesian(self, T_start: SE3, T_end: SE3, speed: float, allowed: Collection[str]) -> str:
+        """Track a straight TCP move from where the arm is; "" or why it failed."""
+        path = self.straight(T_start, T_end, self.world.joint_positions(), speed)
+        if not path.success:
+            return "no IK path for a straight move"
+        result = self.follow(path, allowed)
+        self.tracking_error = max(self.tracking_error, result.tracking_error.max)
+        return "" if result.success else f"execution: {result.message}"
+
     def pick(
         self,
         tool: str,
         sequence: GraspSequence,
         rng: np.random.Generator,
+        obstacles: Sequence[Primitive] = (),
         speed: float = 0.08,
         hold: float = 2.0,
     ) -> PickReport:
-        """Pick object ``tool``: pre-grasp, straight in, close, lift, retreat, hold."""
+        """Pick object ``tool``: planned move to the pre-grasp (``obstacles``: e.g. the
+        perceived tool and the rack's pegs), straight in, close, lift, retreat, hold."""
         report = PickReport()
+        self.tracking_error = 0.0
         lift_height = float(sequence.lifted.translation[2] - sequence.grasp.translation[2])
         start_z = self.world.object_pose(tool).translation[2]
         self.open_gripper()
@@ -338,26 +321,33 @@ class Picker:
         if inward is None:
             report.reason = "no IK path straight in to the grasp"
             return report
-        err = self.execute(self.joint_move(inward.q[0]))
-        err = max(err, self.execute(inward))
+        report.reason = self.move_to(inward.q[0], obstacles=obstacles)
+        if report.reason:
+            return report
+        result = self.follow(inward, allowed={tool})
+        self.tracking_error = result.tracking_error.max
+        if not result.success:
+            report.reason = f"approach: {result.message}"
+            return report
         self.close_gripper()
         report.T_tcp_tool_grasped = self.in_hand(tool)
         self.watch(tool)
-        lift = self.straight(sequence.grasp, sequence.lifted, inward.q[-1], speed)
-        err = max(err, self.execute(lift))
-        retreat = self.straight(sequence.lifted, sequence.retreated, lift.q[-1], speed)
-        err = max(err, self.execute(retreat))
+        for T_start, T_end in (
+            (sequence.grasp, sequence.lifted),
+            (sequence.lifted, sequence.retreated),
+        ):
+            report.reason = self._cartesian(T_start, T_end, speed, {tool})
+            if report.reason:
+                return report
         report.slip_carry = self.worst
         self.watch(tool)
         self.wait(hold)
         report.slip_hold = self.worst
         report.slip_carry = report.slip_carry.worst(self.slip(tool, report.T_tcp_tool_grasped))
-        report.tracking_error = err
+        report.tracking_error = self.tracking_error
         report.tool_rise = float(self.world.object_pose(tool).translation[2] - start_z)
         report.lifted = report.tool_rise > 0.5 * lift_height and report.slip_carry.mm < 20.0
-        if not (lift.success and retreat.success):
-            report.reason = "the lift or retreat has no IK path"
-        elif not report.lifted:
+        if not report.lifted:
             report.reason = "the tool did not come up with the hand"
         return report
 
@@ -366,16 +356,21 @@ class Picker:
         self,
         tool: str,
         held: RobotModel,
+        attachment: ToolAttachment,
         frame: str,
         motion: TaskMotion,
         rng: np.random.Generator,
-        clearance: float = 0.3,
+        target: str,
+        obstacles: Sequence[Primitive] = (),
+        clearance: float = 0.15,
         speed: float = 0.1,
     ) -> PushReport:
-        """Push with the held ``tool``: ``held`` is the robot model holding it (the tool's
-        ``frame`` on it, eq. 20); the frame goes to ``clearance`` [m] above the motion's
-        start, straight down to it, then along ``motion`` (a task controller's), tracked
-        exactly as the hand's own frames are. The slip is measured during the push."""
+        """Push object ``target`` with the held ``tool``: ``held`` is the robot model holding
+        it (the tool's ``frame`` on it, eq. 20) and ``attachment`` the same tool for the
+        planner. A planned move (the tool attached, ``obstacles`` added) takes the frame to
+        ``clearance`` [m] above the motion's start, a straight move down to it, then the
+        frame follows ``motion`` (a task controller's), tracked exactly as the hand's own
+        frames are. The slip is measured while carrying and during the push."""
         report = PushReport()
         start = motion.pose_at(0.0)
         above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
@@ -384,16 +379,21 @@ class Picker:
             report.reason = "no IK path down to the push's start"
             return report
         self.watch(tool)
-        self.execute(self.joint_move(down.q[0]))
-        self.execute(down)
+        report.reason = self.move_to(down.q[0], attachment, obstacles, allowed={tool})
+        if not report.reason:
+            result = self.follow(down, allowed={tool})
+            report.reason = "" if result.success else f"descent: {result.message}"
         report.slip_carry = self.worst
-        held_joints = {n: float(down.q[-1][self.robot.joint_names.index(n)]) for n in self.held}
-        path = track_motion(held, frame, motion, down.q[-1], fixed_joints=held_joints)
+        if report.reason:
+            return report
+        fixed = {n: float(down.q[-1][self.robot.joint_names.index(n)]) for n in self.held}
+        path = track_motion(held, frame, motion, down.q[-1], fixed_joints=fixed, tol=1e-5)
         if not path.success:
             report.reason = "the push has no IK path"
             return report
         self.watch(tool)
-        self.execute(path)
+        result = self.follow(path, allowed={tool, target})
         report.slip = self.worst
-        report.done = True
+        report.done = result.success
+        report.reason = "" if result.success else f"push: {result.message}"
         return report

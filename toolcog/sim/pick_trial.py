@@ -15,10 +15,19 @@ import numpy as np
 
 from toolcog.functionality.objects import ObjectSpec
 from toolcog.kinematics.poses import SE3
-from toolcog.kinematics.tool_extension import attach_perceived_tool, corrected_tool_pose
+from toolcog.kinematics.tool_extension import (
+    attach_perceived_tool,
+    corrected_tool_pose,
+    perceived_tool_pieces,
+)
+from toolcog.kinematics.tool_geometry import grown_cells
 from toolcog.motion.grasp_sequence import GraspParams, GraspSequence, plan_tool_grasp
+from toolcog.motion.planning import ToolAttachment
+from toolcog.motion.planning_scene import Box as PlanningBox
+from toolcog.motion.planning_scene import ConvexMesh, Primitive
 from toolcog.motion.task_controllers import MotionParams, plan_push
 from toolcog.motion.tool_frames import cloud_in_tool_frame, end_push_frame
+from toolcog.objects.fixtures import Box
 from toolcog.objects.library import ObjectModel, make_object
 from toolcog.sim.grasp import Picker, PickReport, PushReport
 from toolcog.sim.object_scene import rack_cameras, table_cameras
@@ -42,6 +51,17 @@ class PickTrial:
     seen: SeenTool
     sequence: GraspSequence
     T_world_tool_seen: SE3
+    fixtures: tuple[Box, ...] = ()
+
+    def obstacles(self) -> list[Primitive]:
+        """What the planner must avoid on the way to the pre-grasp, besides the table and
+        the rack: the rack's pegs and the tool as seen (its cloud's grown voxel cells)."""
+        pegs: list[Primitive] = [
+            PlanningBox(f"peg{i}", tuple(2.0 * b.half), SE3.from_translation(b.center))  # type: ignore[arg-type]
+            for i, b in enumerate(self.fixtures)
+        ]
+        cells = grown_cells(self.seen.points)
+        return pegs + [ConvexMesh(f"seen_tool{i}", v, SE3.identity()) for i, v in enumerate(cells)]
 
 
 def pick_trial(
@@ -57,6 +77,7 @@ def pick_trial(
     layout = layout or WorldLayout()
     tool = make_object("l_tool")
     params = params or GraspParams()
+    pegs: tuple[Box, ...] = ()
     if place == "rack":
         world = World(layout, rack_cameras(layout, 320, 240), robot=robot)
         pegs = hang_on_pegs(world, tool, rng)
@@ -66,13 +87,13 @@ def pick_trial(
         lay_on_table(world, tool, table_xy, float(rng.uniform(-0.3, 0.3)))
         seen = see_table_tool(world, rng)
     sequence = plan_tool_grasp(seen.points, seen.approach, params, seen.T_world_plane)
-    return PickTrial(world, tool, seen, sequence, world.object_pose(tool.name))
+    return PickTrial(world, tool, seen, sequence, world.object_pose(tool.name), pegs)
 
 
 def run_pick(trial: PickTrial, rng: np.random.Generator, hold: float = 2.0) -> PickReport:
     """The robot of ``trial.world`` picks the tool and holds it up for ``hold`` [s]."""
     picker = Picker(trial.world)
-    return picker.pick(trial.tool.name, trial.sequence, rng, hold=hold)
+    return picker.pick(trial.tool.name, trial.sequence, rng, trial.obstacles(), hold=hold)
 
 
 #: The box the held tool pushes: 5 x 5 x 7 cm [m], 0.1 kg.
@@ -100,22 +121,20 @@ def push_with_held_tool(
     T_tcp_tool = corrected_tool_pose(
         SE3.identity(), T_world_grasp.inverse() @ trial.T_world_tool_seen, picker.in_hand(name)
     )
-    held = attach_perceived_tool(
-        picker.robot, picker.tcp, T_tcp_tool, points_tool, frames={"tool_push": T_tool_push}
-    )
+    frames = {"tool_push": T_tool_push}
+    held = attach_perceived_tool(picker.robot, picker.tcp, T_tcp_tool, points_tool, frames=frames)
+    attachment = ToolAttachment(picker.tcp, T_tcp_tool, perceived_tool_pieces(points_tool))
     z = world.layout.table_z
     size = PUSHED_BOX.size
     centre = np.array([*box_xy, z + size[2] / 2])
-    world.add_object(
-        PlacedObject(
-            "pushed", PUSHED_BOX, SE3.from_translation(centre + np.array([0.0, 0.0, 1e-4]))
-        )
-    )
+    lifted = SE3.from_translation(centre + np.array([0.0, 0.0, 1e-4]))
+    world.add_object(PlacedObject("pushed", PUSHED_BOX, lifted))
+    box = PlanningBox("pushed", size, SE3.from_translation(centre))
     body = T_tool_push.inverse().apply(points_tool)
     motion = plan_push(
         (1.0, 0.0, 0.0), centre, size[0] / 2, size[2], z, body, distance, PUSH_MOTION
     )
     start = world.object_pose("pushed").translation
-    report = picker.push(name, held, "tool_push", motion, rng)
+    report = picker.push(name, held, attachment, "tool_push", motion, rng, "pushed", [box])
     moved = float(world.object_pose("pushed").translation[0] - start[0])
     return report, moved
