@@ -7,6 +7,12 @@ Sections:
   planning  ours (toolcog.motion.planning.MotionPlanner) against mplib 0.2.1 (OMPL
             RRTConnect + FCL) on seeded tabletop queries for the Panda (table, rack, three
             obstacles), the robot alone and holding a stick.
+  timing    our jerk-limited timing against TOPP-RA's time-optimal duration on the same
+            paths (benchmarks/motion_timing.py).
+  execution tracking error of planned, timed motions executed in SAPIEN
+            (benchmarks/motion_execution.py).
+  grasp     olivia's physical rack picks of the L tool: success, slip in the hand while
+            carrying and during a push with it (benchmarks/motion_grasp.py; seeds 0..n-1).
 
 Run (one core):
   pip install -e '.[bench]'                  # pytracik, toppra
@@ -389,9 +395,30 @@ def section_planning(count: int, seed: int) -> None:
         print(f"  queries mplib solves and ours does not: {missed}")
 
 
+def section_timing(count: int, seed: int) -> None:
+    from motion_timing import run_timing  # beside this file
+
+    run_timing("olivia", n_paths=count, seed=seed, n_planned=count)
+
+
+def section_execution(count: int, seed: int) -> None:
+    from motion_execution import run_execution  # beside this file
+
+    run_execution("olivia", n_motions=count, seed=seed)
+
+
+def section_grasp(count: int, seed: int) -> None:
+    from motion_grasp import run_grasp  # beside this file
+
+    run_grasp(n=count, seed=seed)
+
+
 SECTIONS: dict[str, Callable[[argparse.Namespace], None]] = {
     "ik": lambda args: section_ik(args.count or 1000, args.seed, args.ik_timeout),
     "planning": lambda args: section_planning(args.count or 100, args.seed),
+    "timing": lambda args: section_timing(args.count or 20, args.seed),
+    "execution": lambda args: section_execution(args.count or 20, args.seed),
+    "grasp": lambda args: section_grasp(args.count or 20, 0),
 }
 
 
