@@ -131,3 +131,12 @@ def test_the_push_frame_sits_on_the_far_end_face_with_the_hand_above() -> None:
     np.testing.assert_allclose(T.translation, [0.3, 0.0, 0.0], atol=2e-3)
     np.testing.assert_allclose(T.rotation[:, 2], [1.0, 0.0, 0.0])  # out of the far end
     np.testing.assert_allclose(T.rotation[:, 0], [0.0, 0.0, -1.0])  # back towards the hand
+
+
+def test_the_grasp_is_centred_across_the_tool_whatever_the_candidate() -> None:
+    rng = np.random.default_rng(4)
+    cloud = bar_cloud(rng)
+    # the candidate 8 mm off the bar's middle line: the fingers would meet one side first
+    candidate = GraspCandidate(np.array([0.2, 0.008, 0.0125]), np.array([1.0, 0.0, 0.0]))
+    T = grasp_pose(candidate, cloud, (0, 0, -1), GraspParams())
+    assert abs(T.translation[1]) < 1e-3

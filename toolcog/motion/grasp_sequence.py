@@ -36,6 +36,7 @@ class GraspParams:
         retreat: distance moved away after the lift [m].
         speed: mean speed of the straight Cartesian moves [m/s].
         neighbourhood: radius of the tool points that give a candidate's surface [m].
+        opening: the gripper's widest opening [m].
     """
 
     pre_grasp: float = 0.10
@@ -44,9 +45,10 @@ class GraspParams:
     retreat: float = 0.15
     speed: float = 0.08
     neighbourhood: float = 0.015
+    opening: float = 0.08
 
     def __post_init__(self) -> None:
-        for name in ("pre_grasp", "depth", "speed", "neighbourhood"):
+        for name in ("pre_grasp", "depth", "speed", "neighbourhood", "opening"):
             if not getattr(self, name) > 0:
                 raise ToolcogError(f"grasp {name} must be positive, got {getattr(self, name)}")
         for name in ("lift", "retreat"):
@@ -85,18 +87,27 @@ def grasp_pose(
     candidate: GraspCandidate, points: ArrayLike, approach: ArrayLike, params: GraspParams
 ) -> SE3:
     """``T_world_tcp`` grasping ``candidate``: rotation from :func:`grasp_rotation` with the
-    tool's axis re-estimated from the cloud there, origin on the candidate's line along the
-    approach, ``params.depth`` past the tool surface seen within ``params.neighbourhood`` of
-    it (the candidate itself when none is)."""
+    tool's axis re-estimated from the cloud there; origin centred between the tool's seen
+    extremes across the fingers (the points within ``params.neighbourhood`` along the axis
+    and half the opening across it; the medial axis of a traced outline can be off by
+    millimetres, and a finger that meets the tool first pushes it), and ``params.depth``
+    past the tool surface seen there along the approach (the candidate itself when no
+    point is near)."""
     R = grasp_rotation(approach, local_axis(points, candidate, approach))
-    z = R[:, 2]
+    x, y, z = R.T
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     offset = p - candidate.position
+    slab = (np.abs(offset @ x) < params.neighbourhood) & (np.abs(offset @ y) < params.opening / 2)
+    centre = candidate.position.copy()
+    if np.count_nonzero(slab) >= 10:
+        lo, hi = np.percentile(offset[slab] @ y, [2.0, 98.0])
+        centre += 0.5 * (lo + hi) * y
+    offset = p - centre
     along = offset @ z
     across = np.linalg.norm(offset - along[:, None] * z, axis=1)
     near = across < params.neighbourhood
     surface = float(np.min(along[near])) if np.any(near) else 0.0
-    return SE3(R, candidate.position + (surface + params.depth) * z)
+    return SE3(R, centre + (surface + params.depth) * z)
 
 
 @dataclass(frozen=True)
