@@ -9,12 +9,13 @@ import pytest
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import load_robot_config
-from toolcog.motion.planning import MotionPlanner, scene_checker
+from toolcog.motion.planning import MotionPlanner, densify, scene_checker
 from toolcog.motion.planning_scene import Box, tabletop_obstacles
 from toolcog.motion.timing import (
     TimingOptions,
     path_distance,
     ramp_time,
+    simplify,
     speed_reachable,
     time_path,
 )
@@ -261,3 +262,24 @@ def test_the_reachable_speed_takes_exactly_the_length(v0, length, acc, jerk):
     v1 = speed_reachable(v0, length, acc, jerk)
     assert v1 > v0
     assert 0.5 * (v0 + v1) * ramp_time(v1 - v0, acc, jerk) == pytest.approx(length, rel=1e-9)
+
+
+def test_sampling_a_curve_densely_does_not_slow_it_down(limits):
+    def curve(n_points: int) -> np.ndarray:
+        s = np.linspace(0.0, 1.0, n_points)[:, None]
+        return 0.5 * np.hstack([np.sin(2 * s + j) for j in range(limits.n)])
+
+    coarse, dense = time_path(curve(20), limits), time_path(curve(400), limits)
+    assert dense.duration < 1.15 * coarse.duration
+    assert deviation_from_path(dense, curve(400)) <= TimingOptions().max_deviation
+
+
+def test_simplified_path_stays_within_the_tolerance_both_ways():
+    rng = np.random.default_rng(2)
+    path = np.cumsum(rng.normal(scale=0.01, size=(300, 4)), axis=0)
+    simple = simplify(path, 0.02)
+    assert 2 <= len(simple) < len(path) // 3
+    np.testing.assert_array_equal(simple[[0, -1]], path[[0, -1]])
+    # Both ways, between the waypoints too.
+    assert np.max(path_distance(densify(path, 0.001), simple)) <= 0.02 + 1e-12
+    assert np.max(path_distance(densify(simple, 0.001), path)) <= 0.02 + 1e-12

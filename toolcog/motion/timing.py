@@ -48,6 +48,7 @@ _MAX_REFINEMENTS = 12
 # mid-segment would pin every blend of a dense path to the speed of the first).
 _SHARE = 0.4
 _WIDEN = 0.95  # blends are widened or narrowed to this fraction of the allowed deviation
+_SIMPLIFY = 0.25  # share of the allowed deviation spent on dropping waypoints
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,31 @@ def distinct_waypoints(path: FloatArray) -> FloatArray:
     units = delta / np.linalg.norm(delta, axis=1)[:, None]
     corner = np.linalg.norm(np.diff(units, axis=0), axis=1) > _STRAIGHT
     return way[np.concatenate([[True], corner, [True]])]
+
+
+def simplify(path: FloatArray, tolerance: float) -> FloatArray:
+    """The waypoints of ``path`` (N, n) that a piecewise-linear path needs to stay within
+    ``tolerance`` [rad] of it (Douglas-Peucker); both ends kept.
+
+    Each dropped stretch of the path lies within ``tolerance`` of the segment that replaces
+    it, and that segment within ``tolerance`` of the stretch, so the two paths are within
+    ``tolerance`` of each other both ways.
+    """
+    keep = np.zeros(len(path), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(path) - 1)]
+    while stack:
+        first, last = stack.pop()
+        if last - first < 2:
+            continue
+        inner = path[first + 1 : last]
+        distance = segment_distance(inner, path[first], path[last])
+        worst = int(np.argmax(distance))
+        if distance[worst] > tolerance:
+            split = first + 1 + worst
+            keep[split] = True
+            stack += [(first, split), (split, last)]
+    return path[keep]
 
 
 def segment_distance(points: FloatArray, start: FloatArray, end: FloatArray) -> FloatArray:
@@ -429,13 +455,17 @@ def time_path(
         slows down only where a corner or the limits need it.
     """
     opts = options or TimingOptions()
-    way = distinct_waypoints(check_path(path, limits))
+    # A share of the deviation goes to dropping waypoints that a straighter path does not
+    # need: a dense path would otherwise be cut into tiny blends, each starting and ending
+    # at zero acceleration, which the jerk limit makes slow.
+    way = simplify(distinct_waypoints(check_path(path, limits)), _SIMPLIFY * opts.max_deviation)
+    blend_deviation = (1.0 - _SIMPLIFY) * opts.max_deviation
     names = joint_names if joint_names is not None else tuple(f"joint{j}" for j in range(limits.n))
     if len(names) != limits.n:
         raise ToolcogError(f"{len(names)} joint names for {limits.n} joints")
     if len(way) == 1:
         rest = np.zeros((1, limits.n))
         return TimedTrajectory(tuple(names), opts.period, np.zeros(1), way.copy(), rest, rest)
-    q, qd, qdd = _sample(_pieces(way, limits, opts.max_deviation), way[-1], opts.period)
+    q, qd, qdd = _sample(_pieces(way, limits, blend_deviation), way[-1], opts.period)
     times: FloatArray = opts.period * np.arange(len(q), dtype=np.float64)
     return TimedTrajectory(tuple(names), opts.period, times, q, qd, qdd)
