@@ -4,7 +4,7 @@ random restarts, for any serial chain and any subset of its joints.
 Pose IK works in the frame's LOCAL coordinates: the error is the twist
 ``log6(T_world_frame^-1 T_world_target)`` (linear [m], angular [rad]) and the Jacobian the
 frame's LOCAL one times ``Jlog6`` (the exact derivative of that error), so each step solves ``dq = J^T (J J^T + lambda I)^-1 e`` (a 6x6 Cholesky
-solve) with ``lambda = damping + error_damping |e|^2``: large far from the target
+solve) with ``lambda = damping + 0.01 |e|^2`` (damping 1e-6 by default): large far from the target
 (robust), vanishing near it (quadratic convergence). Position-only IK uses the position
 error and Jacobian in world axes (LOCAL_WORLD_ALIGNED). Each step is clamped into the joint
 limits; joints pressed against a limit are dropped from the step. An attempt stops when both errors are under ``tol``, after ``max_iters``, or when
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
 from toolcog.kinematics.kinematics import Frame, check_configuration, resolve_frame
 from toolcog.kinematics.poses import SE3, FloatArray
@@ -34,8 +34,10 @@ from toolcog.kinematics.robot_model import RobotModel
 # singularities, where small damping allows big steps.
 _MAX_STEP = 0.5
 # Weight of the squared error in the damping [1]: with an error of 0.3 (m or rad) the
-# damping is ~0.01, comparable to J J^T's small singular values at a reach's edge.
-_ERROR_DAMPING = 0.1
+# damping is ~1e-3, comparable to J J^T's small singular values at a reach's edge; near the
+# target it vanishes. (A constant 1e-3 instead stalls near-singular targets short of 1e-5:
+# 0.25% of random Panda poses fail with it, 0% without, in a third fewer iterations.)
+_ERROR_DAMPING = 0.01
 # An attempt stalls when its squared error has not halved over this many iterations.
 _STALL_WINDOW = 12
 
@@ -84,7 +86,7 @@ class IKSolver:
         joints: Sequence[str] | None = None,
         *,
         tol: float = 1e-4,
-        damping: float = 1e-3,
+        damping: float = 1e-6,
         position_only: bool = False,
     ) -> None:
         if tol <= 0.0 or damping < 0.0:
@@ -127,6 +129,17 @@ class IKSolver:
         contiguous = np.array_equal(self._v_idx, np.arange(first, first + len(self._v_idx)))
         self._cols: slice | np.ndarray = (
             slice(first, first + len(self._v_idx)) if contiguous else self._v_idx
+        )
+        # The moving joints' positions in q (1-DoF joints: at the same offsets as in v).
+        q_first = int(self._q_idx[0]) if self._q_idx is not None and len(self._q_idx) else 0
+        self._q_sel: slice | np.ndarray = (
+            slice(None)
+            if self._q_idx is None
+            else (
+                slice(q_first, q_first + len(self._q_idx))
+                if np.array_equal(self._q_idx, np.arange(q_first, q_first + len(self._q_idx)))
+                else self._q_idx
+            )
         )
         self._offset = pin.SE3.Identity()
         self._eye = np.eye(self._rows)
@@ -232,6 +245,52 @@ class IKSolver:
     def _attempt(
         self, q: FloatArray, target: pin.SE3, max_iters: int
     ) -> tuple[FloatArray, float, float, int]:
+        if self.position_only or not self._additive:
+            return self._attempt_general(q, target, max_iters)
+        # The hot path: pose IK over 1-DoF joints, written out for speed (see the module doc).
+        model, data, fid = self._model, self._data, self.frame_id
+        sel = self._q_sel
+        lo, hi, eye, damping = self.lower, self.upper, self._eye, self.damping
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        tol2 = self.tol * self.tol
+        history = [np.inf] * _STALL_WINDOW
+        pos2 = rot2 = np.inf
+        iters = 0
+        while True:
+            pin.computeJointJacobians(model, data, q)
+            offset = pin.updateFramePlacement(model, data, fid).actInv(target)
+            e = pin.log6(offset).vector
+            translation = offset.translation
+            pos2 = float(translation.dot(translation))
+            rot2 = float(e[3:].dot(e[3:]))
+            if (pos2 < tol2 and rot2 < tol2) or iters >= max_iters:
+                break
+            err2 = pos2 + rot2
+            slot = iters % _STALL_WINDOW
+            if err2 > 0.5 * history[slot]:
+                break  # stalled: not halved over the window
+            history[slot] = err2
+            jac = pin.Jlog6(offset) @ pin.getFrameJacobian(model, data, fid, _LOCAL)[:, self._cols]
+            lam = damping + _ERROR_DAMPING * err2
+            # J J^T + lambda I in one BLAS call (upper triangle), then its Cholesky solve.
+            _, y, info = lapack.dposv(blas.dsyrk(1.0, jac, beta=lam, c=eye), e, lower=0)
+            if info != 0:
+                break
+            dq = jac.T.dot(y)
+            qa = q[sel]
+            if (np.abs(qa - mid) >= half).any():
+                dq = _slide_along_limits(jac, e, lam, eye, dq, qa, lo, hi)
+            qa += _capped(dq)
+            np.maximum(qa, lo, out=qa)
+            np.minimum(qa, hi, out=qa)
+            q[sel] = qa
+            iters += 1
+        return q, pos2, rot2, iters
+
+    def _attempt_general(
+        self, q: FloatArray, target: pin.SE3, max_iters: int
+    ) -> tuple[FloatArray, float, float, int]:
+        """Position-only IK, or joints with nq != nv (integrated on the manifold)."""
         model, data, fid = self._model, self._data, self.frame_id
         q_idx, cols = self._q_idx, self._cols
         lo, hi = self.lower, self.upper
@@ -246,28 +305,18 @@ class IKSolver:
             if err2 > 0.5 * history[iters % _STALL_WINDOW]:
                 break  # stalled: not halved over the window
             history[iters % _STALL_WINDOW] = err2
-            jac = pin.getFrameJacobian(model, data, fid, reference)
-            jac = jac[:rows, cols]
+            jac = pin.getFrameJacobian(model, data, fid, reference)[:rows, cols]
             if not self.position_only:
-                # d log6 / dq: the LOCAL Jacobian seen through log6's own Jacobian.
                 jac = pin.Jlog6(self._offset) @ jac
             lam = self.damping + _ERROR_DAMPING * err2
-            # (J J^T + lambda I) y = e by Cholesky; dq = J^T y.
             _, y, info = lapack.dposv(jac @ jac.T + lam * eye, e)
             if info != 0:
                 break
             dq = jac.T.dot(y)
-            # Joints pressed against a limit cannot help: drop them and solve again, so the
-            # others slide along the limit instead of stalling there.
-            qa = q if q_idx is None else q[q_idx]
-            blocked = ((qa <= lo) & (dq < 0.0)) | ((qa >= hi) & (dq > 0.0))
-            if self._additive and blocked.any():
-                free = np.where(blocked, 0.0, jac)
-                _, y, info = lapack.dposv(free @ free.T + lam * eye, e)
-                dq = free.T.dot(y)
-            step2 = float(dq.dot(dq))
-            if step2 > _MAX_STEP * _MAX_STEP:
-                dq *= _MAX_STEP / np.sqrt(step2)
+            if self._additive:
+                qa = q if q_idx is None else q[q_idx]
+                dq = _slide_along_limits(jac, e, lam, eye, dq, qa, lo, hi)
+            dq = _capped(dq)
             if q_idx is None:
                 q = q + dq if self._additive else pin.integrate(model, q, dq)
                 np.maximum(q, lo, out=q)
@@ -283,6 +332,32 @@ class IKSolver:
         return q, pos2, rot2, iters
 
 
+def _slide_along_limits(
+    jac: FloatArray,
+    e: FloatArray,
+    lam: float,
+    eye: FloatArray,
+    dq: FloatArray,
+    q: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+) -> FloatArray:
+    """The step ``dq`` again without the joints it pushes against a limit: they cannot
+    help, and the others then slide along the limit instead of stalling there."""
+    blocked = ((q <= lo) & (dq < 0.0)) | ((q >= hi) & (dq > 0.0))
+    if not blocked.any():
+        return dq
+    free = np.where(blocked, 0.0, jac)
+    _, y, info = lapack.dposv(free @ free.T + lam * eye, e)
+    return free.T.dot(y) if info == 0 else np.where(blocked, 0.0, dq)
+
+
+def _capped(dq: FloatArray) -> FloatArray:
+    """``dq`` scaled down to at most ``_MAX_STEP`` long."""
+    step2 = float(dq.dot(dq))
+    return dq * (_MAX_STEP / np.sqrt(step2)) if step2 > _MAX_STEP * _MAX_STEP else dq
+
+
 def solve_ik(
     robot: RobotModel,
     frame: Frame,
@@ -291,7 +366,7 @@ def solve_ik(
     *,
     max_iters: int = 200,
     tol: float = 1e-4,
-    damping: float = 1e-3,
+    damping: float = 1e-6,
     position_only: bool = False,
     rng: np.random.Generator | None = None,
     restarts: int = 0,
