@@ -14,7 +14,7 @@ hand (its pose change in the TCP frame) is measured at every control cycle.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,17 +129,17 @@ class Picker:
         )
         return self.run(trajectory, allowed)
 
+    def planner(
+        self, tool: ToolAttachment | None = None, obstacles: Sequence[Primitive] = ()
+    ) -> MotionPlanner:
+        """The OMPL planner of the scene plus ``obstacles``, the held ``tool`` attached."""
+        return MotionPlanner(self.config, self.scene.with_obstacles(*obstacles), tool=tool)
+
     def move_to(
-        self,
-        q_goal: FloatArray,
-        tool: ToolAttachment | None = None,
-        obstacles: Sequence[Primitive] = (),
-        allowed: Collection[str] = (),
+        self, q_goal: FloatArray, planner: MotionPlanner, allowed: Collection[str] = ()
     ) -> str:
         """Plan (OMPL), time (jerk-limited, re-checked densely) and execute a free-space move
-        of the planning joints to those of ``q_goal`` (nq,); the held ``tool`` attached to
-        the planner's kinematics, ``obstacles`` added to the scene. Returns "" or why not."""
-        planner = MotionPlanner(self.config, self.scene.with_obstacles(*obstacles), tool=tool)
+        of the planning joints to those of ``q_goal`` (nq,). Returns "" or why not."""
         q_start = self.world.joint_positions()
         plan = planner.plan(q_start, np.asarray(q_goal, dtype=float)[self.arm])
         if not plan.success:
@@ -277,19 +277,28 @@ class Picker:
         speed: float,
         model: RobotModel | None = None,
         frame: str | None = None,
+        valid: Callable[[FloatArray], bool] | None = None,
+        attempts: int = 8,
     ) -> JointPath | None:
         """A straight joint path of ``frame`` from ``T_outside`` in to ``T_target``, found
         from an IK solution at the target tracked back out (so the target is reached on
-        the branch it was solved on); None when there is none."""
-        q_target = self.solve(T_target, rng, model, frame)
-        if q_target is None:
-            return None
-        out = self.straight(T_target, T_outside, q_target, speed, model, frame)
-        if not out.success:
-            return None
-        return JointPath(
-            out.times, out.q[::-1].copy(), out.position_error[::-1], out.rotation_error[::-1], True
-        )
+        the branch it was solved on), whose outside end passes ``valid`` (e.g. the
+        planner's collision check: it is the planner's goal); None after ``attempts``."""
+        for _ in range(attempts):
+            q_target = self.solve(T_target, rng, model, frame)
+            if q_target is None:
+                continue
+            out = self.straight(T_target, T_outside, q_target, speed, model, frame)
+            if not out.success or (valid is not None and not valid(out.q[-1])):
+                continue
+            return JointPath(
+                out.times,
+                out.q[::-1].copy(),
+                out.position_error[::-1],
+                out.rotation_error[::-1],
+                True,
+            )
+        return None
 
     # -- the pick ------------------------------------------------------------------------------
     def _cartesian(self, T_start: SE3, T_end: SE3, speed: float, allowed: Collection[str]) -> str:
@@ -317,11 +326,14 @@ class Picker:
         lift_height = float(sequence.lifted.translation[2] - sequence.grasp.translation[2])
         start_z = self.world.object_pose(tool).translation[2]
         self.open_gripper()
-        inward = self.straight_in(sequence.grasp, sequence.pre_grasp, rng, speed)
+        planner = self.planner(obstacles=obstacles)
+        inward = self.straight_in(
+            sequence.grasp, sequence.pre_grasp, rng, speed, valid=planner.is_valid
+        )
         if inward is None:
-            report.reason = "no IK path straight in to the grasp"
+            report.reason = "no collision-free IK path straight in to the grasp"
             return report
-        report.reason = self.move_to(inward.q[0], obstacles=obstacles)
+        report.reason = self.move_to(inward.q[0], planner)
         if report.reason:
             return report
         result = self.follow(inward, allowed={tool})
@@ -374,12 +386,13 @@ class Picker:
         report = PushReport()
         start = motion.pose_at(0.0)
         above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
-        down = self.straight_in(start, above, rng, speed, held, frame)
+        planner = self.planner(attachment, obstacles)
+        down = self.straight_in(start, above, rng, speed, held, frame, valid=planner.is_valid)
         if down is None:
-            report.reason = "no IK path down to the push's start"
+            report.reason = "no collision-free IK path down to the push's start"
             return report
         self.watch(tool)
-        report.reason = self.move_to(down.q[0], attachment, obstacles, allowed={tool})
+        report.reason = self.move_to(down.q[0], planner, allowed={tool})
         if not report.reason:
             result = self.follow(down, allowed={tool})
             report.reason = "" if result.success else f"descent: {result.message}"

@@ -107,7 +107,7 @@ def push_with_held_tool(
     trial: PickTrial,
     picker: Picker,
     rng: np.random.Generator,
-    box_xy: tuple[float, float] = (0.6, -0.5),
+    box_xy: tuple[float, float] = (0.8, -0.3),
     distance: float = 0.08,
 ) -> tuple[PushReport, float]:
     """After the pick: a box on the table at ``box_xy``, pushed ``distance`` [m] along +x by
