@@ -252,11 +252,16 @@ class Picker:
         model: RobotModel | None = None,
         frame: str | None = None,
         restarts: int = 30,
+        random_start: bool = False,
     ) -> FloatArray | None:
         """An IK solution (nq,) putting ``frame`` (default the TCP) of ``model`` (default the
-        robot's) at ``T_world_frame``, non-arm joints as commanded now; None when none."""
+        robot's) at ``T_world_frame``, non-arm joints as commanded now; the search starts
+        from the arm's commanded joints, or (``random_start``) from random ones; None when
+        none is found."""
         model = model or self.robot
         q0 = self.world.joint_targets()
+        if random_start:
+            q0[self.arm] = rng.uniform(self.config.lower, self.config.upper)
         q0[self.fingers] = self.world.joint_positions()[self.fingers]
         held = {n: float(q0[self.robot.joint_names.index(n)]) for n in self.held}
         reduced, kept = lock_joints(model, held) if held else (model, np.arange(len(q0)))
@@ -284,8 +289,8 @@ class Picker:
         from an IK solution at the target tracked back out (so the target is reached on
         the branch it was solved on), whose outside end passes ``valid`` (e.g. the
         planner's collision check: it is the planner's goal); None after ``attempts``."""
-        for _ in range(attempts):
-            q_target = self.solve(T_target, rng, model, frame)
+        for attempt in range(attempts):
+            q_target = self.solve(T_target, rng, model, frame, random_start=attempt > 0)
             if q_target is None:
                 continue
             out = self.straight(T_target, T_outside, q_target, speed, model, frame)
