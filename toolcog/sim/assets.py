@@ -14,19 +14,8 @@ import stat
 import tempfile
 from pathlib import Path
 
-from toolcog.errors import ToolcogError
 from toolcog.functionality.template import cache_root
-from toolcog.kinematics.robot_model import ROBOTS_DIR, example_robot_data_share
-
-
-def robot_files(name: str) -> tuple[Path, Path | None]:
-    """The URDF and (if present) SRDF of robot ``name`` under ``robots/<name>/``."""
-    urdf = ROBOTS_DIR / name / f"{name}.urdf"
-    if not urdf.is_file():
-        known = sorted(p.name for p in ROBOTS_DIR.iterdir() if (p / f"{p.name}.urdf").is_file())
-        raise ToolcogError(f"no robot {name!r} (looked for {urdf}); robots: {', '.join(known)}")
-    srdf = urdf.with_suffix(".srdf")
-    return urdf, srdf if srdf.is_file() else None
+from toolcog.kinematics.robot_model import example_robot_data_share
 
 
 def sapien_urdf(urdf: Path) -> Path:
