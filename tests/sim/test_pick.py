@@ -1,5 +1,6 @@
 """The physical pick: each robot (by its configuration alone) grasps the L tool from what its
-cameras saw, lifts it off its support and holds it up for 2 s, carried by friction only."""
+cameras saw, lifts it off its support, holds it up for 2 s and pushes a box with it, the
+tool carried by friction only."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import pytest
 import sapien
 
 from toolcog.sim.grasp import Picker
-from toolcog.sim.pick_trial import pick_trial
+from toolcog.sim.pick_trial import pick_trial, push_with_held_tool
 
 #: Slip bounds while carrying [mm at the grasp point, degrees].
 MAX_SLIP_MM, MAX_SLIP_DEG = 5.0, 3.0
@@ -29,8 +30,13 @@ def test_robot_picks_the_tool_and_holds_it_up(robot: str, place: str) -> None:
     assert world.object_pose(name).translation[2] - rest[2] > 0.04  # up off its support
     assert report.slip_carry.mm < MAX_SLIP_MM and report.slip_carry.deg < MAX_SLIP_DEG
     assert report.slip_hold.mm < 0.5 and report.slip_hold.deg < 0.5
+    # the held tool, attached to the kinematics (eq. 20), pushes a box with its end
+    pushed, moved = push_with_held_tool(trial, picker, rng)
+    assert pushed.done, pushed.reason
+    assert moved > 0.06  # of 8 cm asked
+    assert pushed.slip.mm < MAX_SLIP_MM and pushed.slip.deg < MAX_SLIP_DEG
     # only the fingers hold it: opened, they let it drop
-    held_z = world.object_pose(name).translation[2]
+    in_hand = picker.in_hand(name)
     picker.open_gripper()
     picker.wait(0.4)
-    assert world.object_pose(name).translation[2] < held_z - 0.1
+    assert picker.slip(name, in_hand).mm > 15.0  # fell out of the hand (onto the table)
