@@ -1,0 +1,417 @@
+"""A physical pick in SAPIEN: the robot goes to a pre-grasp along an OMPL-planned, Ruckig-
+timed path, moves straight in, closes its fingers with the configured force on the tool,
+lifts it off its support and retreats; friction carries the tool, nothing welds it.
+
+Every arm motion goes through the executor (:class:`toolcog.motion.executor.Executor` on
+the World's joint drives): free-space moves are planned (:class:`~toolcog.motion.planning.
+MotionPlanner`, the perceived tool an obstacle before the grasp and attached to the
+kinematics after it) and timed (:func:`~toolcog.motion.trajectory_checks.
+time_path_checked`); Cartesian moves (approach, lift, retreat, a push with the held tool)
+are tracked by IK (:func:`~toolcog.motion.cartesian_tracking.track_motion`) and timed by
+:func:`~toolcog.motion.task_trajectory.timed_from_joint_path`. The slip of the tool in the
+hand (its pose change in the TCP frame) is measured at every control cycle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.ik import solve_ik
+from toolcog.kinematics.kinematics import forward_kinematics
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.robot_config import RobotConfig
+from toolcog.kinematics.robot_model import RobotModel
+from toolcog.motion.cartesian_tracking import JointPath, lock_joints, track_motion
+from toolcog.motion.executor import ExecutionResult, Executor
+from toolcog.motion.grasp_sequence import GraspSequence, straight_move
+from toolcog.motion.planning import MotionPlanner, ToolAttachment
+from toolcog.motion.planning_scene import PlanningScene, Primitive, tabletop_obstacles
+from toolcog.motion.slip import NO_SLIP, Slip, in_hand_pose, slip_between
+from toolcog.motion.task_controllers import TaskMotion
+from toolcog.motion.task_trajectory import timed_from_joint_path
+from toolcog.motion.timing import TimingOptions
+from toolcog.motion.trajectory import TimedTrajectory, robot_limits
+from toolcog.motion.trajectory_checks import time_path_checked
+from toolcog.sim.gripper import GripperDrive, prepare_gripper
+from toolcog.sim.world import World
+from toolcog.sim.world_drive import WorldJointDrive
+
+
+@dataclass
+class PickReport:
+    """What happened during a pick.
+
+    Fields:
+        lifted: the tool left its support and stayed in the hand to the end.
+        slip_carry: worst slip while lifting, retreating and holding (after closing).
+        slip_hold: worst slip during the final hold.
+        tool_rise: height the tool's origin rose from where it rested [m].
+        tracking_error: largest joint tracking error of the arm over the moves [rad].
+        reason: why it failed ("" when it did not).
+        T_tcp_tool_grasped: the tool's pose in the TCP frame right after closing.
+    """
+
+    lifted: bool = False
+    slip_carry: Slip = NO_SLIP
+    slip_hold: Slip = NO_SLIP
+    tool_rise: float = 0.0
+    tracking_error: float = 0.0
+    reason: str = ""
+    T_tcp_tool_grasped: SE3 | None = None
+
+
+@dataclass
+class PushReport:
+    """What happened during a push with a held tool: ``done`` (the motion ran), the worst
+    slip of the tool in the hand during the push and while carrying it to the push's start,
+    and why it did not run ("" when it did)."""
+
+    done: bool = False
+    slip: Slip = NO_SLIP
+    slip_carry: Slip = NO_SLIP
+    reason: str = ""
+
+
+class Picker:
+    """Runs a pick in ``world`` with the robot of its configuration.
+
+    The arm moves the configured planning joints; the gripper is the configured one; the
+    TCP's pose in the simulation is that of the end-effector link composed with the
+    model's fixed ``T_ee_tcp``. ``scene`` holds the planner's obstacles (default: the
+    table and the rack of the world's layout).
+    """
+
+    def __init__(
+        self,
+        world: World,
+        config: RobotConfig | None = None,
+        scene: PlanningScene | None = None,
+    ) -> None:
+        config = config or world.robot_config
+        robot = config.robot
+        if list(world.joint_names) != robot.joint_names:
+            raise ToolcogError(
+                f"world joints {world.joint_names} differ from the model's {robot.joint_names}"
+            )
+        self.world, self.config, self.robot = world, config, robot
+        self.scene = scene if scene is not None else tabletop_obstacles(world.layout)
+        self.tcp = config.tcp
+        self.gripper = GripperDrive.from_spec(config.gripper)
+        self.arm = np.asarray(config.planning_q, dtype=int)
+        self.fingers = np.asarray(config.gripper.q_indices, dtype=int)
+        self.held = [n for n in robot.joint_names if n not in config.planning_joints]
+        self.T_ee_tcp = forward_kinematics(robot, config.home, config.end_effector).inverse() @ (
+            forward_kinematics(robot, config.home, config.tcp)
+        )
+        prepare_gripper(world, self.gripper)
+        self.drive = WorldJointDrive(world)
+        self.executor = Executor(self.drive)
+        self.limits = robot_limits(config)
+        self.squeezing = False
+        self.tracking_error = 0.0
+        self._watch: list[tuple[str, SE3, FloatArray]] = []  # (tool, T_tcp_tool ref, point)
+        self.worst = NO_SLIP
+
+    # -- the one place that moves the arm ------------------------------------------------
+    def run(self, trajectory: TimedTrajectory, allowed: Collection[str] = ()) -> ExecutionResult:
+        """Stream a timed trajectory of the planning joints through the executor (stops on
+        a tracking error or a contact with anything not ``allowed``), measuring slip."""
+        return self.executor.execute(trajectory, allowed, on_cycle=lambda _t: self._measure())
+
+    def follow(self, path: JointPath, allowed: Collection[str] = ()) -> ExecutionResult:
+        """Execute a tracked Cartesian motion's joint path (timed at the control period)."""
+        trajectory = timed_from_joint_path(
+            path, self.arm, self.config.planning_joints, self.limits, self.drive.control_period
+        )
+        return self.run(trajectory, allowed)
+
+    def planner(
+        self, tool: ToolAttachment | None = None, obstacles: Sequence[Primitive] = ()
+    ) -> MotionPlanner:
+        """The OMPL planner of the scene plus ``obstacles``, the held ``tool`` attached."""
+        return MotionPlanner(self.config, self.scene.with_obstacles(*obstacles), tool=tool)
+
+    def move_to(
+        self, q_goal: FloatArray, planner: MotionPlanner, allowed: Collection[str] = ()
+    ) -> str:
+        """Plan (OMPL), time (jerk-limited, re-checked densely) and execute a free-space move
+        of the planning joints to those of ``q_goal`` (nq,). Returns "" or why not."""
+        q_start = self.world.joint_positions()
+        plan = planner.plan(q_start, np.asarray(q_goal, dtype=float)[self.arm])
+        if not plan.success:
+            return f"planning: {plan.reason}"
+        trajectory = time_path_checked(
+            plan.path,
+            self.limits,
+            lambda qp: planner.is_valid(planner.full(qp, q_start)),
+            0.5 * planner.resolution,
+            self.config.planning_joints,
+            TimingOptions(period=self.drive.control_period),
+        )
+        if trajectory is None:
+            return "timing: no timed motion passes the dense re-check"
+        result = self.run(trajectory, allowed)
+        return "" if result.success else f"execution: {result.message}"
+
+    def _command(self, q_arm: FloatArray) -> None:
+        targets = self.world.joint_targets()
+        targets[self.arm] = q_arm
+        targets[self.fingers] = self._finger_targets()
+        self.world.set_joint_targets(targets)
+
+    def _finger_targets(self) -> FloatArray:
+        g = self.gripper
+        if not self.squeezing:
+            return np.full(len(self.fingers), g.open)
+        mean = float(np.mean(self.world.joint_positions()[self.fingers]))
+        return np.full(len(self.fingers), mean - g.force / g.stiffness)
+
+    def wait(self, duration: float) -> None:
+        """Hold the arm's targets for ``duration`` [s]."""
+        q = self.world.joint_targets()[self.arm]
+        for _ in range(round(duration / self.world.layout.timestep)):
+            self._command(q)
+            self.world.step()
+            self._measure()
+
+    # -- gripper ---------------------------------------------------------------------------
+    def open_gripper(self) -> None:
+        """Fingers to the open position at once (before an approach)."""
+        self.squeezing = False
+        q = self.world.joint_positions()
+        q[self.fingers] = self.gripper.open
+        self.world.set_joint_positions(q)
+
+    def close_gripper(self, timeout: float = 2.0, settle: float = 0.3) -> float:
+        """Close the fingers until they stop (on the tool, or shut), then squeeze for
+        ``settle`` [s]; returns the opening left (mean finger position) [m]."""
+        self.squeezing = True
+        dt = self.world.layout.timestep
+        q_arm = self.world.joint_targets()[self.arm]
+        t, still = 0.0, 0.0
+        while t < timeout and still < 0.05:
+            self._command(q_arm)
+            self.world.step()
+            t += dt
+            speed = np.abs(self.world.robot.get_qvel()[self.fingers]).max()
+            still = still + dt if speed < 0.1 * self.gripper.speed and t > 0.1 else 0.0
+        self.wait(settle)
+        return float(np.mean(self.world.joint_positions()[self.fingers]))
+
+    # -- slip --------------------------------------------------------------------------------
+    def tcp_pose(self) -> SE3:
+        """``T_world_tcp`` in the simulation now."""
+        return self.world.link_pose(self.config.end_effector) @ self.T_ee_tcp
+
+    def in_hand(self, tool: str) -> SE3:
+        """``T_tcp_tool`` of object ``tool`` now, from the simulator."""
+        return in_hand_pose(self.tcp_pose(), self.world.object_pose(tool))
+
+    def watch(self, tool: str) -> None:
+        """Measure the slip of ``tool`` from now on, against its pose in the hand now, at
+        the tool point now at the TCP (the sliding between pads and tool)."""
+        ref = self.in_hand(tool)
+        self._watch = [(tool, ref, ref.inverse().translation)]
+        self.worst = NO_SLIP
+
+    def slip(self, tool: str, T_tcp_tool_ref: SE3) -> Slip:
+        """Slip of ``tool`` since ``T_tcp_tool_ref``, at the tool point then at the TCP."""
+        return slip_between(
+            T_tcp_tool_ref, self.in_hand(tool), T_tcp_tool_ref.inverse().translation
+        )
+
+    def _measure(self) -> None:
+        for tool, ref, point in self._watch:
+            self.worst = self.worst.worst(slip_between(ref, self.in_hand(tool), point))
+
+    # -- paths ---------------------------------------------------------------------------------
+    def straight(
+        self,
+        T_start: SE3,
+        T_end: SE3,
+        q0: FloatArray,
+        speed: float,
+        model: RobotModel | None = None,
+        frame: str | None = None,
+    ) -> JointPath:
+        """Joint path moving ``frame`` (default the TCP) of ``model`` (default the robot's)
+        on a straight line (IK tracking from ``q0``), non-arm joints held."""
+        model = model or self.robot
+        held = {n: float(q0[self.robot.joint_names.index(n)]) for n in self.held}
+        motion = straight_move(T_start, T_end, speed)
+        return track_motion(model, frame or self.tcp, motion, q0, fixed_joints=held)
+
+    def solve(
+        self,
+        T_world_frame: SE3,
+        rng: np.random.Generator,
+        model: RobotModel | None = None,
+        frame: str | None = None,
+        restarts: int = 30,
+        random_start: bool = False,
+    ) -> FloatArray | None:
+        """An IK solution (nq,) putting ``frame`` (default the TCP) of ``model`` (default the
+        robot's) at ``T_world_frame``, non-arm joints as commanded now; the search starts
+        from the arm's commanded joints, or (``random_start``) from random ones; None when
+        none is found."""
+        model = model or self.robot
+        q0 = self.world.joint_targets()
+        if random_start:
+            q0[self.arm] = rng.uniform(self.config.lower, self.config.upper)
+        q0[self.fingers] = self.world.joint_positions()[self.fingers]
+        held = {n: float(q0[self.robot.joint_names.index(n)]) for n in self.held}
+        reduced, kept = lock_joints(model, held) if held else (model, np.arange(len(q0)))
+        result = solve_ik(
+            reduced, frame or self.tcp, T_world_frame, q0[kept], rng=rng, restarts=restarts
+        )
+        if not result.success:
+            return None
+        q = q0.copy()
+        q[kept] = result.q
+        return q
+
+    def straight_in(
+        self,
+        T_target: SE3,
+        T_outside: SE3,
+        rng: np.random.Generator,
+        speed: float,
+        model: RobotModel | None = None,
+        frame: str | None = None,
+        valid: Callable[[FloatArray], bool] | None = None,
+        attempts: int = 8,
+    ) -> JointPath | None:
+        """A straight joint path of ``frame`` from ``T_outside`` in to ``T_target``, found
+        from an IK solution at the target tracked back out (so the target is reached on
+        the branch it was solved on), whose outside end passes ``valid`` (e.g. the
+        planner's collision check: it is the planner's goal); None after ``attempts``."""
+        for attempt in range(attempts):
+            q_target = self.solve(T_target, rng, model, frame, random_start=attempt > 0)
+            if q_target is None:
+                continue
+            out = self.straight(T_target, T_outside, q_target, speed, model, frame)
+            if not out.success or (valid is not None and not valid(out.q[-1])):
+                continue
+            return JointPath(
+                out.times,
+                out.q[::-1].copy(),
+                out.position_error[::-1],
+                out.rotation_error[::-1],
+                True,
+            )
+        return None
+
+    # -- the pick ------------------------------------------------------------------------------
+    def _cartesian(self, T_start: SE3, T_end: SE3, speed: float, allowed: Collection[str]) -> str:
+        """Track a straight TCP move from where the arm is; "" or why it failed."""
+        path = self.straight(T_start, T_end, self.world.joint_positions(), speed)
+        if not path.success:
+            return "no IK path for a straight move"
+        result = self.follow(path, allowed)
+        self.tracking_error = max(self.tracking_error, result.tracking_error.max)
+        return "" if result.success else f"execution: {result.message}"
+
+    def pick(
+        self,
+        tool: str,
+        sequence: GraspSequence,
+        rng: np.random.Generator,
+        obstacles: Sequence[Primitive] = (),
+        speed: float = 0.08,
+        hold: float = 2.0,
+    ) -> PickReport:
+        """Pick object ``tool``: planned move to the pre-grasp (``obstacles``: e.g. the
+        perceived tool and the rack's pegs), straight in, close, lift, retreat, hold."""
+        report = PickReport()
+        self.tracking_error = 0.0
+        lift_height = float(sequence.lifted.translation[2] - sequence.grasp.translation[2])
+        start_z = self.world.object_pose(tool).translation[2]
+        self.open_gripper()
+        planner = self.planner(obstacles=obstacles)
+        inward = self.straight_in(
+            sequence.grasp, sequence.pre_grasp, rng, speed, valid=planner.is_valid
+        )
+        if inward is None:
+            report.reason = "no collision-free IK path straight in to the grasp"
+            return report
+        report.reason = self.move_to(inward.q[0], planner)
+        if report.reason:
+            return report
+        result = self.follow(inward, allowed={tool})
+        self.tracking_error = result.tracking_error.max
+        if not result.success:
+            report.reason = f"approach: {result.message}"
+            return report
+        self.close_gripper()
+        report.T_tcp_tool_grasped = self.in_hand(tool)
+        self.watch(tool)
+        for T_start, T_end in (
+            (sequence.grasp, sequence.lifted),
+            (sequence.lifted, sequence.retreated),
+        ):
+            report.reason = self._cartesian(T_start, T_end, speed, {tool})
+            if report.reason:
+                return report
+        report.slip_carry = self.worst
+        self.watch(tool)
+        self.wait(hold)
+        report.slip_hold = self.worst
+        report.slip_carry = report.slip_carry.worst(self.slip(tool, report.T_tcp_tool_grasped))
+        report.tracking_error = self.tracking_error
+        report.tool_rise = float(self.world.object_pose(tool).translation[2] - start_z)
+        report.lifted = report.tool_rise > 0.5 * lift_height and report.slip_carry.mm < 20.0
+        if not report.lifted:
+            report.reason = "the tool did not come up with the hand"
+        return report
+
+    # -- tool use ----------------------------------------------------------------------------
+    def push(
+        self,
+        tool: str,
+        held: RobotModel,
+        attachment: ToolAttachment,
+        frame: str,
+        motion: TaskMotion,
+        rng: np.random.Generator,
+        target: str,
+        obstacles: Sequence[Primitive] = (),
+        clearance: float = 0.15,
+        speed: float = 0.1,
+    ) -> PushReport:
+        """Push object ``target`` with the held ``tool``: ``held`` is the robot model holding
+        it (the tool's ``frame`` on it, eq. 20) and ``attachment`` the same tool for the
+        planner. A planned move (the tool attached, ``obstacles`` added) takes the frame to
+        ``clearance`` [m] above the motion's start, a straight move down to it, then the
+        frame follows ``motion`` (a task controller's), tracked exactly as the hand's own
+        frames are. The slip is measured while carrying and during the push."""
+        report = PushReport()
+        start = motion.pose_at(0.0)
+        above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
+        planner = self.planner(attachment, obstacles)
+        down = self.straight_in(start, above, rng, speed, held, frame, valid=planner.is_valid)
+        if down is None:
+            report.reason = "no collision-free IK path down to the push's start"
+            return report
+        self.watch(tool)
+        report.reason = self.move_to(down.q[0], planner, allowed={tool})
+        if not report.reason:
+            result = self.follow(down, allowed={tool})
+            report.reason = "" if result.success else f"descent: {result.message}"
+        report.slip_carry = self.worst
+        if report.reason:
+            return report
+        fixed = {n: float(down.q[-1][self.robot.joint_names.index(n)]) for n in self.held}
+        path = track_motion(held, frame, motion, down.q[-1], fixed_joints=fixed, tol=1e-5)
+        if not path.success:
+            report.reason = "the push has no IK path"
+            return report
+        self.watch(tool)
+        result = self.follow(path, allowed={tool, target})
+        report.slip = self.worst
+        report.done = result.success
+        report.reason = "" if result.success else f"push: {result.message}"
+        return report
