@@ -21,7 +21,7 @@ from toolcog.kinematics.tool_extension import (
     perceived_tool_pieces,
 )
 from toolcog.kinematics.tool_geometry import grown_cells
-from toolcog.motion.grasp_sequence import GraspParams, GraspSequence, plan_tool_grasp
+from toolcog.tooluse.grasp_sequence import GraspParams, GraspSequence, plan_tool_grasp
 from toolcog.motion.planning import ToolAttachment
 from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Primitive

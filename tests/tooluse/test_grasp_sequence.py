@@ -8,7 +8,7 @@ import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
-from toolcog.motion.grasp_sequence import (
+from toolcog.tooluse.grasp_sequence import (
     GraspParams,
     choose_candidate,
     grasp_pose,
