@@ -8,6 +8,8 @@ import pytest
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
+from toolcog.motion.slip import in_hand_pose, slip_between
+from toolcog.perception.detect import GraspCandidate
 from toolcog.tooluse.grasp_sequence import (
     GraspParams,
     choose_candidate,
@@ -17,8 +19,6 @@ from toolcog.tooluse.grasp_sequence import (
     plan_tool_grasp,
     straight_move,
 )
-from toolcog.motion.slip import in_hand_pose, slip_between
-from toolcog.perception.detect import GraspCandidate
 
 
 def bar_cloud(rng: np.random.Generator) -> np.ndarray:

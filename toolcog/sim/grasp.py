@@ -27,7 +27,6 @@ from toolcog.kinematics.robot_config import RobotConfig
 from toolcog.kinematics.robot_model import RobotModel
 from toolcog.motion.cartesian_tracking import JointPath, lock_joints, track_motion
 from toolcog.motion.executor import ExecutionResult, Executor
-from toolcog.tooluse.grasp_sequence import GraspSequence, straight_move
 from toolcog.motion.planning import MotionPlanner, ToolAttachment
 from toolcog.motion.planning_scene import PlanningScene, Primitive, tabletop_obstacles
 from toolcog.motion.slip import NO_SLIP, Slip, in_hand_pose, slip_between
@@ -39,6 +38,7 @@ from toolcog.motion.trajectory_checks import time_path_checked
 from toolcog.sim.gripper import GripperDrive, prepare_gripper
 from toolcog.sim.world import World
 from toolcog.sim.world_drive import WorldJointDrive
+from toolcog.tooluse.grasp_sequence import GraspSequence, straight_move
 
 
 @dataclass

@@ -21,7 +21,6 @@ from toolcog.kinematics.tool_extension import (
     perceived_tool_pieces,
 )
 from toolcog.kinematics.tool_geometry import grown_cells
-from toolcog.tooluse.grasp_sequence import GraspParams, GraspSequence, plan_tool_grasp
 from toolcog.motion.planning import ToolAttachment
 from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Primitive
@@ -34,6 +33,7 @@ from toolcog.sim.object_scene import rack_cameras, table_cameras
 from toolcog.sim.tool_perception import SeenTool, see_rack_tool, see_table_tool
 from toolcog.sim.tool_rack import hang_on_pegs, lay_on_table
 from toolcog.sim.world import PlacedObject, World, WorldLayout
+from toolcog.tooluse.grasp_sequence import GraspParams, GraspSequence, plan_tool_grasp
 
 Place = Literal["rack", "table"]
 
