@@ -25,6 +25,7 @@ from toolcog.motion.task_controllers import TaskMotion
 from toolcog.sim.assets import ensure_runtime_dir
 from toolcog.sim.sapien_pose import sapien_from_se3, se3_from_sapien
 from toolcog.sim.world import WorldLayout, upright_cylinder_pose
+from toolcog.validation import require_at_least, require_non_negative
 
 
 @dataclass(frozen=True)
@@ -47,13 +48,10 @@ class PhysicsParams:
 
     def __post_init__(self) -> None:
         steps_per_sample(self.timestep, self.contact_rate)  # a whole number of steps
-        if not (self.contact_distance >= 0 and self.friction >= 0):
-            raise ToolcogError(
-                f"contact distance and friction must be >= 0, got {self.contact_distance} "
-                f"and {self.friction}"
-            )
-        if self.solver_iterations < 1:
-            raise ToolcogError(f"solver iterations must be >= 1, got {self.solver_iterations}")
+        require_non_negative(
+            "physics", contact_distance=self.contact_distance, friction=self.friction
+        )
+        require_at_least("physics", 1, solver_iterations=self.solver_iterations)
 
     @property
     def steps_per_sample(self) -> int:

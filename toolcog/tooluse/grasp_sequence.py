@@ -23,6 +23,7 @@ from toolcog.kinematics.poses import SE3, FloatArray, unit_vector
 from toolcog.motion.task_controllers import TaskMotion
 from toolcog.perception.detect import GraspCandidate
 from toolcog.perception.tool_grasps import grasp_candidates, local_axis
+from toolcog.validation import require_non_negative, require_positive
 
 
 @dataclass(frozen=True)
@@ -48,12 +49,15 @@ class GraspParams:
     opening: float = 0.08
 
     def __post_init__(self) -> None:
-        for name in ("pre_grasp", "depth", "speed", "neighbourhood", "opening"):
-            if not getattr(self, name) > 0:
-                raise ToolcogError(f"grasp {name} must be positive, got {getattr(self, name)}")
-        for name in ("lift", "retreat"):
-            if not getattr(self, name) >= 0:
-                raise ToolcogError(f"grasp {name} must be >= 0, got {getattr(self, name)}")
+        require_positive(
+            "grasp",
+            pre_grasp=self.pre_grasp,
+            depth=self.depth,
+            speed=self.speed,
+            neighbourhood=self.neighbourhood,
+            opening=self.opening,
+        )
+        require_non_negative("grasp", lift=self.lift, retreat=self.retreat)
 
 
 def grasp_rotation(approach: ArrayLike, tool_axis: ArrayLike) -> FloatArray:
