@@ -8,7 +8,7 @@ nothing) and backs the reward up the visited path. The best complete action seen
 
 An addition to plain UCT, exact (it never drops an action that could win): *bounds*.
 A space may also offer ``bound(prefix)``: an upper bound on the reward of every
-  completion of a prefix shorter than the depth, cheaper than a reward (e.g. the first push
+  completion of a prefix (or of a complete action), cheaper than a reward (e.g. the first push
   of a two-push action checked alone). Children whose bound is 0 are pruned, the others are
 expanded highest bound first, and rollouts only pick children with a positive bound.
 
@@ -52,8 +52,9 @@ class BoundedSpace(LayeredSpace, Protocol):
     """A layered space that can bound the reward of a prefix's completions."""
 
     def bound(self, prefix: Action) -> float:
-        """Upper bound (>= 0) on the reward of every completion of ``prefix``
-        (``len(prefix) < depth``); 0 when none of them is feasible."""
+        """Upper bound (>= 0) on the reward of every completion of ``prefix``; 0 when none
+        of them is feasible. Also asked of complete actions, before their reward: there a
+        cheaper partial check (e.g. one push of two) that can skip the reward."""
         ...
 
 
