@@ -8,8 +8,8 @@ nothing) and backs the reward up the visited path. The best complete action seen
 
 An addition to plain UCT, exact (it never drops an action that could win): *bounds*.
 A space may also offer ``bound(prefix)``: an upper bound on the reward of every
-  completion of a prefix (or of a complete action), cheaper than a reward (e.g. the first push
-  of a two-push action checked alone). Children whose bound is 0 are pruned, the others are
+completion of a prefix (or of a complete action), cheaper than a reward (e.g. the first push
+of a two-push action checked alone). Children whose bound is 0 are pruned, the others are
 expanded highest bound first, and rollouts only pick children with a positive bound.
 
 A subtree is *closed* once nothing in it is left to learn: every action in it has been
