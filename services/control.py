@@ -30,11 +30,24 @@ class UpResult:
     state: dict[str, Any] | None
 
 
-def _tail(path: Path, lines: int = 15) -> str:
+def _last_line(path: Path, start: int = 0) -> str:
+    """The last non-empty line written to ``path`` after byte ``start`` (this run's, not
+    an earlier run's appended to the same log), or "" when there is none."""
     try:
-        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+        with open(path, "rb") as f:
+            f.seek(start)
+            text = f.read().decode(errors="replace")
     except OSError:
         return ""
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else ""
+
+
+def _log_size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0
 
 
 def already_running_message(run_dir: RunDir) -> str:
@@ -72,6 +85,7 @@ def up(
     if namespace:
         command += ["--namespace", namespace]
     stale = clean_stale(run_dir)  # before the state that names them goes
+    log_start = _log_size(run_dir.supervisor_log)
     with open(run_dir.supervisor_log, "ab") as log:
         process = subprocess.Popen(
             command,
@@ -86,9 +100,10 @@ def up(
         if code is not None:
             if code == ALREADY_RUNNING_EXIT:
                 raise AlreadyRunning(already_running_message(run_dir))
+            last = _last_line(run_dir.supervisor_log, log_start) or "no output"
             return UpResult(
                 False,
-                f"supervisor exited with status {code}:\n{_tail(run_dir.supervisor_log)}",
+                f"supervisor exited with status {code}: {last} (log: {run_dir.supervisor_log})",
                 None,
             )
         state = run_dir.read_state()
@@ -99,8 +114,14 @@ def up(
                 s["instance"] for s in state["services"] if s["state"] in ("failed", "stopped")
             ]
             if failed:
-                logs = "\n".join(_tail(Path(s["log"])) for s in state["services"])
-                return UpResult(False, f"services failed to start: {failed}; logs:\n{logs}", state)
+                why = "; ".join(
+                    f"{s['instance']}: {_last_line(Path(s['log'])) or 'no output'}"
+                    for s in state["services"]
+                    if s["instance"] in failed
+                )
+                return UpResult(
+                    False, f"services failed to start: {why} (logs in {run_dir.path})", state
+                )
         time.sleep(0.05)
     return UpResult(False, f"not every service was alive after {timeout_s} s", run_dir.read_state())
 

@@ -99,3 +99,35 @@ def test_down_while_a_supervisor_starts_says_so(tmp_path: Path) -> None:
             control.down(run_dir, timeout_s=0.3)
     finally:
         os.close(lock)
+
+
+def test_up_that_fails_says_why_in_one_line_and_leaves_nothing(tmp_path: Path) -> None:
+    """A service that dies at start (never restarted): `up` exits 1 with one stderr line
+    naming the service and its last log line (this run's, not an earlier run's), and the
+    supervisor it started is gone."""
+    config = {
+        "services": {
+            "broken": {
+                "command": ["python", "-c", "import sys; print('boom: no config'); sys.exit(3)"],
+                "restart": {"policy": "never"},
+                "ready_timeout_s": 5.0,
+            }
+        },
+    }
+    (tmp_path / "stack.yaml").write_text(yaml.safe_dump(config))
+    stack = Stack(tmp_path / "run", tmp_path / "stack.yaml", free_port())
+    run_dir = RunDir(stack.run_dir)
+    try:
+        (tmp_path / "run").mkdir()
+        (tmp_path / "run" / "supervisor.log").write_text("stale line of an earlier run\n")
+        done = stack.up()
+        assert done.returncode == 1
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1, done.stderr
+        assert "broken" in lines[0] and "boom: no config" in lines[0], lines[0]
+        assert "stale line" not in lines[0]
+        pid = run_dir.supervisor_pid()
+        assert pid is None or wait_gone([pid]) == []
+        assert not run_dir.is_locked()
+    finally:
+        stack.kill_everything()

@@ -108,12 +108,15 @@ def run_up(args: argparse.Namespace) -> int:
     except control.AlreadyRunning as error:
         print(str(error), file=sys.stderr)
         return 1
-    print(result.message, file=sys.stdout if result.ok else sys.stderr)
+    if not result.ok:
+        # A stack that did not come up is stopped: nothing is left running, one line says why.
+        control.down(run_dir, timeout_s=30.0)
+        print(f"toolcog up: {result.message}", file=sys.stderr)
+        return 1
+    print(result.message)
     if result.state is not None:
         _print_state(result.state)
-    if not result.ok:
-        print("the supervisor may still run: 'toolcog status', 'toolcog down'", file=sys.stderr)
-    return 0 if result.ok else 1
+    return 0
 
 
 def run_down(args: argparse.Namespace) -> int:
