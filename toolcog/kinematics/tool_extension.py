@@ -28,7 +28,8 @@ from toolcog.kinematics.robot_model import LinkPair, RobotModel
 from toolcog.kinematics.tool_geometry import convex_pieces
 
 
-def _descends_from(model: pin.Model, joint: int, ancestor: int) -> bool:
+def descends_from(model: pin.Model, joint: int, ancestor: int) -> bool:
+    """Whether ``joint`` is ``ancestor`` or below it in the kinematic tree."""
     while joint != 0:
         if joint == ancestor:
             return True
@@ -89,7 +90,7 @@ def attach_tool(
             if g == tool_index:
                 continue
             link = str(model.frames[other.parentFrame].name)
-            if link in allowed or _descends_from(model, other.parentJoint, parent.parentJoint):
+            if link in allowed or descends_from(model, other.parentJoint, parent.parentJoint):
                 ignored.add((link, name) if link <= name else (name, link))
             else:
                 collision_model.addCollisionPair(pin.CollisionPair(g, tool_index))

@@ -18,11 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toolcog.kinematics.planar_ik import planar3_ik, planar3_manipulability
-from toolcog.kinematics.poses import FloatArray, rot2, wrap_angle
+from toolcog.kinematics.poses import FloatArray, wrap_angle
 from toolcog.planar import geometry2d as g2
 from toolcog.planar.arm import PlanarArm, joint_positions
 from toolcog.planar.params import PlanarParams
 from toolcog.planar.routes import plan_routes
+from toolcog.planar.sweep import ToolSweep, outline_clear_of_object, tool_hits_task, tool_sweep
 from toolcog.planar.task import PlanarTask
 from toolcog.planar.tool2d import Tool2D
 
@@ -122,24 +123,12 @@ class PlanarProblem:
 
     def push_poses(self, go: IntArray, p: IntArray, leg: int) -> PushPoses:
         """Tool and hand poses of M pushes at the K sampled object positions of ``leg``."""
-        task, tool = self.task, self.tool
-        path = self.legs[leg]
-        n = max(2, int(np.ceil(np.linalg.norm(path.end - path.start) / self.params.sweep_step)) + 1)
-        contacts = path.desired_contacts(task.object.radius, n)  # (K, 2)
-        heading = float(np.arctan2(path.direction[1], path.direction[0]))
-        # C1: the functionality frame (x along the outward normal) meets X_task; eq. 12.
-        normal = tool.push_normals[p]
-        psi = heading - np.arctan2(normal[:, 1], normal[:, 0])  # tool heading (M,)
-        rot = rot2(psi)  # (M, 2, 2)
-        push_world = np.einsum("mij,mj->mi", rot, tool.push_points[p])
-        tool_origin = contacts[None, :, :] - push_world[:, None, :]  # (M, K, 2)
+        sweep = tool_sweep(self.task, self.tool, p, self.legs[leg], self.params.sweep_step)
         # The hand: X_g = T_w->t theta_g, eq. 19.
         grasp_xy, grasp_angle = self.grasp_pose_in_tool(go)
-        ee_xy = tool_origin + np.einsum("mij,mj->mi", rot, grasp_xy)[:, None, :]
-        ee_phi = np.broadcast_to((psi + grasp_angle)[:, None], ee_xy.shape[:2])
-        return PushPoses(
-            psi, rot, tool_origin, ee_xy, ee_phi, contacts + task.object.radius * path.direction
-        )
+        ee_xy = sweep.tool_origin + np.einsum("mij,mj->mi", sweep.rot, grasp_xy)[:, None, :]
+        ee_phi = np.broadcast_to((sweep.heading + grasp_angle)[:, None], ee_xy.shape[:2])
+        return PushPoses(sweep.heading, sweep.rot, sweep.tool_origin, ee_xy, ee_phi, sweep.centres)
 
     def _sweep_ok(self, poses: PushPoses, leg: int) -> BoolArray:
         """(M, 2): C2-C4 over the whole sweep, per elbow branch.
@@ -149,11 +138,8 @@ class PlanarProblem:
         """
         arm, task, prm = self.arm, self.task, self.params
         outline = np.einsum("mij,nj->mni", poses.rot, self.tool.outline)  # (M, N, 2)
-        object_ok = ~g2.polygons_hit_circles(
-            outline + poses.tool_origin[:, :1, :],
-            poses.centres[:1],
-            np.array([task.object.radius - prm.contact_tolerance]),
-        )[:, 0]  # the object rides with the tool, so one pose tells for the whole leg
+        sweep = ToolSweep(poses.heading, poses.rot, poses.tool_origin, poses.centres)
+        object_ok = outline_clear_of_object(task, outline, sweep, prm.contact_tolerance)
         q, reachable = planar3_ik(
             poses.ee_xy[..., 0], poses.ee_xy[..., 1], poses.ee_phi, arm.lengths
         )  # (M, K, 2, 3)
@@ -166,7 +152,7 @@ class PlanarProblem:
         m, k = np.nonzero(pose_alive)
         vertices = poses.tool_origin[m, k][:, None, :] + outline[m]  # (n, N, 2)
         tool_bad = np.zeros(pose_alive.shape, dtype=bool)
-        tool_bad[m, k] = self._tool_hits(vertices)
+        tool_bad[m, k] = tool_hits_task(self.task, vertices)
         ok &= ~tool_bad[..., None]
         ok &= ok.all(axis=1, keepdims=True)
 
@@ -174,18 +160,6 @@ class PlanarProblem:
         vertices = poses.tool_origin[m, k][:, None, :] + outline[m]
         ok[m, k, b] = ~self._arm_hits_segments(joints[m, k, b], vertices)
         return np.asarray(ok.all(axis=1))
-
-    def _tool_hits(self, vertices: FloatArray) -> BoolArray:
-        """(n,) whether tool polygons (n, N, 2) hit an obstacle or a channel wall."""
-        task = self.task
-        hits = np.zeros(vertices.shape[0], dtype=bool)
-        if task.obstacles:
-            hits |= g2.polygons_hit_circles(
-                vertices, task.obstacle_centres, task.obstacle_radii
-            ).any(-1)
-        if len(task.walls):
-            hits |= g2.polygons_hit_segments(vertices, task.walls[:, :2], task.walls[:, 2:]).any(-1)
-        return hits
 
     def _arm_hits_circles(self, joints: FloatArray, centres: FloatArray) -> BoolArray:
         """(M, K, 2): a link (joints (M, K, 2, 4, 2)) hits the object at ``centres`` (K, 2) or

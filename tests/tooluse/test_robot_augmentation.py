@@ -1,0 +1,139 @@
+"""Augmentation on the full robot (olivia): an L tool hung on the rack, as perception would
+hand it over (a cloud of its seen face, its plane frame, its 2D tool), no SAPIEN."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolcog.kinematics.poses import SE3
+from toolcog.motion.task_controllers import touch_rotation
+from toolcog.planar.geometry2d import points_in_polygons
+from toolcog.planar.task import Circle, PlanarTask
+from toolcog.planar.tool2d import Tool2D
+from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.robot_problem import RobotToolProblem
+from toolcog.tooluse.robot_solve import NO_TOOL, choose_tool, solve_tool
+from toolcog.tooluse.robot_space import RobotToolSpace
+from toolcog.tooluse.tooluse_robot import ToolUseRobot
+
+#: The L: a 40 cm handle and a 12 cm blade, 3 cm wide (config/objects/l_tool.yaml).
+L_OUTLINE = np.array(
+    [[0.0, 0.0], [0.40, 0.0], [0.40, 0.12], [0.37, 0.12], [0.37, 0.03], [0.0, 0.03]]
+) - np.array([0.2, 0.0])
+
+#: Table S2's first placement: object to target, world frame [m].
+S2_OBJECT, S2_TARGET = (0.89, 0.16), (0.94, -0.09)
+
+
+def rack_tool(label: str = "rack0", functional: np.ndarray | None = None) -> PerceivedTool:
+    """The L on the rack: its plane parallel to the board, z towards the robot (+y), the
+    seen face a 4 mm grid of points."""
+    tool2d = Tool2D.from_outline(L_OUTLINE, label)
+    R = np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    T_world_plane = SE3(R, np.array([0.15, -1.0, 1.2]))
+    xs, ys = np.meshgrid(np.arange(-0.2, 0.2, 0.004), np.arange(0.0, 0.12, 0.004))
+    grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    grid = grid[points_in_polygons(grid, L_OUTLINE)]
+    points = T_world_plane.apply(np.column_stack([grid, np.zeros(len(grid))]))
+    mask = np.ones(tool2d.n_push, dtype=bool) if functional is None else functional
+    return PerceivedTool(label, points, T_world_plane, tool2d, {"push": mask}, thickness=0.025)
+
+
+def task(obj: tuple[float, float], target: tuple[float, float]) -> PlanarTask:
+    return PlanarTask("t", Circle(np.array(obj), 0.04), np.array(target))
+
+
+@pytest.fixture(scope="module")
+def robot() -> ToolUseRobot:
+    return ToolUseRobot.load("olivia")
+
+
+@pytest.fixture(scope="module")
+def s2_result(robot: ToolUseRobot):
+    return solve_tool(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push", nsim=60, seed=0)
+
+
+def test_l_tool_solves_a_table_s2_placement(robot: ToolUseRobot, s2_result) -> None:
+    assert s2_result.feasible and s2_result.reason == ""
+    plan = s2_result.plan
+    assert plan.utility > 0.0 and len(plan.pushes) == 1
+    # the grasp on the rack: FK of q_grasp puts the TCP there
+    T = robot.tcp_pose(robot.full(plan.q_grasp))
+    assert np.allclose(T.translation, plan.T_world_tcp_grasp.translation, atol=2e-3)
+    assert np.allclose(T.rotation, plan.T_world_tcp_grasp.rotation, atol=2e-3)
+    push = plan.pushes[0]
+    direction = np.array([*(push.object_to - push.object_from), 0.0])
+    for T_plane, q in (
+        (push.T_world_plane_start, push.q_start),
+        (push.T_world_plane_end, push.q_end),
+    ):
+        T_tcp = robot.tcp_pose(robot.full(q))
+        expected = T_plane @ plan.T_tcp_plane.inverse()
+        assert np.allclose(T_tcp.translation, expected.translation, atol=2e-3)
+        assert np.allclose(T_tcp.rotation, expected.rotation, atol=2e-3)
+        # the hand points down; the touching frame's rotation is the push controller's
+        assert T_tcp.rotation[2, 2] < -0.99
+        touch = (T_plane @ push.T_plane_touch).rotation
+        assert np.allclose(touch, touch_rotation(direction), atol=1e-6)
+    # the tool's underside clears the table (z = 0.72) by the clearance
+    assert push.T_world_plane_start.translation[2] - 0.025 >= 0.72 + 0.02
+    assert np.allclose(push.object_from, S2_OBJECT) and np.allclose(push.object_to, S2_TARGET)
+    assert plan.to_dict()["pushes"][0]["q_start"] == [float(v) for v in push.q_start]
+
+
+def test_same_seed_same_plan(robot: ToolUseRobot, s2_result) -> None:
+    again = solve_tool(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push", nsim=60, seed=0)
+    assert again.plan is not None and s2_result.plan is not None
+    assert again.plan.to_dict() == s2_result.plan.to_dict()
+    assert again.utilities == s2_result.utilities
+
+
+def test_unreachable_target_is_infeasible_with_a_reason(robot: ToolUseRobot) -> None:
+    far = task((1.9, 0.0), (2.2, 0.0))
+    result = solve_tool(far, rack_tool(), robot, "push", nsim=50)
+    assert not result.feasible and result.plan is None
+    assert "reach" in result.reason
+    choice = choose_tool(far, [rack_tool("rack0"), rack_tool("rack1")], robot, "push", nsim=50)
+    assert choice.best is None
+    assert (
+        choice.reason.startswith(NO_TOOL) and "rack0" in choice.reason and "rack1" in choice.reason
+    )
+
+
+def test_tool_without_the_motion_is_infeasible(robot: ToolUseRobot) -> None:
+    result = solve_tool(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "pull", nsim=20)
+    assert not result.feasible and "pull" in result.reason
+
+
+def test_mcts_equals_exhaustive_on_a_small_case(robot: ToolUseRobot) -> None:
+    tool2d = Tool2D.from_outline(L_OUTLINE, "small")
+    mask = np.isin(tool2d.push_segment, [0, 1]) & (np.arange(tool2d.n_push) % 4 == 0)
+    tool = rack_tool("small", mask)
+    t = task((0.85, 0.10), (1.05, 0.10))
+    exhaustive = solve_tool(t, tool, robot, "push", "exhaustive")
+    assert exhaustive.feasible
+    problem = RobotToolProblem(t, tool, robot, "push")
+    n_actions = len(problem.actions())
+    assert exhaustive.evaluations == n_actions
+    search = solve_tool(t, tool, robot, "push", "mcts", nsim=n_actions + 50, seed=3)
+    assert search.plan is not None and exhaustive.plan is not None
+    assert search.plan.utility == pytest.approx(exhaustive.plan.utility)
+    for action, u in search.utilities.items():
+        assert u == pytest.approx(exhaustive.utilities[action])
+
+
+def test_bounds_are_exact_for_zero(robot: ToolUseRobot) -> None:
+    """Every action a bound prunes scores 0."""
+    t = task(S2_OBJECT, S2_TARGET)
+    problem = RobotToolProblem(t, rack_tool(), robot, "push")
+    space = RobotToolSpace(problem)
+    pruned = 0
+    for g in range(problem.tool.tool2d.n_grasp):
+        for o in (0, 1):
+            for s in space.children((g, o)) if g in space.children(()) else ():
+                for p in space.children((g, o, s)):
+                    if space.bound((g, o, s, p)) == 0.0:
+                        pruned += 1
+                        assert problem.utility((2 * g + o, p)) == 0.0
+    assert pruned > 0

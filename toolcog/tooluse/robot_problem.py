@@ -1,0 +1,394 @@
+"""The tool augmentation problem on the full robot: candidates and the reward of any action.
+
+Paper Sec. 4.3 and S4, eqs. 21-23 and Alg. 4/6, with the planar problem's 2D geometry (the
+tool's outline on the table plane, :mod:`toolcog.planar.sweep`) and the real robot in 3D:
+
+1. The tool lies on the table plane at the use height (its underside ``table_clearance``
+   above the table), push point p meeting the object's desired contact (eq. 21), its
+   outward normal along the push (C1); its outline must clear the object beyond the
+   contact and the obstacles (C4, in 2D).
+2. The hand follows through the grasp: ``T_world_tcp = T_world_plane_use @ T_plane_tcp``,
+   with ``T_plane_tcp`` the rack grasp of candidate g, turned by pi about its approach for
+   orientation o = 1.
+3. IK of the planning joints at every sampled pose of the sweep, warm-started along it (a
+   failed IK is an infeasible push, never an exception), no joint jumping more than
+   ``max_joint_step`` between samples (C2, C3: the IK keeps the joint limits).
+4. Coal collisions at every sample: the robot against itself and the static world (table,
+   rack, pedestal, obstacles), the held tool (grown voxel hulls of its perceived cloud)
+   against the arm and the rack, the robot against the pushed object (C4).
+5. The reward of Alg. 4: ``min(1, c1 L_min) + c2`` with L_min the smallest det(JJ^T) of the
+   6 x n TCP Jacobian along the sweep; two legs through a via point as eq. 23.
+
+The rack grasp itself is checked first (IK at the grasp and pre-grasp, collision-free): a
+grasp the robot cannot take from the rack scores 0. Actions are index tuples as in
+:class:`~toolcog.planar.problem.PlanarProblem`: ``go = 2 g + o``, push point ``p``; with
+via points ``(go, v, p1, p2)``. Each push is checked once and cached per (go, leg), so an
+MCTS revisit is a look-up; the cheap stages (2D geometry, reach) are vectorised per leg.
+World frame: x towards the table, y left, z up; metres, radians.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toolcog.kinematics.poses import SE3, FloatArray, rotation_z, wrap_angle
+from toolcog.kinematics.tool_geometry import convex_hull, grown_cells
+from toolcog.perception.detect import GraspCandidate, grasps_from_tool2d
+from toolcog.planar.routes import plan_routes
+from toolcog.planar.sweep import ToolSweep, outline_clear_of_object, tool_hits_task, tool_sweep
+from toolcog.planar.task import PlanarTask
+from toolcog.tooluse.grasp_sequence import grasp_pose
+from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
+from toolcog.tooluse.robot_params import ToolUseParams
+from toolcog.tooluse.tooluse_robot import PlacedShape, ToolUseRobot, place_shape, shapes_overlap
+
+BoolArray = NDArray[np.bool_]
+
+#: Why a push or a grasp is infeasible (keys of ``RobotToolProblem.failures``).
+FAIL_RACK = "rack grasp out of reach or in collision"
+FAIL_2D = "tool outline hits the object or an obstacle"
+FAIL_REACH = "hand beyond the arm's reach"
+FAIL_TOOL_WORLD = "tool hits the rack"
+FAIL_IK = "no IK solution along the push"
+FAIL_JUMP = "IK jumps between branches along the push"
+FAIL_COLLISION = "robot collides with the world or itself"
+FAIL_TOOL_ARM = "held tool hits the arm"
+FAIL_OBJECT = "robot hits the pushed object"
+
+
+@dataclass(frozen=True)
+class RackGrasp:
+    """Grasp ``go`` taken from the rack.
+
+    T_world_tcp: TCP at the grasp; T_plane_tcp: the same in the tool's plane frame;
+    q: planning joints (n,) at the grasp, None when the robot cannot take it.
+    """
+
+    T_world_tcp: SE3
+    T_plane_tcp: SE3
+    q: FloatArray | None
+
+
+@dataclass(frozen=True)
+class PushOutcome:
+    """One push (go, p) along one leg.
+
+    feasible: every check held over the whole sweep; reason: the first that failed ("" if
+    none); lmin: smallest det(JJ^T) along the sweep; q: planning joints (K, n) at the K
+    samples ((0, n) when infeasible); T_world_tcp_start / _end: the hand at both ends;
+    T_world_plane_start / _end: the tool's plane frame (z up) at both ends.
+    """
+
+    feasible: bool
+    reason: str
+    lmin: float
+    q: FloatArray
+    T_world_tcp_start: SE3
+    T_world_tcp_end: SE3
+    T_world_plane_start: SE3
+    T_world_plane_end: SE3
+
+
+class RobotToolProblem:
+    """One task, one perceived tool, one robot: the candidate sets and the reward of any
+    action (see the module docstring)."""
+
+    def __init__(
+        self,
+        task: PlanarTask,
+        tool: PerceivedTool,
+        robot: ToolUseRobot,
+        motion: Motion,
+        params: ToolUseParams | None = None,
+    ):
+        self.task = task
+        self.tool = tool
+        self.robot = robot
+        self.motion = motion
+        self.params = params or robot.params
+        self.legs, self.routes = plan_routes(task, self.params.via_distance)
+        tool2d = tool.tool2d
+        self.usable = tool.usable(motion)
+        self._use_frame(tool)
+        self._grasps: tuple[GraspCandidate, ...] = (
+            grasps_from_tool2d(
+                tool.points, tool.T_world_plane, tool2d.grasp_points, tool2d.grasp_axes
+            )
+            if tool2d.n_grasp
+            else ()
+        )
+        self._rack: dict[int, RackGrasp] = {}
+        self._pushes: dict[tuple[int, int], dict[int, PushOutcome]] = {}
+        self._sweeps: dict[int, tuple[ToolSweep, BoolArray]] = {}
+        self._reach: dict[tuple[int, int], BoolArray] = {}
+        self.failures: Counter[str] = Counter()
+        self.pushes_checked = 0  # pushes that reached the IK: the real compute
+
+    def _use_frame(self, tool: PerceivedTool) -> None:
+        """The use height of the plane frame and the tool's collision pieces (plane frame).
+
+        The seen face is the top in use (plane z up); the tool reaches ``thickness`` below
+        it (or below its lowest seen point), so the plane's origin stands at
+        ``table_z + table_clearance - bottom`` and touches the object at mid-thickness.
+        """
+        local = tool.T_world_plane.inverse().apply(tool.points)
+        top = float(np.percentile(local[:, 2], 99.0))
+        bottom = min(float(local[:, 2].min()), top - tool.thickness)
+        self.z_use = self.robot.layout.table_z + self.params.table_clearance - bottom
+        self.contact_z = 0.5 * (top + bottom)
+        back = local.copy()
+        back[:, 2] = bottom
+        solid = np.vstack([local, back])
+        cells = grown_cells(solid, self.params.tool_cell, self.params.tool_margin)
+        self.pieces = tuple(convex_hull(c) for c in cells)  # plane frame
+
+    # --- candidate sets -------------------------------------------------------------------
+    @property
+    def n_go(self) -> int:
+        return 2 * self.tool.tool2d.n_grasp
+
+    @property
+    def has_via(self) -> bool:
+        return any(route.via is not None for route in self.routes)
+
+    def candidates(self, go: int) -> BoolArray:
+        """(P,) push points usable for the motion and not under the hand of grasp go // 2."""
+        return self.usable & ~self.tool.tool2d.covered[go // 2]
+
+    # --- the rack grasp -------------------------------------------------------------------
+    def rack_grasp(self, go: int) -> RackGrasp:
+        """Grasp ``go`` on the rack, checked once: IK at the pre-grasp (from home, with
+        seeded restarts) and warm-started in a straight line to the grasp, collision-free."""
+        grasp = self._rack.get(go)
+        if grasp is not None:
+            return grasp
+        robot, prm, tool = self.robot, self.params, self.tool
+        g, o = divmod(go, 2)
+        T_world_tcp = grasp_pose(self._grasps[g], tool.points, tool.approach, prm.grasp)
+        if o == 1:
+            T_world_tcp = T_world_tcp @ SE3(rotation_z(np.pi), np.zeros(3))
+        T_plane_tcp = tool.T_world_plane.inverse() @ T_world_tcp
+        approach = T_world_tcp.rotation[:, 2]
+        rng = np.random.default_rng(1000 + go)
+        q: FloatArray | None = robot.config.home.copy()
+        for s in np.linspace(1.0, 0.0, 4):  # pre-grasp, then in to the grasp
+            assert q is not None
+            target = SE3(
+                T_world_tcp.rotation, T_world_tcp.translation - s * prm.grasp.pre_grasp * approach
+            )
+            restarts = prm.ik_restarts if s == 1.0 else 0
+            previous = q
+            q = robot.solve_tcp(target, q, rng, restarts)
+            if q is None or robot.collides_with_world(q) or _jump(q, previous, robot, s < 1.0):
+                q = None
+                break
+        if q is None:
+            self.failures[FAIL_RACK] += 1
+        planning = None if q is None else robot.config.planning_from_full(q)
+        grasp = RackGrasp(T_world_tcp, T_plane_tcp, planning)
+        self._rack[go] = grasp
+        return grasp
+
+    # --- the cheap stages, per leg --------------------------------------------------------
+    def leg_sweep(self, leg: int) -> tuple[ToolSweep, BoolArray]:
+        """The tool's 2D poses along ``leg`` for every push point, and (P,) whether its
+        outline clears the object beyond the contact and the obstacles over the sweep."""
+        cached = self._sweeps.get(leg)
+        if cached is not None:
+            return cached
+        tool2d = self.tool.tool2d
+        points = np.arange(tool2d.n_push)
+        sweep = tool_sweep(self.task, tool2d, points, self.legs[leg], self.params.sweep_step)
+        outline = np.einsum("mij,nj->mni", sweep.rot, tool2d.outline)  # (P, N, 2)
+        clear = outline_clear_of_object(self.task, outline, sweep, self.params.contact_tolerance)
+        m, k = np.nonzero(np.broadcast_to(clear[:, None], sweep.tool_origin.shape[:2]))
+        hits = np.zeros(sweep.tool_origin.shape[:2], dtype=bool)
+        hits[m, k] = tool_hits_task(self.task, sweep.tool_origin[m, k][:, None, :] + outline[m])
+        clear &= ~hits.any(axis=1)
+        self._sweeps[leg] = (sweep, clear)
+        return sweep, clear
+
+    def plane_poses(self, sweep: ToolSweep, p: int) -> list[SE3]:
+        """``T_world_plane_use`` (z up) at the K samples of push point ``p``."""
+        R = rotation_z(float(sweep.heading[p]))
+        return [SE3(R, np.array([x, y, self.z_use])) for x, y in sweep.tool_origin[p]]
+
+    def reachable(self, go: int, leg: int) -> BoolArray:
+        """(P,) False where the hand at some sample is certainly beyond reach (the robot's
+        admissible reach bound on the TCP positions)."""
+        key = (go, leg)
+        cached = self._reach.get(key)
+        if cached is not None:
+            return cached
+        sweep, _ = self.leg_sweep(leg)
+        T_plane_tcp = self._plane_tcp(go)
+        # TCP position = origin + Rz(psi) t_plane_tcp (the plane frame is z up, turned by psi)
+        t = T_plane_tcp.translation
+        c, s = np.cos(sweep.heading), np.sin(sweep.heading)
+        offset = np.stack([c * t[0] - s * t[1], s * t[0] + c * t[1]], axis=-1)  # (P, 2)
+        xy = sweep.tool_origin + offset[:, None, :]
+        z = np.full((*xy.shape[:2], 1), self.z_use + t[2])
+        ok = np.asarray(self.robot.reach.within(np.concatenate([xy, z], axis=-1)).all(axis=1))
+        self._reach[key] = ok
+        return ok
+
+    def _plane_tcp(self, go: int) -> SE3:
+        """``T_plane_tcp`` of grasp ``go`` without the rack's IK check."""
+        cached = self._rack.get(go)
+        if cached is not None:
+            return cached.T_plane_tcp
+        g, o = divmod(go, 2)
+        tool = self.tool
+        T_world_tcp = grasp_pose(self._grasps[g], tool.points, tool.approach, self.params.grasp)
+        if o == 1:
+            T_world_tcp = T_world_tcp @ SE3(rotation_z(np.pi), np.zeros(3))
+        return tool.T_world_plane.inverse() @ T_world_tcp
+
+    def cheap_ok(self, go: int, p: int, leg: int) -> bool:
+        """The push passes the checks that need no IK: a candidate, its outline clear in 2D
+        and the hand within reach. Exact for 0: a push failing them is infeasible."""
+        if not self.candidates(go)[p]:
+            return False
+        _, clear = self.leg_sweep(leg)
+        return bool(clear[p]) and bool(self.reachable(go, leg)[p])
+
+    # --- one push -------------------------------------------------------------------------
+    def push(self, go: int, p: int, leg: int) -> PushOutcome:
+        """Push point ``p`` of grasp ``go`` along ``leg``, every check (cached)."""
+        table = self._pushes.setdefault((go, leg), {})
+        outcome = table.get(p)
+        if outcome is None:
+            outcome = self._check_push(go, p, leg)
+            table[p] = outcome
+            if not outcome.feasible:
+                self.failures[outcome.reason] += 1
+        return outcome
+
+    def _check_push(self, go: int, p: int, leg: int) -> PushOutcome:
+        robot, prm = self.robot, self.params
+        sweep, clear = self.leg_sweep(leg)
+        planes = self.plane_poses(sweep, p)
+        T_plane_tcp = self._plane_tcp(go)
+        tcps = [T @ T_plane_tcp for T in planes]
+
+        def failed(reason: str) -> PushOutcome:
+            return PushOutcome(
+                False, reason, 0.0, np.zeros((0, robot.n)), tcps[0], tcps[-1], planes[0], planes[-1]
+            )
+
+        if not self.candidates(go)[p]:
+            return failed("not a candidate push point")
+        if self.rack_grasp(go).q is None:
+            return failed(FAIL_RACK)
+        if not clear[p]:
+            return failed(FAIL_2D)
+        if not self.reachable(go, leg)[p]:
+            return failed(FAIL_REACH)
+        tool_shapes = [self._tool_shapes(T) for T in planes]
+        if any(
+            shapes_overlap(shapes, robot.static_shapes, prm.world_margin) for shapes in tool_shapes
+        ):
+            return failed(FAIL_TOOL_WORLD)
+        self.pushes_checked += 1
+        rng = np.random.default_rng(((go * 997 + p) * 31 + leg) * 7)
+        q = robot.config.home.copy()
+        qs, lmin = [], np.inf
+        for k, (T_tcp, shapes) in enumerate(zip(tcps, tool_shapes, strict=True)):
+            previous = q
+            solved = robot.solve_tcp(T_tcp, q, rng, prm.ik_restarts if k == 0 else 0)
+            if solved is None:
+                return failed(FAIL_IK)
+            q = solved
+            if _jump(q, previous, robot, k > 0):
+                return failed(FAIL_JUMP)
+            if robot.collides_with_world(q):
+                return failed(FAIL_COLLISION)
+            if robot.hits(q, shapes, arm_only=True):
+                return failed(FAIL_TOOL_ARM)
+            if robot.hits(q, [self._object_shape(sweep.centres[k])], arm_only=False):
+                return failed(FAIL_OBJECT)
+            lmin = min(lmin, robot.manipulability(q))
+            qs.append(robot.config.planning_from_full(q))
+        return PushOutcome(
+            True, "", float(lmin), np.array(qs), tcps[0], tcps[-1], planes[0], planes[-1]
+        )
+
+    def _tool_shapes(self, T_world_plane: SE3) -> list[PlacedShape]:
+        return [place_shape(piece, T_world_plane) for piece in self.pieces]
+
+    def _object_shape(self, centre: FloatArray) -> PlacedShape:
+        import coal
+
+        h = self.params.object_height
+        z = self.robot.layout.table_z + h / 2
+        cylinder = coal.Cylinder(float(self.task.object.radius), float(h))
+        return place_shape(cylinder, SE3.from_translation([centre[0], centre[1], z]))
+
+    # --- utility --------------------------------------------------------------------------
+    def push_utility(self, outcome: PushOutcome) -> float:
+        """Alg. 4: min(1, c1 L_min) + c2 for a feasible push, else 0."""
+        if not outcome.feasible:
+            return 0.0
+        return min(1.0, self.robot.c1 * outcome.lmin) + self.params.c2
+
+    def via_utility(self, first: PushOutcome, second: PushOutcome) -> float:
+        """Alg. 6 with eq. 23: the two pushes' utility, penalised in log space by the TCP's
+        pose change (position [m], rotation [rad]) and the joints' change at the via point."""
+        if not (first.feasible and second.feasible):
+            return 0.0
+        lmin = min(first.lmin, second.lmin)
+        a, b = first.T_world_tcp_end, second.T_world_tcp_start
+        dx = float(np.sum((a.translation - b.translation) ** 2))
+        cos = np.clip((np.trace(a.rotation.T @ b.rotation) - 1.0) / 2.0, -1.0, 1.0)
+        dr = float(np.arccos(cos)) ** 2
+        dq = wrap_angle(first.q[-1] - second.q[0])
+        penalty = dx + dr + float(dq @ dq)
+        u = min(1.0, self.robot.c1 * lmin) + self.params.c2
+        return float(u * np.exp(-self.params.beta * penalty))
+
+    def first_push_bound(self, go: int, route: int, p: int) -> float:
+        """The first push's own utility: it bounds any action starting with it (a via
+        action's utility never exceeds its first push's, and is 0 if that one fails)."""
+        return self.push_utility(self.push(go, p, self.routes[route].legs[0]))
+
+    def utility(self, action: tuple[int, ...]) -> float:
+        """Reward of a full action: (go, p) for a direct route, (go, v, p1, p2) for via."""
+        if not self.routes:
+            return 0.0
+        if not self.has_via:
+            go, p = action
+            return self.push_utility(self.push(go, p, self.routes[0].legs[0]))
+        go, v, p1, p2 = action
+        if not (self.candidates(go)[p1] and self.candidates(go)[p2]):
+            return 0.0
+        first, second = self.routes[v].legs
+        outcome = self.push(go, p1, first)
+        if not outcome.feasible:
+            return 0.0
+        return self.via_utility(outcome, self.push(go, p2, second))
+
+    def actions(self) -> list[tuple[int, ...]]:
+        """Every action of the space: candidate push points only."""
+        out: list[tuple[int, ...]] = []
+        if not self.routes:
+            return out
+        for go in range(self.n_go):
+            points = [int(p) for p in np.nonzero(self.candidates(go))[0]]
+            if not self.has_via:
+                out += [(go, p) for p in points]
+                continue
+            for v in range(len(self.routes)):
+                out += [(go, v, p1, p2) for p1 in points for p2 in points]
+        return out
+
+
+def _jump(q: FloatArray, previous: FloatArray, robot: ToolUseRobot, check: bool) -> bool:
+    """Whether a planning joint moved more than ``max_joint_step`` between two samples."""
+    if not check:
+        return False
+    step = robot.config.planning_from_full(q) - robot.config.planning_from_full(previous)
+    return bool(np.max(np.abs(step)) > robot.params.max_joint_step)

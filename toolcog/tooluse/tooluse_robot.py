@@ -1,0 +1,321 @@
+"""The robot as the full-robot tool augmentation sees it: IK, Jacobian, reach and collisions.
+
+:class:`ToolUseRobot` bundles what every tool of one task shares, built once: the robot's
+configuration, its convex-hull collision model, an IK solver of the TCP over the planning
+joints, a Coal collision checker of the robot among the static world (floor, table, rack,
+pedestal and the task's obstacle cylinders), the normalisation of det(JJ^T) and an
+admissible reach bound. Tool-specific checks (the held tool against the arm, the arm
+against the pushed object) go through :meth:`ToolUseRobot.hits`, against Coal shapes the
+caller places. World frame as in :mod:`toolcog.sim.layout`: x towards the table, y left,
+z up; metres, radians.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from toolcog.kinematics.collision import CollisionChecker, with_convex_hulls
+from toolcog.kinematics.ik import IKSolver
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.kinematics.robot_model import RobotModel
+from toolcog.kinematics.tool_extension import descends_from
+from toolcog.motion.planning import scene_checker
+from toolcog.motion.planning_scene import (
+    Cylinder,
+    PlanningScene,
+    pedestal,
+    tabletop_obstacles,
+    to_coal,
+)
+from toolcog.planar.task import Circle
+from toolcog.sim.layout import WorldLayout
+from toolcog.tooluse.robot_params import ToolUseParams
+
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+
+@dataclass(frozen=True)
+class PlacedShape:
+    """A Coal shape at a world pose, with its bounding sphere (centre (3,) [m], radius [m])
+    for a cheap first test."""
+
+    geometry: coal.CollisionGeometry
+    transform: coal.Transform3s
+    centre: FloatArray
+    radius: float
+
+
+def place_shape(geometry: coal.CollisionGeometry, T_world_shape: SE3) -> PlacedShape:
+    """``geometry`` at ``T_world_shape``, its bounding sphere from its local AABB."""
+    geometry.computeLocalAABB()
+    centre = T_world_shape.apply(np.asarray(geometry.aabb_center, dtype=float))
+    transform = coal.Transform3s(
+        np.array(T_world_shape.rotation), np.array(T_world_shape.translation)
+    )
+    return PlacedShape(geometry, transform, centre, float(geometry.aabb_radius))
+
+
+@dataclass(frozen=True)
+class ReachBound:
+    """Every TCP position lies within ``radius`` [m] of the segment ``a``-``b`` (3,) [m]:
+    the first revolute planning joint's origin, swept by the prismatic joints before it."""
+
+    a: FloatArray
+    b: FloatArray
+    radius: float
+
+    def within(self, points: FloatArray) -> NDArray[np.bool_]:
+        """(...) whether points (..., 3) [m] may be reachable (False: certainly not)."""
+        ab = self.b - self.a
+        length2 = float(ab @ ab)
+        t = np.zeros(points.shape[:-1])
+        if length2 > 0:
+            t = np.clip((points - self.a) @ ab / length2, 0.0, 1.0)
+        nearest = self.a + t[..., None] * ab
+        return np.asarray(np.linalg.norm(points - nearest, axis=-1) <= self.radius)
+
+
+class ToolUseRobot:
+    """One robot in one task's static world (see the module docstring).
+
+    Args:
+        config: the robot; joint limits come from its model, never from here.
+        layout: the table and rack (default: :class:`~toolcog.sim.layout.WorldLayout`).
+        obstacles: the task's obstacles, cylinders of ``params.obstacle_height`` standing
+            on the table.
+        params: margins, IK settings.
+    """
+
+    def __init__(
+        self,
+        config: RobotConfig,
+        layout: WorldLayout | None = None,
+        obstacles: Sequence[Circle] = (),
+        params: ToolUseParams | None = None,
+        *,
+        _shared: ToolUseRobot | None = None,
+    ) -> None:
+        self.config = config
+        self.layout = layout or WorldLayout()
+        self.params = params or ToolUseParams()
+        self.obstacles = tuple(obstacles)
+        prm = self.params
+        self.robot: RobotModel = (
+            with_convex_hulls(config.robot) if _shared is None else _shared.robot
+        )
+        model = self.robot.model
+        self._model = model
+        self._data = model.createData()
+        self._geom_model = self.robot.collision_model
+        self._geom_data = self._geom_model.createData()
+        self.tcp_id = model.getFrameId(config.tcp)
+        if _shared is None:
+            self.ik = IKSolver(self.robot, config.tcp, config.planning_joints, tol=prm.ik_tol)
+            self.c1 = 1.0 / self._max_manipulability(prm.manipulability_samples)
+            self.reach = self._reach_bound()
+        else:
+            self.ik, self.c1, self.reach = _shared.ik, _shared.c1, _shared.reach
+        self._geom_centres, self._geom_radii = _local_spheres(self._geom_model)
+        carrier = model.frames[self.tcp_id].parentJoint
+        moving = [
+            g for g, obj in enumerate(self._geom_model.geometryObjects) if obj.parentJoint != 0
+        ]
+        self.all_geoms = np.array(moving, dtype=int)
+        # The held tool may touch the gripper: the body carrying the TCP and those below it.
+        self.arm_geoms = np.array(
+            [
+                g
+                for g in moving
+                if not descends_from(
+                    model, self._geom_model.geometryObjects[g].parentJoint, carrier
+                )
+            ],
+            dtype=int,
+        )
+        self.scene = self._scene()
+        self.checker: CollisionChecker = scene_checker(self.robot, self.scene, prm.world_margin)
+        self.static_shapes = tuple(
+            place_shape(to_coal(o), o.pose)
+            for o in self.scene.obstacles
+            if o.name not in ("floor", "table")
+        )
+        self._request = coal.CollisionRequest()
+        self._request.security_margin = prm.world_margin
+
+    @staticmethod
+    def load(
+        name: str = "olivia",
+        layout: WorldLayout | None = None,
+        obstacles: Sequence[Circle] = (),
+        params: ToolUseParams | None = None,
+    ) -> ToolUseRobot:
+        """The robot of ``config/robots/<name>.yaml`` (or a robot YAML path)."""
+        return ToolUseRobot(load_robot_config(name), layout, obstacles, params)
+
+    def with_obstacles(self, obstacles: Sequence[Circle]) -> ToolUseRobot:
+        """The same robot among other obstacles (its model, IK solver, c1 and reach shared;
+        only the collision checker is rebuilt)."""
+        return ToolUseRobot(self.config, self.layout, obstacles, self.params, _shared=self)
+
+    # --- the world ------------------------------------------------------------------------
+    def _scene(self) -> PlanningScene:
+        """Floor, table, rack, the robot's pedestal and the obstacle cylinders."""
+        scene = tabletop_obstacles(self.layout)
+        config = self.config
+        if config.pedestal_size is not None:
+            scene = scene.with_obstacles(pedestal(config.T_world_base, config.pedestal_size))
+        h = self.params.obstacle_height
+        z = self.layout.table_z + h / 2
+        cylinders = [
+            Cylinder(f"obstacle{i}", o.radius, h, SE3.from_translation([*o.centre, z]))
+            for i, o in enumerate(self.obstacles)
+        ]
+        return scene.with_obstacles(*cylinders)
+
+    # --- kinematics -----------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of planning joints."""
+        return self.config.n_planning
+
+    def full(self, q_planning: FloatArray) -> FloatArray:
+        """Full configuration (nq,) from planning joints (n,), the rest from ``home``."""
+        return self.config.full_from_planning(q_planning)
+
+    def solve_tcp(
+        self, T_world_tcp: SE3, q_full: FloatArray, rng: np.random.Generator, restarts: int
+    ) -> FloatArray | None:
+        """Full configuration (nq,) putting the TCP at ``T_world_tcp``, started from
+        ``q_full``; None when the IK fails (never raises for an unreachable pose)."""
+        result = self.ik.solve(
+            T_world_tcp, q_full, max_iters=self.params.ik_iters, rng=rng, restarts=restarts
+        )
+        return result.q if result.success else None
+
+    def tcp_pose(self, q_full: FloatArray) -> SE3:
+        """``T_world_tcp`` at ``q_full`` (nq,)."""
+        pin.framesForwardKinematics(self._model, self._data, q_full)
+        placement = self._data.oMf[self.tcp_id]
+        return SE3(np.array(placement.rotation), np.array(placement.translation))
+
+    def manipulability(self, q_full: FloatArray) -> float:
+        """det(J J^T) of the TCP's 6 x n Jacobian over the planning joints (world-aligned)."""
+        jac = pin.computeFrameJacobian(
+            self._model, self._data, q_full, self.tcp_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[:, self.config.planning_v]
+        return float(np.linalg.det(jac @ jac.T))
+
+    def _max_manipulability(self, samples: int) -> float:
+        """Largest det(JJ^T) over uniformly sampled configurations (seeded: deterministic)."""
+        rng = np.random.default_rng(0)
+        lo, hi = self.config.lower, self.config.upper
+        best = 0.0
+        for _ in range(samples):
+            best = max(best, self.manipulability(self.full(rng.uniform(lo, hi))))
+        return best
+
+    def _reach_bound(self) -> ReachBound:
+        """Sum of the chain's link offsets from the first revolute planning joint to the TCP
+        (triangle inequality: admissible), around that joint's origin swept by the
+        prismatic planning joints before it (at their limits)."""
+        model, config = self._model, self.config
+        names = list(config.planning_joints)
+        first = next(
+            (
+                i
+                for i, name in enumerate(names)
+                if model.joints[model.getJointId(name)].shortname() not in _PRISMATIC
+            ),
+            len(names),
+        )
+        pivot = model.getJointId(names[first]) if first < len(names) else 0
+        data = model.createData()
+        ends = []
+        for limit in (config.lower, config.upper):
+            q = config.home.copy()
+            q[config.planning_q[:first]] = limit[:first]
+            pin.forwardKinematics(model, data, q)
+            ends.append(np.array(data.oMi[pivot].translation))
+        frame = model.frames[self.tcp_id]
+        radius = float(np.linalg.norm(frame.placement.translation))
+        joint = frame.parentJoint
+        while joint not in (pivot, 0):
+            radius += float(np.linalg.norm(model.jointPlacements[joint].translation))
+            joint = model.parents[joint]
+        return ReachBound(ends[0], ends[1], radius)
+
+    # --- collisions -----------------------------------------------------------------------
+    def collides_with_world(self, q_full: FloatArray) -> bool:
+        """The robot against itself and the static world (margin ``world_margin``)."""
+        return self.checker.in_collision_unchecked(q_full)
+
+    def hits(self, q_full: FloatArray, shapes: Sequence[PlacedShape], arm_only: bool) -> bool:
+        """Whether a robot geometry (the arm only, without the gripper, if ``arm_only``)
+        touches one of ``shapes`` at ``q_full`` (margin ``world_margin``)."""
+        if not shapes:
+            return False
+        geoms = self.arm_geoms if arm_only else self.all_geoms
+        pin.updateGeometryPlacements(
+            self._model, self._data, self._geom_model, self._geom_data, q_full
+        )
+        placements = [self._geom_data.oMg[int(g)] for g in geoms]
+        centres = np.array(
+            [m.act(self._geom_centres[g]) for m, g in zip(placements, geoms, strict=True)]
+        )
+        radii = self._geom_radii[geoms]
+        shape_centres = np.array([s.centre for s in shapes])
+        shape_radii = np.array([s.radius for s in shapes])
+        gap = np.linalg.norm(centres[:, None, :] - shape_centres[None], axis=-1)
+        near = gap < radii[:, None] + shape_radii[None] + self.params.world_margin
+        for i, j in zip(*np.nonzero(near), strict=True):
+            g = int(geoms[i])
+            m = placements[i]
+            result = coal.CollisionResult()
+            coal.collide(
+                self._geom_model.geometryObjects[g].geometry,
+                coal.Transform3s(np.array(m.rotation), np.array(m.translation)),
+                shapes[j].geometry,
+                shapes[j].transform,
+                self._request,
+                result,
+            )
+            if result.isCollision():
+                return True
+        return False
+
+
+def shapes_overlap(a: Sequence[PlacedShape], b: Sequence[PlacedShape], margin: float) -> bool:
+    """Whether any shape of ``a`` touches any of ``b`` (closer than ``margin`` [m])."""
+    if not a or not b:
+        return False
+    ca, ra = np.array([s.centre for s in a]), np.array([s.radius for s in a])
+    cb, rb = np.array([s.centre for s in b]), np.array([s.radius for s in b])
+    near = np.linalg.norm(ca[:, None] - cb[None], axis=-1) < ra[:, None] + rb[None] + margin
+    if not near.any():
+        return False
+    request = coal.CollisionRequest()
+    request.security_margin = margin
+    for i, j in zip(*np.nonzero(near), strict=True):
+        result = coal.CollisionResult()
+        coal.collide(a[i].geometry, a[i].transform, b[j].geometry, b[j].transform, request, result)
+        if result.isCollision():
+            return True
+    return False
+
+
+def _local_spheres(geom_model: pin.GeometryModel) -> tuple[FloatArray, FloatArray]:
+    """Per geometry: its bounding sphere's centre (G, 3) in its own frame and radius (G,)."""
+    centres, radii = [], []
+    for obj in geom_model.geometryObjects:
+        shape = obj.geometry
+        shape.computeLocalAABB()
+        centres.append(np.asarray(shape.aabb_center, dtype=float))
+        radii.append(float(shape.aabb_radius))
+    return np.array(centres), np.array(radii)
