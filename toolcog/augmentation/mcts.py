@@ -18,6 +18,14 @@ simulation never repeats an evaluated action while others are open, and the sear
 when the root is closed. With bounds, this is what lets 3200 simulations find the optimum
 on sparse spaces (Task 2 of the planar experiment: 0.1% of actions feasible); max or mixed
 backups and progressive widening did not (measured in ``docs/deviations.md``).
+
+Opt-in, also exact: *dominance* (``prune_dominated``). A child whose bound is no higher
+than the best reward found so far cannot hold a better action: it is closed as soon as
+that is known, and rollouts leave it out. With tight bounds (the full-robot problem's
+first-sample bound, :mod:`toolcog.tooluse.robot_space`) this turns the search into
+branch and bound: it stops, its best proven optimal, once every subtree is evaluated or
+dominated. ``greedy_rollouts`` completes a prefix by its highest-bound children instead
+of uniformly at random (ties broken at random).
 """
 
 from __future__ import annotations
@@ -68,6 +76,7 @@ class _Node:
     closed: NDArray[np.bool_] = field(init=False)
     kids: list[_Node | None] = field(init=False)
     total: int = 0
+    bounds: NDArray[np.float64] | None = None  # children's bounds, with dominance pruning
 
     def __post_init__(self) -> None:
         self.visits = np.zeros(len(self.options))
@@ -106,11 +115,21 @@ class SearchResult:
 class _Tree:
     """The search state: the space, its caches and the random generator."""
 
-    def __init__(self, space: LayeredSpace, rng: np.random.Generator, exploration: float):
+    def __init__(
+        self,
+        space: LayeredSpace,
+        rng: np.random.Generator,
+        exploration: float,
+        prune_dominated: bool = False,
+        greedy_rollouts: bool = False,
+    ):
         self.space = space
         self.rng = rng
         self.exploration = exploration
         self.bound_fn = space.bound if isinstance(space, BoundedSpace) else None
+        self.prune = prune_dominated and self.bound_fn is not None
+        self.greedy = greedy_rollouts and self.bound_fn is not None
+        self.best = 0.0  # best reward so far: children bounded at or below it are dominated
         self.bounds: dict[Action, float] = {}
         self.rewards: dict[Action, float] = {}
         self._live: dict[Action, tuple[int, ...]] = {}
@@ -148,7 +167,19 @@ class _Tree:
 
     def new_node(self, prefix: Action) -> _Node:
         options = self.options(prefix)
-        return _Node(prefix, tuple(options), list(range(len(options))))
+        node = _Node(prefix, tuple(options), list(range(len(options))))
+        if self.prune:
+            node.bounds = np.array([self.bound((*prefix, o)) for o in options])
+        return node
+
+    def close_dominated(self, node: _Node) -> None:
+        """Close the children of ``node`` that cannot beat the best reward so far (and
+        drop them from its untried list)."""
+        if not self.prune or node.bounds is None:
+            return
+        dominated = node.bounds <= self.best
+        node.closed |= dominated
+        node.untried = [i for i in node.untried if not dominated[i]]
 
     def reward(self, action: Action) -> float:
         reward = self.rewards.get(action)
@@ -164,21 +195,30 @@ def mcts(
     rng: np.random.Generator,
     exploration: float = math.sqrt(2.0),
     progress: Callable[[int], None] | None = None,
+    *,
+    prune_dominated: bool = False,
+    greedy_rollouts: bool = False,
 ) -> SearchResult:
-    """Run up to ``n_simulations`` of UCT search over ``space``; randomness only from ``rng``."""
+    """Run up to ``n_simulations`` of UCT search over ``space``; randomness only from ``rng``.
+
+    ``prune_dominated`` and ``greedy_rollouts`` (bounded spaces only): see the module doc.
+    """
     if n_simulations < 1:
         raise ValueError(f"n_simulations must be >= 1, got {n_simulations}")
-    tree = _Tree(space, rng, exploration)
+    tree = _Tree(space, rng, exploration, prune_dominated, greedy_rollouts)
     root = tree.new_node(())
     best_action: Action | None = None
     best_reward = 0.0
     simulations = 0
     while simulations < n_simulations and not root.is_closed:
         path, leaf = _select_and_expand(tree, root)
+        if not path and root.is_closed:
+            break  # dominance closed the last open subtree
         action = _rollout(tree, leaf.prefix)
         reward = tree.reward(action) if action is not None else 0.0
         if reward > best_reward:
             best_reward, best_action = reward, action
+            tree.best = reward
         _backup(path, reward, leaf, space.depth)
         simulations += 1
         if progress is not None:
@@ -190,26 +230,44 @@ def mcts(
 
 def _select_and_expand(tree: _Tree, root: _Node) -> tuple[list[tuple[_Node, int]], _Node]:
     """Descend by UCT (over open children) to a node with an untried child, expand it;
-    return the path and the node reached."""
-    node = root
-    path: list[tuple[_Node, int]] = []
-    while len(node.prefix) < tree.space.depth and node.options:
-        if node.untried:
-            index = node.untried.pop()
-        else:
-            mean = node.value / node.visits
-            bonus = tree.exploration * np.sqrt(math.log(node.total) / node.visits)
-            index = int(np.argmax(np.where(node.closed, -np.inf, mean + bonus)))
-        path.append((node, index))
-        child = node.kids[index]
-        expanded = child is None
-        if child is None:
-            child = tree.new_node((*node.prefix, node.options[index]))
-            node.kids[index] = child
-        node = child
-        if expanded:
-            break
-    return path, node
+    return the path and the node reached. With dominance pruning a node whose children
+    all turn out closed is closed in its parent and the descent starts again."""
+    while True:
+        node = root
+        path: list[tuple[_Node, int]] = []
+        tree.close_dominated(node)
+        while len(node.prefix) < tree.space.depth and node.options and not node.is_closed:
+            if node.untried:
+                index = node.untried.pop()
+            else:
+                mean = node.value / np.maximum(node.visits, 1.0)
+                bonus = tree.exploration * np.sqrt(
+                    math.log(max(node.total, 1)) / np.maximum(node.visits, 1.0)
+                )
+                index = int(np.argmax(np.where(node.closed, -np.inf, mean + bonus)))
+            path.append((node, index))
+            child = node.kids[index]
+            expanded = child is None
+            if child is None:
+                child = tree.new_node((*node.prefix, node.options[index]))
+                node.kids[index] = child
+            node = child
+            if expanded:
+                return path, node
+            tree.close_dominated(node)
+        if not tree.prune or not path or not node.is_closed or len(node.prefix) == tree.space.depth:
+            return path, node
+        _close_path(path)
+        if root.is_closed:
+            return [], root
+
+
+def _close_path(path: list[tuple[_Node, int]]) -> None:
+    """Close the last step of ``path`` and every ancestor left with nothing open."""
+    for node, index in reversed(path):
+        node.closed[index] = True
+        if not node.is_closed:
+            return
 
 
 def _rollout(tree: _Tree, prefix: Action) -> Action | None:
@@ -220,8 +278,15 @@ def _rollout(tree: _Tree, prefix: Action) -> Action | None:
     while len(action) < space.depth:
         if tree.bound_fn is not None:
             options: Sequence[int] = tree.live_children(action)
+            if tree.prune:
+                options = [o for o in options if tree.bound((*action, o)) > tree.best]
             if not options:
                 return None
+            if tree.greedy:
+                scores = np.array([tree.bound((*action, o)) for o in options])
+                top = np.flatnonzero(scores == scores.max())
+                action = (*action, int(options[int(top[int(tree.rng.random() * len(top))])]))
+                continue
         else:
             options = space.children(action)
         # rng.random() is several times cheaper than rng.integers() per call

@@ -32,6 +32,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 from numpy.typing import NDArray
 
@@ -44,7 +45,7 @@ from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.grasp_sequence import grasp_pose
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.robot_params import ToolUseParams
-from toolcog.tooluse.tooluse_robot import PlacedShape, ToolUseRobot, place_shape, shapes_overlap
+from toolcog.tooluse.tooluse_robot import RigidShapes, ToolUseRobot, shapes_overlap
 
 BoolArray = NDArray[np.bool_]
 
@@ -125,6 +126,7 @@ class RobotToolProblem:
         self._pushes: dict[tuple[int, int], dict[int, PushOutcome]] = {}
         self._sweeps: dict[int, tuple[ToolSweep, BoolArray]] = {}
         self._reach: dict[tuple[int, int], BoolArray] = {}
+        self._first: dict[tuple[int, int, int], FloatArray | None] = {}
         self.failures: Counter[str] = Counter()
         self.pushes_checked = 0  # pushes that reached the IK: the real compute
 
@@ -144,7 +146,10 @@ class RobotToolProblem:
         back[:, 2] = bottom
         solid = np.vstack([local, back])
         cells = grown_cells(solid, self.params.tool_cell, self.params.tool_margin)
-        self.pieces = tuple(convex_hull(c) for c in cells)  # plane frame
+        self.pieces = RigidShapes.of([convex_hull(c) for c in cells])  # plane frame
+        h = self.params.object_height
+        self._object = RigidShapes.of([coal.Cylinder(float(self.task.object.radius), float(h))])
+        self._object_z = self.robot.layout.table_z + h / 2
 
     # --- candidate sets -------------------------------------------------------------------
     @property
@@ -183,7 +188,7 @@ class RobotToolProblem:
             restarts = prm.ik_restarts if s == 1.0 else 0
             previous = q
             q = robot.solve_tcp(target, q, rng, restarts)
-            if q is None or robot.collides_with_world(q) or _jump(q, previous, robot, s < 1.0):
+            if q is None or robot.collides_with_world(q) or (s < 1.0 and _jump(q, previous, robot)):
                 q = None
                 break
         if q is None:
@@ -211,11 +216,6 @@ class RobotToolProblem:
         clear &= ~hits.any(axis=1)
         self._sweeps[leg] = (sweep, clear)
         return sweep, clear
-
-    def plane_poses(self, sweep: ToolSweep, p: int) -> list[SE3]:
-        """``T_world_plane_use`` (z up) at the K samples of push point ``p``."""
-        R = rotation_z(float(sweep.heading[p]))
-        return [SE3(R, np.array([x, y, self.z_use])) for x, y in sweep.tool_origin[p]]
 
     def reachable(self, go: int, leg: int) -> BoolArray:
         """(P,) False where the hand at some sample is certainly beyond reach (the robot's
@@ -268,16 +268,62 @@ class RobotToolProblem:
                 self.failures[outcome.reason] += 1
         return outcome
 
+    def _sweep_frames(
+        self, go: int, p: int, leg: int
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The tool's plane frame (z up) and the TCP along the sweep: rotations (3, 3) and
+        positions (K, 3) of each, world frame [m]."""
+        sweep, _ = self.leg_sweep(leg)
+        R_plane = rotation_z(float(sweep.heading[p]))
+        t_planes = np.column_stack([sweep.tool_origin[p], np.full(len(sweep.centres), self.z_use)])
+        T_plane_tcp = self._plane_tcp(go)
+        return (
+            R_plane,
+            t_planes,
+            R_plane @ T_plane_tcp.rotation,
+            t_planes + R_plane @ T_plane_tcp.translation,
+        )
+
+    def first_configuration(self, go: int, p: int, leg: int) -> FloatArray | None:
+        """The full configuration (nq,) at the push's first sample: IK from home with
+        seeded restarts (the same whoever asks first: the bound or the sweep); None when
+        it fails or the robot collides with the world there. Cached."""
+        key = (go, p, leg)
+        if key in self._first:
+            return self._first[key]
+        robot = self.robot
+        _, _, R_tcp, t_tcps = self._sweep_frames(go, p, leg)
+        rng = np.random.default_rng(((go * 997 + p) * 31 + leg) * 7)
+        q = robot.solve_tcp(
+            _proper_pose(R_tcp, t_tcps[0]), robot.config.home, rng, self.params.ik_restarts
+        )
+        if q is not None and robot.collides_with_world(q):
+            q = None
+        self._first[key] = q
+        return q
+
+    def start_bound(self, go: int, p: int, leg: int) -> float:
+        """An upper bound on the push's utility from its first sample alone: 0 when a
+        check without IK fails, the rack grasp cannot be taken or the first IK fails, else
+        min(1, c1 det(JJ^T)) + c2 there (L_min along the sweep is at most that)."""
+        if not self.cheap_ok(go, p, leg) or self.rack_grasp(go).q is None:
+            return 0.0
+        q = self.first_configuration(go, p, leg)
+        if q is None:
+            return 0.0
+        return min(1.0, self.robot.c1 * self.robot.manipulability(q)) + self.params.c2
+
     def _check_push(self, go: int, p: int, leg: int) -> PushOutcome:
         robot, prm = self.robot, self.params
         sweep, clear = self.leg_sweep(leg)
-        planes = self.plane_poses(sweep, p)
-        T_plane_tcp = self._plane_tcp(go)
-        tcps = [T @ T_plane_tcp for T in planes]
+        R_plane, t_planes, R_tcp, t_tcps = self._sweep_frames(go, p, leg)
+        ends = (0, len(t_planes) - 1)
+        planes = [SE3(R_plane, t_planes[k]) for k in ends]
+        tcps = [SE3(R_tcp, t_tcps[k]) for k in ends]
 
         def failed(reason: str) -> PushOutcome:
             return PushOutcome(
-                False, reason, 0.0, np.zeros((0, robot.n)), tcps[0], tcps[-1], planes[0], planes[-1]
+                False, reason, 0.0, np.zeros((0, robot.n)), tcps[0], tcps[1], planes[0], planes[1]
             )
 
         if not self.candidates(go)[p]:
@@ -288,45 +334,37 @@ class RobotToolProblem:
             return failed(FAIL_2D)
         if not self.reachable(go, leg)[p]:
             return failed(FAIL_REACH)
-        tool_shapes = [self._tool_shapes(T) for T in planes]
-        if any(
-            shapes_overlap(shapes, robot.static_shapes, prm.world_margin) for shapes in tool_shapes
-        ):
+        tool_shapes = [self.pieces.placed(R_plane, t) for t in t_planes]
+        if any(shapes_overlap(s, robot.static_shapes, prm.world_margin) for s in tool_shapes):
             return failed(FAIL_TOOL_WORLD)
         self.pushes_checked += 1
-        rng = np.random.default_rng(((go * 997 + p) * 31 + leg) * 7)
-        q = robot.config.home.copy()
+        first = self.first_configuration(go, p, leg)
+        if first is None:
+            return failed(FAIL_IK)
+        q = first
         qs, lmin = [], np.inf
-        for k, (T_tcp, shapes) in enumerate(zip(tcps, tool_shapes, strict=True)):
-            previous = q
-            solved = robot.solve_tcp(T_tcp, q, rng, prm.ik_restarts if k == 0 else 0)
-            if solved is None:
-                return failed(FAIL_IK)
-            q = solved
-            if _jump(q, previous, robot, k > 0):
-                return failed(FAIL_JUMP)
-            if robot.collides_with_world(q):
-                return failed(FAIL_COLLISION)
-            if robot.hits(q, shapes, arm_only=True):
-                return failed(FAIL_TOOL_ARM)
-            if robot.hits(q, [self._object_shape(sweep.centres[k])], arm_only=False):
-                return failed(FAIL_OBJECT)
+        eye = np.eye(3)
+        rng = np.random.default_rng(0)  # unused: no restarts along the sweep
+        for k, shapes in enumerate(tool_shapes):
+            if k > 0:
+                previous = q
+                solved = robot.solve_tcp(_proper_pose(R_tcp, t_tcps[k]), q, rng, 0)
+                if solved is None:
+                    return failed(FAIL_IK)
+                q = solved
+                if _jump(q, previous, robot):
+                    return failed(FAIL_JUMP)
+                if robot.collides_with_world(q):
+                    return failed(FAIL_COLLISION)
+            obj = self._object.placed(eye, np.array([*sweep.centres[k], self._object_z]))
+            hit = robot.hits(q, [(shapes, True), (obj, False)])
+            if hit is not None:
+                return failed((FAIL_TOOL_ARM, FAIL_OBJECT)[hit])
             lmin = min(lmin, robot.manipulability(q))
             qs.append(robot.config.planning_from_full(q))
         return PushOutcome(
-            True, "", float(lmin), np.array(qs), tcps[0], tcps[-1], planes[0], planes[-1]
+            True, "", float(lmin), np.array(qs), tcps[0], tcps[1], planes[0], planes[1]
         )
-
-    def _tool_shapes(self, T_world_plane: SE3) -> list[PlacedShape]:
-        return [place_shape(piece, T_world_plane) for piece in self.pieces]
-
-    def _object_shape(self, centre: FloatArray) -> PlacedShape:
-        import coal
-
-        h = self.params.object_height
-        z = self.robot.layout.table_z + h / 2
-        cylinder = coal.Cylinder(float(self.task.object.radius), float(h))
-        return place_shape(cylinder, SE3.from_translation([centre[0], centre[1], z]))
 
     # --- utility --------------------------------------------------------------------------
     def push_utility(self, outcome: PushOutcome) -> float:
@@ -386,9 +424,16 @@ class RobotToolProblem:
         return out
 
 
-def _jump(q: FloatArray, previous: FloatArray, robot: ToolUseRobot, check: bool) -> bool:
+def _proper_pose(rotation: FloatArray, translation: FloatArray) -> SE3:
+    """An SE3 of a rotation composed of proper ones, without SE3's check: on the IK's hot
+    path that check costs more than the IK step it feeds."""
+    pose = object.__new__(SE3)
+    object.__setattr__(pose, "rotation", rotation)
+    object.__setattr__(pose, "translation", translation)
+    return pose
+
+
+def _jump(q: FloatArray, previous: FloatArray, robot: ToolUseRobot) -> bool:
     """Whether a planning joint moved more than ``max_joint_step`` between two samples."""
-    if not check:
-        return False
     step = robot.config.planning_from_full(q) - robot.config.planning_from_full(previous)
     return bool(np.max(np.abs(step)) > robot.params.max_joint_step)

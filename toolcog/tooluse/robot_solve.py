@@ -183,12 +183,15 @@ def solve_tool(
     params: ToolUseParams | None = None,
     progress: Callable[[int], None] | None = None,
     bounds: Sequence[str] = BOUNDS,
+    prune_dominated: bool = True,
+    greedy_rollouts: bool = True,
 ) -> ToolAugmentation:
     """The best grasp, orientation and push points of ``tool`` for ``task`` on ``robot``.
 
     ``robot`` must be built with the task's obstacles (``ToolUseRobot.with_obstacles``).
     ``progress``: called after each MCTS simulation with their count; it may raise to stop
-    the search. ``bounds``: which MCTS bounds to use (see :mod:`toolcog.tooluse.robot_space`).
+    the search. ``bounds``: which MCTS bounds to use (see :mod:`toolcog.tooluse.robot_space`);
+    ``prune_dominated`` / ``greedy_rollouts``: see :func:`toolcog.augmentation.mcts.mcts`.
     """
     if method not in METHODS:
         raise ToolcogError(f"unknown method '{method}'; choose one of {', '.join(METHODS)}")
@@ -201,7 +204,9 @@ def solve_tool(
     started = time.perf_counter()
     problem = RobotToolProblem(task, tool, robot, motion, params)
     if method == "mcts":
-        utilities, evaluations = _search_mcts(problem, nsim, seed, progress, bounds)
+        utilities, evaluations = _search_mcts(
+            problem, nsim, seed, progress, bounds, prune_dominated, greedy_rollouts
+        )
     else:
         utilities = {a: problem.utility(a) for a in problem.actions()}
         evaluations = len(utilities)
@@ -254,11 +259,21 @@ def _search_mcts(
     seed: int,
     progress: Callable[[int], None] | None,
     bounds: Sequence[str],
+    prune_dominated: bool,
+    greedy_rollouts: bool,
 ) -> tuple[dict[tuple[int, ...], float], int]:
     space = RobotToolSpace(problem, bounds)
     if space.empty:
         return {}, 0
-    result = mcts(space, nsim, np.random.default_rng(seed), problem.params.exploration, progress)
+    result = mcts(
+        space,
+        nsim,
+        np.random.default_rng(seed),
+        problem.params.exploration,
+        progress,
+        prune_dominated=prune_dominated,
+        greedy_rollouts=greedy_rollouts,
+    )
     utilities = {space.to_problem_action(a): r for a, r in result.rewards.items()}
     return utilities, result.evaluations
 

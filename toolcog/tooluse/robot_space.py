@@ -13,10 +13,15 @@ Bounds (:class:`~toolcog.augmentation.mcts.BoundedSpace`), each exact for 0, cho
   IK solutions and collision checks, once per grasp; every push of it then scores 0).
 - ``"cheap"``: on a push point, 0 when it fails the checks without IK (its outline hits
   the object or an obstacle in 2D, or the hand leaves the reach bound at some sample).
+- ``"start"``: on a push point, the push's first sample alone
+  (:meth:`RobotToolProblem.start_bound`: one IK, no sweep): 0 when it fails, else
+  ``min(1, c1 det(JJ^T)) + c2`` there, which bounds L_min along the whole sweep.
+- ``"lookahead"``: on a grasp, orientation or segment, the largest point bound below it
+  (so MCTS expands the most promising grasp first; costs the point bounds of the subtree).
 - ``"first"``: with a via point, once p1 is chosen, the first push's utility
   (:meth:`RobotToolProblem.first_push_bound`), as the planar space does.
 
-Everything else has bound infinity (nothing cheaper than the reward is known).
+Without a bound a prefix has bound infinity (nothing cheaper than the reward is known).
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from toolcog.augmentation.mcts import Action
 from toolcog.tooluse.robot_problem import RobotToolProblem
 
 #: The bounds a space can use.
-BOUNDS: tuple[str, ...] = ("rack", "cheap", "first")
+BOUNDS: tuple[str, ...] = ("rack", "cheap", "start", "lookahead", "first")
 
 
 class RobotToolSpace:
@@ -42,6 +47,7 @@ class RobotToolSpace:
             raise ValueError(f"unknown bounds {unknown}; bounds: {', '.join(BOUNDS)}")
         self.problem = problem
         self.bounds = frozenset(bounds)
+        self._bounds: dict[Action, float] = {}
         tool = problem.tool.tool2d
         self.depth = 7 if problem.has_via else 4
         self._points: dict[tuple[int, int], list[int]] = {}
@@ -75,28 +81,63 @@ class RobotToolSpace:
 
     def bound(self, prefix: Action) -> float:
         """Upper bound on the reward of any completion of ``prefix`` (see the module doc)."""
-        problem = self.problem
-        layer = len(prefix)
-        if layer < 2:
+        value = self._bounds.get(prefix)
+        if value is None:
+            value = self._bound(prefix)
+            self._bounds[prefix] = value
+        return value
+
+    def _bound(self, prefix: Action) -> float:
+        problem, layer = self.problem, len(prefix)
+        lookahead = "lookahead" in self.bounds
+        if layer == 0:
             return math.inf
-        go = 2 * prefix[0] + prefix[1]
+        if layer < 4 and not lookahead and not (layer >= 2 and "rack" in self.bounds):
+            return math.inf
+        g = prefix[0]
+        if layer == 1:
+            return max(self.bound((g, o)) for o in (0, 1))
+        go = 2 * g + prefix[1]
         if "rack" in self.bounds and problem.rack_grasp(go).q is None:
             return 0.0
+        if not lookahead and layer < 4:
+            return math.inf
         if layer < 4:
-            return math.inf
-        routes = problem.routes
-        if "cheap" in self.bounds:
-            p1 = prefix[3]
-            if layer == 4 and not any(problem.cheap_ok(go, p1, r.legs[0]) for r in routes):
-                return 0.0
-            if layer >= 5 and not problem.cheap_ok(go, p1, routes[prefix[4]].legs[0]):
-                return 0.0
-            if layer == 7 and not problem.cheap_ok(go, prefix[6], routes[prefix[4]].legs[1]):
-                return 0.0
-        if self.depth == 4 or "first" not in self.bounds:
-            return math.inf
-        vias = range(len(routes)) if layer == 4 else (prefix[4],)
-        return max(problem.first_push_bound(go, v, prefix[3]) for v in vias)
+            return max(self.bound((*prefix, c)) for c in self.children(prefix))
+        p1, routes = prefix[3], problem.routes
+        if self.depth == 4:
+            return self._point(go, p1, routes[0].legs[0])
+        if layer == 4:
+            return max(self._first_push(go, p1, v) for v in range(len(routes)))
+        v = prefix[4]
+        first = self._first_push(go, p1, v)
+        if layer == 5 or first == 0.0:
+            return first
+        second = routes[v].legs[1]
+        if layer == 6:
+            if not lookahead:
+                return first
+            points = self._points[(g, prefix[5])]
+            return min(first, max(self._point(go, p, second) for p in points))
+        return min(first, self._point(go, prefix[6], second))
+
+    def _point(self, go: int, p: int, leg: int) -> float:
+        """Bound on one push's utility: its first sample ("start"), or 0 / infinity from
+        the checks without IK ("cheap")."""
+        problem = self.problem
+        if "start" in self.bounds:
+            return problem.start_bound(go, p, leg)
+        if "cheap" in self.bounds and not problem.cheap_ok(go, p, leg):
+            return 0.0
+        return math.inf
+
+    def _first_push(self, go: int, p1: int, v: int) -> float:
+        """Bound on a via action from its first push: the point bound, and with "first"
+        the first push's own utility."""
+        bound = self._point(go, p1, self.problem.routes[v].legs[0])
+        if bound > 0.0 and "first" in self.bounds:
+            bound = min(bound, self.problem.first_push_bound(go, v, p1))
+        return bound
 
     def reward(self, action: Action) -> float:
         return self.problem.utility(self.to_problem_action(action))

@@ -42,24 +42,51 @@ _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismat
 
 
 @dataclass(frozen=True)
-class PlacedShape:
-    """A Coal shape at a world pose, with its bounding sphere (centre (3,) [m], radius [m])
-    for a cheap first test."""
+class Shapes:
+    """Coal shapes at world poses, each with its bounding sphere (centres (m, 3), radii
+    (m,) [m]) for a cheap first test."""
 
-    geometry: coal.CollisionGeometry
-    transform: coal.Transform3s
-    centre: FloatArray
-    radius: float
+    geometries: tuple[coal.CollisionGeometry, ...]
+    transforms: tuple[coal.Transform3s, ...]
+    centres: FloatArray
+    radii: FloatArray
+
+    @staticmethod
+    def at_poses(placed: Sequence[tuple[coal.CollisionGeometry, SE3]]) -> Shapes:
+        """Shapes each at its own world pose."""
+        centres, radii = _local_spheres([g for g, _ in placed])
+        return Shapes(
+            tuple(g for g, _ in placed),
+            tuple(_transform(T.rotation, T.translation) for _, T in placed),
+            np.array([T.apply(c) for (_, T), c in zip(placed, centres, strict=True)]).reshape(
+                -1, 3
+            ),
+            radii,
+        )
 
 
-def place_shape(geometry: coal.CollisionGeometry, T_world_shape: SE3) -> PlacedShape:
-    """``geometry`` at ``T_world_shape``, its bounding sphere from its local AABB."""
-    geometry.computeLocalAABB()
-    centre = T_world_shape.apply(np.asarray(geometry.aabb_center, dtype=float))
-    transform = coal.Transform3s(
-        np.array(T_world_shape.rotation), np.array(T_world_shape.translation)
-    )
-    return PlacedShape(geometry, transform, centre, float(geometry.aabb_radius))
+@dataclass(frozen=True)
+class RigidShapes:
+    """Coal shapes fixed in one body's frame (e.g. a held tool's pieces), placed together."""
+
+    geometries: tuple[coal.CollisionGeometry, ...]
+    local_centres: FloatArray
+    radii: FloatArray
+
+    @staticmethod
+    def of(geometries: Sequence[coal.CollisionGeometry]) -> RigidShapes:
+        centres, radii = _local_spheres(geometries)
+        return RigidShapes(tuple(geometries), centres, radii)
+
+    def placed(self, rotation: FloatArray, translation: FloatArray) -> Shapes:
+        """The shapes with the body at (rotation (3, 3), translation (3,)), world frame."""
+        transform = _transform(rotation, translation)
+        return Shapes(
+            self.geometries,
+            (transform,) * len(self.geometries),
+            self.local_centres @ rotation.T + translation,
+            self.radii,
+        )
 
 
 @dataclass(frozen=True)
@@ -122,7 +149,14 @@ class ToolUseRobot:
             self.reach = self._reach_bound()
         else:
             self.ik, self.c1, self.reach = _shared.ik, _shared.c1, _shared.reach
-        self._geom_centres, self._geom_radii = _local_spheres(self._geom_model)
+        objects = list(self._geom_model.geometryObjects)
+        centres, self._geom_radii = _local_spheres([obj.geometry for obj in objects])
+        # Bounding spheres in their joint's frame, and each geometry's joint among _joints.
+        self._joint_centres = np.array(
+            [obj.placement.act(c) for obj, c in zip(objects, centres, strict=True)]
+        )
+        self._joints = sorted({int(obj.parentJoint) for obj in objects})
+        self._geom_slot = np.array([self._joints.index(int(obj.parentJoint)) for obj in objects])
         carrier = model.frames[self.tcp_id].parentJoint
         moving = [
             g for g, obj in enumerate(self._geom_model.geometryObjects) if obj.parentJoint != 0
@@ -141,11 +175,10 @@ class ToolUseRobot:
         )
         self.scene = self._scene()
         self.checker: CollisionChecker = scene_checker(self.robot, self.scene, prm.world_margin)
-        self.static_shapes = tuple(
-            place_shape(to_coal(o), o.pose)
-            for o in self.scene.obstacles
-            if o.name not in ("floor", "table")
+        self.static_shapes = Shapes.at_poses(
+            [(to_coal(o), o.pose) for o in self.scene.obstacles if o.name not in ("floor", "table")]
         )
+        self._margin = prm.world_margin
         self._request = coal.CollisionRequest()
         self._request.security_margin = prm.world_margin
 
@@ -256,66 +289,76 @@ class ToolUseRobot:
         """The robot against itself and the static world (margin ``world_margin``)."""
         return self.checker.in_collision_unchecked(q_full)
 
-    def hits(self, q_full: FloatArray, shapes: Sequence[PlacedShape], arm_only: bool) -> bool:
-        """Whether a robot geometry (the arm only, without the gripper, if ``arm_only``)
-        touches one of ``shapes`` at ``q_full`` (margin ``world_margin``)."""
-        if not shapes:
-            return False
-        geoms = self.arm_geoms if arm_only else self.all_geoms
-        pin.updateGeometryPlacements(
-            self._model, self._data, self._geom_model, self._geom_data, q_full
-        )
-        placements = [self._geom_data.oMg[int(g)] for g in geoms]
-        centres = np.array(
-            [m.act(self._geom_centres[g]) for m, g in zip(placements, geoms, strict=True)]
-        )
-        radii = self._geom_radii[geoms]
-        shape_centres = np.array([s.centre for s in shapes])
-        shape_radii = np.array([s.radius for s in shapes])
-        gap = np.linalg.norm(centres[:, None, :] - shape_centres[None], axis=-1)
-        near = gap < radii[:, None] + shape_radii[None] + self.params.world_margin
-        for i, j in zip(*np.nonzero(near), strict=True):
-            g = int(geoms[i])
-            m = placements[i]
-            result = coal.CollisionResult()
-            coal.collide(
-                self._geom_model.geometryObjects[g].geometry,
-                coal.Transform3s(np.array(m.rotation), np.array(m.translation)),
-                shapes[j].geometry,
-                shapes[j].transform,
-                self._request,
-                result,
-            )
-            if result.isCollision():
-                return True
-        return False
+    def hits(self, q_full: FloatArray, checks: Sequence[tuple[Shapes, bool]]) -> int | None:
+        """The first check whose shapes a robot geometry touches at ``q_full`` (margin
+        ``world_margin``), None if none; each check is (shapes, arm_only): with arm_only the
+        gripper (the body carrying the TCP and those below it) is left out, as it holds
+        the tool."""
+        pin.forwardKinematics(self._model, self._data, q_full)
+        oMi = self._data.oMi
+        rotations = np.array([oMi[j].rotation for j in self._joints])  # (J, 3, 3)
+        translations = np.array([oMi[j].translation for j in self._joints])  # (J, 3)
+        slot = self._geom_slot
+        centres = np.einsum("gij,gj->gi", rotations[slot], self._joint_centres) + translations[slot]
+        for index, (shapes, arm_only) in enumerate(checks):
+            geoms = self.arm_geoms if arm_only else self.all_geoms
+            gap = np.linalg.norm(centres[geoms][:, None, :] - shapes.centres[None], axis=-1)
+            near = gap < self._geom_radii[geoms][:, None] + shapes.radii[None] + self._margin
+            for i, j in zip(*np.nonzero(near), strict=True):
+                g = int(geoms[i])
+                R, t = rotations[slot[g]], translations[slot[g]]
+                local = self._geom_model.geometryObjects[g]
+                R_p, t_p = local.placement.rotation, local.placement.translation
+                if _collide(
+                    local.geometry,
+                    _transform(R @ R_p, R @ t_p + t),
+                    shapes.geometries[j],
+                    shapes.transforms[j],
+                    self._request,
+                ):
+                    return index
+        return None
 
 
-def shapes_overlap(a: Sequence[PlacedShape], b: Sequence[PlacedShape], margin: float) -> bool:
+def shapes_overlap(a: Shapes, b: Shapes, margin: float) -> bool:
     """Whether any shape of ``a`` touches any of ``b`` (closer than ``margin`` [m])."""
-    if not a or not b:
+    if not len(a.radii) or not len(b.radii):
         return False
-    ca, ra = np.array([s.centre for s in a]), np.array([s.radius for s in a])
-    cb, rb = np.array([s.centre for s in b]), np.array([s.radius for s in b])
-    near = np.linalg.norm(ca[:, None] - cb[None], axis=-1) < ra[:, None] + rb[None] + margin
+    gap = np.linalg.norm(a.centres[:, None] - b.centres[None], axis=-1)
+    near = gap < a.radii[:, None] + b.radii[None] + margin
     if not near.any():
         return False
     request = coal.CollisionRequest()
     request.security_margin = margin
-    for i, j in zip(*np.nonzero(near), strict=True):
-        result = coal.CollisionResult()
-        coal.collide(a[i].geometry, a[i].transform, b[j].geometry, b[j].transform, request, result)
-        if result.isCollision():
-            return True
-    return False
+    return any(
+        _collide(a.geometries[i], a.transforms[i], b.geometries[j], b.transforms[j], request)
+        for i, j in zip(*np.nonzero(near), strict=True)
+    )
 
 
-def _local_spheres(geom_model: pin.GeometryModel) -> tuple[FloatArray, FloatArray]:
-    """Per geometry: its bounding sphere's centre (G, 3) in its own frame and radius (G,)."""
+def _collide(
+    a: coal.CollisionGeometry,
+    Ta: coal.Transform3s,
+    b: coal.CollisionGeometry,
+    Tb: coal.Transform3s,
+    request: coal.CollisionRequest,
+) -> bool:
+    result = coal.CollisionResult()
+    coal.collide(a, Ta, b, Tb, request, result)
+    return bool(result.isCollision())
+
+
+def _transform(rotation: FloatArray, translation: FloatArray) -> coal.Transform3s:
+    return coal.Transform3s(np.array(rotation), np.array(translation))
+
+
+def _local_spheres(
+    geometries: Sequence[coal.CollisionGeometry],
+) -> tuple[FloatArray, FloatArray]:
+    """Per shape: its bounding sphere's centre (m, 3) in its own frame and radius (m,)."""
     centres, radii = [], []
-    for obj in geom_model.geometryObjects:
-        shape = obj.geometry
+    for shape in geometries:
         shape.computeLocalAABB()
         centres.append(np.asarray(shape.aabb_center, dtype=float))
         radii.append(float(shape.aabb_radius))
-    return np.array(centres), np.array(radii)
+    return np.array(centres).reshape(-1, 3), np.array(radii)
