@@ -1,0 +1,202 @@
+"""perceive_tool / perceive_table on synthetic clouds (ray-cast library meshes, no simulator)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.perception.test_segmentation import _table_scene
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3, rotation_x
+from toolcog.objects.library import make_object
+from toolcog.objects.sampling import cast_view, look_at_camera
+from toolcog.perception.matching import FunctionalityCandidate
+from toolcog.perception.template import example_template_sets
+from toolcog.tooluse.perceive_tools import (
+    NotATool,
+    SeenObject,
+    backed_push_points,
+    facing_plane_frame,
+    perceive_rack,
+    perceive_table,
+    perceive_tool,
+)
+
+#: An object hung with its flat side towards the robot (+y), as on the rack board.
+T_WORLD_HUNG = SE3(rotation_x(-np.pi / 2), np.array([0.0, -0.9, 1.1]))
+
+
+def hung_views(name: str, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, object]:
+    """Two views from in front of (+y) an object hung like on the rack, as the rack
+    cameras see it: points, normals, mean viewpoint, the model."""
+    obj = make_object(name)
+    centre = T_WORLD_HUNG.apply(obj.mesh.bounds.mean(axis=0))
+    rng = np.random.default_rng(seed)
+    # as the rack cameras: from the left above and from the right below
+    cams = [
+        look_at_camera(centre, 1.0, az, el, width=640, height=480)
+        for az, el in ((2.36, 0.6), (0.9, -0.2))
+    ]
+    views = [cast_view(obj.mesh, T_WORLD_HUNG, c, rng) for c in cams]
+    viewpoint = np.mean([c.position for c in cams], axis=0)
+    return (
+        np.vstack([v.points for v in views]),
+        np.vstack([v.normals for v in views]),
+        viewpoint,
+        obj,
+    )
+
+
+@pytest.fixture(scope="module")
+def templates() -> dict[str, list]:
+    sets = example_template_sets()
+    return {"push": sets["push-forward"], "pull": sets["pull-back"]}
+
+
+@pytest.fixture(scope="module")
+def l_tool(templates):
+    points, normals, viewpoint, obj = hung_views("l_tool")
+    return perceive_tool(points, normals, viewpoint, templates, "rack0", "l_tool"), obj
+
+
+def _functional_near(
+    tool, motion: str, world_point: np.ndarray, world_normal: np.ndarray, angle: float = 45.0
+) -> bool:
+    """Whether a push point functional for ``motion`` lies within 3 cm of ``world_point``
+    with its normal within ``angle`` [°] of ``world_normal``."""
+    T_plane_world = tool.T_world_plane.inverse()
+    p = T_plane_world.apply(world_point)[:2]
+    n = T_plane_world.apply_direction(world_normal)[:2]
+    t = tool.tool2d
+    near = np.linalg.norm(t.push_points - p, axis=1) < 0.03
+    aligned = t.push_normals @ n > np.cos(np.deg2rad(angle)) * np.linalg.norm(n)
+    return bool(np.any(near & aligned & tool.usable(motion)))
+
+
+def test_the_plane_faces_the_viewer_and_holds_the_outline(l_tool) -> None:
+    tool, obj = l_tool
+    z = tool.T_world_plane.rotation[:, 2]
+    assert z @ np.array([0.0, 1.0, 0.0]) > 0.95
+    # the outline, mapped to the world, covers the L's true footprint (≈ its area)
+    from shapely.geometry import Polygon
+
+    area = Polygon(tool.tool2d.outline).area
+    p = obj.params
+    true_area = p["long_length"] * p["width"] + p["short_length"] * p["width"]
+    assert abs(area - true_area) < 0.25 * true_area
+    # seen surface in front, the rest behind: every point at z <= ~0 in the plane frame
+    local = tool.T_world_plane.inverse().apply(tool.points)
+    assert np.percentile(local[:, 2], 98) == pytest.approx(0.0, abs=1e-6)
+    assert 0.01 <= tool.thickness <= 0.08
+
+
+def test_l_tool_pushes_at_its_end_and_pulls_at_its_hook(l_tool) -> None:
+    tool, obj = l_tool
+    # the long arm's end (the short arm's tip faces down, out of both cameras' sight)
+    end = obj.regions_for("push")[0]
+    assert end.normal @ [-1.0, 0.0, 0.0] > 0.99
+    point, normal = T_WORLD_HUNG.apply(end.position), T_WORLD_HUNG.apply_direction(end.normal)
+    assert _functional_near(tool, "push", point, normal)
+    hook = obj.regions_for("pull")[0]
+    point, normal = T_WORLD_HUNG.apply(hook.position), T_WORLD_HUNG.apply_direction(hook.normal)
+    assert _functional_near(tool, "pull", point, normal)
+    # candidates back some push points, not all: the hook's inside is no pushing face
+    assert 0 < tool.usable("pull").sum() < 0.25 * tool.tool2d.n_push
+    assert tool.usable("push").sum() < tool.tool2d.n_push
+
+
+def test_a_viewpoint_behind_flips_the_frame_and_keeps_the_outline(l_tool) -> None:
+    from shapely.geometry import Point, Polygon
+
+    from toolcog.perception.outline2d import outline_in_plane
+
+    tool, _ = l_tool
+    behind = tool.points.mean(axis=0) - np.array([0.0, 1.0, 0.0])
+    frame = facing_plane_frame(tool.points, behind)
+    assert frame.rotation[:, 2] @ tool.T_world_plane.rotation[:, 2] < -0.95
+    assert np.linalg.det(frame.rotation) == pytest.approx(1.0)
+    # in either frame the traced outline is counter-clockwise and holds the points
+    for T in (tool.T_world_plane, frame):
+        outline = Polygon(outline_in_plane(tool.points, T))
+        assert outline.exterior.is_ccw
+        local = T.inverse().apply(tool.points[::25])[:, :2]
+        grown = outline.buffer(0.004)
+        assert np.mean([grown.contains(Point(*q)) for q in local]) > 0.97
+
+
+def test_the_backing_rule() -> None:
+    from toolcog.planar.tool2d import Tool2D
+
+    square = Tool2D.from_outline([[0, 0], [0.1, 0], [0.1, 0.1], [0, 0.1]], "sq")
+    frame = SE3(np.eye(3), np.zeros(3))
+
+    def cand(position, direction) -> FunctionalityCandidate:
+        return FunctionalityCandidate(
+            np.array(position, float), np.array(direction, float), 1.0, frame
+        )
+
+    # at the middle of the +x side, pointing +x: backs the push points there
+    mask = backed_push_points(square, frame, [cand([0.1, 0.05, -0.01], [1, 0, 0])])
+    assert mask.any()
+    assert np.all(square.push_normals[mask] @ [1, 0] > 0.99)
+    assert np.all(np.abs(square.push_points[mask, 1] - 0.05) < 0.03)
+    # pointing out of the plane (the face towards the camera): backs nothing
+    assert not backed_push_points(square, frame, [cand([0.1, 0.05, 0], [0, 0, 1])]).any()
+    # too far away
+    assert not backed_push_points(square, frame, [cand([0.2, 0.05, 0], [1, 0, 0])]).any()
+    assert not backed_push_points(square, frame, []).any()
+
+
+def test_umbrella_crook_pulls(templates) -> None:
+    points, normals, viewpoint, obj = hung_views("umbrella")
+    tool = perceive_tool(points, normals, viewpoint, templates, "rack1")
+    crook = obj.regions_for("pull")[0]
+    point = T_WORLD_HUNG.apply(crook.position)
+    normal = T_WORLD_HUNG.apply_direction(crook.normal)
+    # push points lie every 2 cm on the outline's edges: round a 3 cm crook the nearest to
+    # its deepest point can face 50° away from it
+    assert _functional_near(tool, "pull", point, normal, angle=60.0)
+    assert tool.usable("pull").sum() <= 6
+
+
+def test_a_ball_is_no_pushing_tool_and_nothing_crashes(templates) -> None:
+    points, normals, viewpoint, _ = hung_views("ball")
+    seen = [SeenObject("rack0", points, normals, viewpoint)]
+    rack = perceive_rack(seen, templates, {"rack0": "ball"})
+    if rack.tools:
+        (ball,) = rack.tools
+        assert ball.truth_name == "ball"
+        assert not ball.usable("pull").any()
+    else:
+        assert "not a tool" in rack.rejected["rack0"]
+
+
+def test_a_flat_cloud_is_not_a_tool(templates) -> None:
+    rng = np.random.default_rng(1)
+    flat = np.column_stack([rng.uniform(0, 0.1, (200, 2)), np.zeros(200)])
+    with pytest.raises(ToolcogError):
+        perceive_tool(flat, None, [0, 0, 1], templates, "rack0")
+    with pytest.raises(ToolcogError, match="unknown motion"):
+        perceive_tool(flat, None, [0, 0, 1], {"lift": []}, "rack0")
+    assert issubclass(NotATool, ToolcogError)
+
+
+def test_perceive_table_finds_object_target_and_obstacle() -> None:
+    points, colours = _table_scene(np.random.default_rng(0))
+    table = perceive_table(points, colours)
+    assert np.linalg.norm(table.object_xy - [0.7, 0.1]) < 0.01
+    assert np.linalg.norm(table.target_xy - [1.1, 0.3]) < 0.01
+    assert table.obstacles_xy.shape == (1, 2)
+    assert np.linalg.norm(table.obstacles_xy[0] - [0.9, -0.2]) < 0.01
+    assert table.table_z == pytest.approx(0.75, abs=0.003)
+    assert 0.015 < table.obstacle_radii[0] < 0.03
+
+
+def test_perceive_table_says_what_is_missing() -> None:
+    points, colours = _table_scene(np.random.default_rng(0))
+    red = np.linalg.norm(colours - [0.9, 0.1, 0.1], axis=1) < 0.3
+    with pytest.raises(ToolcogError, match="no target"):
+        perceive_table(points[~red], colours[~red])
+    yellow = np.linalg.norm(colours - [1.0, 0.9, 0.1], axis=1) < 0.3
+    with pytest.raises(ToolcogError, match="no object"):
+        perceive_table(points[~yellow], colours[~yellow])

@@ -1,0 +1,263 @@
+"""From segmented clouds to what the full-robot augmentation works on (paper Sec. 4.6).
+
+The rack side: one object's cloud (world frame [m], seen from ``viewpoint``) becomes a
+:class:`~toolcog.tooluse.perceived_tool.PerceivedTool`: the tool's own plane with its z
+towards the viewpoint (the robot's side of the rack), its 2D outline there, and per
+motion which push points of the outline a detected functionality candidate backs.
+
+The table side: the tabletop cloud becomes the task's object, target and obstacle centres.
+
+Pure: plain arrays in, plain data out; no simulator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3, FloatArray, rotation_x
+from toolcog.perception.cloud import check_cloud
+from toolcog.perception.detect import DetectionResult, DetectParams, detect
+from toolcog.perception.matching import FunctionalityCandidate
+from toolcog.perception.outline2d import dominant_plane_frame
+from toolcog.perception.segmentation import segment_table_scene
+from toolcog.perception.template import SurfaceTemplate
+from toolcog.planar.tool2d import Tool2D
+from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
+
+#: Template names per motion: push forward and sideways use the same flat contact
+#: (the learnt ``push-forward`` and ``push-sideways``); pulling uses the hooks.
+MOTION_TEMPLATES: dict[str, tuple[str, ...]] = {
+    "push": ("push-forward", "push-sideways"),
+    "pull": ("pull-back",),
+}
+
+
+@dataclass(frozen=True)
+class BackingRule:
+    """When a functionality candidate backs a push point of the 2D tool.
+
+    The candidate's contact position, projected into the tool's plane, lies within
+    ``distance`` [m] of the push point, and its 3D task direction lies within ``angle``
+    [rad] of the push point's outward normal (an in-plane vector), so a candidate pointing
+    mostly out of the plane (a flat face towards the camera) backs nothing.
+    """
+
+    distance: float = 0.03
+    angle: float = np.deg2rad(45.0)
+
+
+@dataclass(frozen=True)
+class SeenObject:
+    """One object the rack cameras saw, segmented: points (N, 3) [m] and unit normals
+    (N, 3) facing the cameras (or None), world frame; ``viewpoint`` (3,) the cameras'
+    mean optical centre [m]; ``label`` the robot's name for it (``rack0``, ... in rack
+    order)."""
+
+    label: str
+    points: FloatArray
+    normals: FloatArray | None
+    viewpoint: FloatArray
+
+
+class NotATool(ToolcogError):
+    """A rack object whose cloud gives no 2D tool (e.g. a round ball seen from the front)."""
+
+
+@dataclass(frozen=True)
+class RackPerception:
+    """Every rack object perceived: ``tools`` those with a 2D tool (usable or not for a
+    motion: see their ``functional`` masks), ``rejected`` label -> why not a tool."""
+
+    tools: tuple[PerceivedTool, ...]
+    rejected: dict[str, str]
+
+
+@dataclass(frozen=True)
+class TablePerception:
+    """The tabletop as the robot sees it, world frame [m]: the object's and the target's
+    centres (2,), the obstacles' centres (K, 2) and radii (K,) (half their widest seen
+    extent on the table), the table's height ``table_z`` and the object's seen height."""
+
+    object_xy: FloatArray
+    target_xy: FloatArray
+    obstacles_xy: FloatArray
+    obstacle_radii: FloatArray
+    table_z: float
+    object_height: float
+
+
+def facing_plane_frame(points: FloatArray, viewpoint: ArrayLike) -> SE3:
+    """T_cloud_plane of a tool's own dominant plane (PCA: x its longest axis, z its
+    thinnest) with z turned towards ``viewpoint`` (a turn about x when it was away, which
+    mirrors y with it, so the frame stays right-handed), and its origin on the seen
+    surface: at the centroid across the plane, at the front-most points (98th percentile)
+    along z."""
+    frame = dominant_plane_frame(points)
+    view = np.asarray(viewpoint, dtype=float).reshape(3)
+    centroid = frame.translation
+    if (view - centroid) @ frame.rotation[:, 2] < 0:
+        frame = SE3(frame.rotation @ rotation_x(np.pi), centroid)
+    heights = (points - centroid) @ frame.rotation[:, 2]
+    front = float(np.percentile(heights, 98.0))
+    return SE3(frame.rotation, centroid + front * frame.rotation[:, 2])
+
+
+def seen_thickness(points: FloatArray, T_cloud_plane: SE3, floor: float = 0.01) -> float:
+    """The tool's depth behind its seen surface [m]: twice the seen points' extent along
+    the plane normal (2nd to 98th percentile; a round section shows the front half of its
+    depth, a flat one its face and edges), at least ``floor``. An over-estimate keeps the
+    held tool clear of the table."""
+    local = T_cloud_plane.inverse().apply(points)
+    lo, hi = np.percentile(local[:, 2], [2.0, 98.0])
+    return max(floor, 2.0 * float(hi - lo))
+
+
+def backed_push_points(
+    tool2d: Tool2D,
+    T_cloud_plane: SE3,
+    candidates: Sequence[FunctionalityCandidate],
+    rule: BackingRule | None = None,
+) -> NDArray[np.bool_]:
+    """(P,) True where push point p of ``tool2d`` (plane frame) is backed by a candidate
+    (cloud frame) under ``rule``."""
+    rule = rule or BackingRule()
+    mask = np.zeros(tool2d.n_push, dtype=bool)
+    if not candidates or tool2d.n_push == 0:
+        return mask
+    T_plane_cloud = T_cloud_plane.inverse()
+    positions = T_plane_cloud.apply(np.array([c.position for c in candidates]))[:, :2]
+    directions = T_plane_cloud.apply_direction(np.array([c.direction for c in candidates]))
+    near = (
+        np.linalg.norm(tool2d.push_points[:, None, :] - positions[None, :, :], axis=-1)
+        < rule.distance
+    )
+    # the normals are unit and in-plane, so this is the cosine of the 3D angle
+    aligned = tool2d.push_normals @ directions[:, :2].T > np.cos(rule.angle)
+    return np.asarray(np.any(near & aligned, axis=1), dtype=bool)
+
+
+def perceive_tool(
+    points: ArrayLike,
+    normals: ArrayLike | None,
+    viewpoint: ArrayLike,
+    templates_by_motion: Mapping[str, Sequence[SurfaceTemplate]],
+    label: str,
+    truth_name: str | None = None,
+    rule: BackingRule | None = None,
+) -> PerceivedTool:
+    """One rack object's cloud (world frame [m], normals facing the cameras or None,
+    seen from ``viewpoint`` (3,)) as a :class:`PerceivedTool`.
+
+    ``detect`` runs once per motion of ``templates_by_motion`` (e.g. ``push``: push-forward
+    and push-sideways; ``pull``: pull-back), all in the tool's plane facing the viewpoint
+    (:func:`facing_plane_frame`); ``functional[motion]`` marks the push points a candidate
+    of that motion backs (:class:`BackingRule`). A motion without templates gets an
+    all-False mask. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
+    for a bad cloud or an unknown motion.
+    """
+    unknown = sorted(set(templates_by_motion) - set(MOTIONS))
+    if unknown:
+        raise ToolcogError(f"{label}: unknown motion(s) {unknown}; known: {list(MOTIONS)}")
+    p = check_cloud(points, f"{label} points", min_points=3)
+    view = np.asarray(viewpoint, dtype=float).reshape(3)
+    n = None if normals is None else np.asarray(normals, dtype=float)
+    frame = facing_plane_frame(p, view)
+    params = DetectParams(T_cloud_plane=frame, viewpoint=view)
+    results: dict[str, DetectionResult] = {}
+    try:
+        for motion, templates in templates_by_motion.items():
+            if templates:
+                results[motion] = detect(p, n, list(templates), params, name=label)
+        if not results:  # no templates at all: the outline alone
+            results[""] = detect(p, n, [], params, name=label)
+    except ToolcogError as exc:
+        if "no 2D tool" in str(exc):
+            raise NotATool(f"{label}: not a tool: {exc}") from exc
+        raise
+    first = next(iter(results.values()))
+    functional = {
+        motion: (
+            backed_push_points(first.tool2d, frame, results[motion].candidates, rule)
+            if motion in results
+            else np.zeros(first.tool2d.n_push, dtype=bool)
+        )
+        for motion in templates_by_motion
+    }
+    return PerceivedTool(
+        label=label,
+        points=p,
+        T_world_plane=frame,
+        tool2d=first.tool2d,
+        functional=functional,
+        thickness=seen_thickness(p, frame),
+        truth_name=truth_name,
+    )
+
+
+def perceive_rack(
+    seen: Sequence[SeenObject],
+    templates_by_motion: Mapping[str, Sequence[SurfaceTemplate]],
+    truth_names: Mapping[str, str] | None = None,
+) -> RackPerception:
+    """:func:`perceive_tool` on every seen rack object; the ones that are not tools are
+    listed with the reason. ``truth_names`` (label -> library name) travels along for
+    reports only."""
+    tools, rejected = [], {}
+    names = truth_names or {}
+    for obj in seen:
+        try:
+            tools.append(
+                perceive_tool(
+                    obj.points,
+                    obj.normals,
+                    obj.viewpoint,
+                    templates_by_motion,
+                    obj.label,
+                    names.get(obj.label),
+                )
+            )
+        except NotATool as exc:
+            rejected[obj.label] = str(exc)
+    return RackPerception(tuple(tools), rejected)
+
+
+def perceive_table(
+    points: ArrayLike,
+    colours: ArrayLike,
+    object_colour: ArrayLike = (1.0, 1.0, 0.0),
+    target_colour: ArrayLike = (1.0, 0.0, 0.0),
+) -> TablePerception:
+    """The task's object (the yellow cluster), target (the red disc) and obstacles (every
+    other cluster above the table) from a tabletop cloud (world frame, z up [m]) and its
+    colours (N, 3) RGB (:func:`toolcog.perception.segmentation.segment_table_scene`).
+    Raises ToolcogError when the object or the target is not seen."""
+    scene = segment_table_scene(
+        points, colours, object_colour=object_colour, goal_colour=target_colour
+    )
+    if scene.object is None:
+        raise ToolcogError("table perception: no object (object-coloured cluster) on the table")
+    if scene.goal is None:
+        raise ToolcogError("table perception: no target (target-coloured disc) on the table")
+    obstacles = scene.obstacles
+    xy = np.array([o.position[:2] for o in obstacles]).reshape(-1, 2)
+    radii = np.array([_half_width(o.points) for o in obstacles], dtype=float)
+    table_z = float(-scene.table.offset / scene.table.normal[2])
+    return TablePerception(
+        object_xy=scene.object.position[:2].copy(),
+        target_xy=scene.goal.position[:2].copy(),
+        obstacles_xy=xy,
+        obstacle_radii=radii,
+        table_z=table_z,
+        object_height=scene.object.height,
+    )
+
+
+def _half_width(points: FloatArray) -> float:
+    """Half the widest extent [m] of ``points`` along world x or y."""
+    extent = points[:, :2].max(axis=0) - points[:, :2].min(axis=0)
+    return 0.5 * float(extent.max())
