@@ -14,8 +14,10 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from toolcog.errors import ToolcogError
+from toolcog.objects.fixtures import Box, outside_boxes
 from toolcog.perception.cloud import fuse_views
-from toolcog.perception.segmentation import segment_rack_tool
+from toolcog.perception.segmentation import rack_clusters, rack_plane, segment_rack_tool
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -23,6 +25,12 @@ IntArray = NDArray[np.int64]
 #: DBSCAN radius [m] of the rack tool's cluster: with 2 cm the strip a pan's rim hides of
 #: its handle (seen from the upper rack camera) splits the two.
 RACK_CLUSTER_EPS = 0.03
+#: Fewer points than this make a cluster noise, not an object on the rack.
+MIN_OBJECT_POINTS = 150
+#: An object whose lowest point lies within this of the shelf stands on it [m].
+SHELF_BAND = 0.03
+#: Clusters whose tops lie within this of each other hang in one row [m].
+ROW_BAND = 0.04
 
 
 class ColouredView(Protocol):
@@ -78,3 +86,65 @@ def perceive_rack_tool(
     middle = np.mean([v.viewpoint for v in views], axis=0)
     rack = segment_rack_tool(points, colours, viewpoint=middle, cluster_eps=cluster_eps)
     return RackScene(points, normals, view_of, rack.tool.indices)
+
+
+@dataclass(frozen=True)
+class SeenObject:
+    """One object the rack cameras saw, segmented: points (N, 3) [m] and unit normals
+    (N, 3) facing the cameras (or None), world frame; ``viewpoint`` (3,) the cameras'
+    mean optical centre [m]; ``label`` the robot's name for it (``rack0``, ... in rack
+    order, see :func:`perceive_rack_objects`)."""
+
+    label: str
+    points: FloatArray
+    normals: FloatArray | None
+    viewpoint: FloatArray
+
+
+def perceive_rack_objects(
+    views: Sequence[ColouredView],
+    fixtures: Sequence[Box] = (),
+    shelf_z: float | None = None,
+    cluster_eps: float = RACK_CLUSTER_EPS,
+    min_points: int = MIN_OBJECT_POINTS,
+) -> list[SeenObject]:
+    """Every object in front of the rack board, each its own cluster, in rack order.
+
+    The views are fused (normals facing each view's camera), the board plane fitted
+    (:func:`toolcog.perception.segmentation.rack_plane`), the points on the rack's known
+    ``fixtures`` (pegs; boxes grown by 3 mm) dropped, and the points in front of the board
+    clustered (``cluster_eps`` [m], clusters under ``min_points`` dropped as noise). Order:
+    the hanging objects row by row from the top (left to right within a row), then those
+    standing on the shelf at ``shelf_z`` [m] (lowest point within SHELF_BAND of it) left to
+    right; "left" is world -x. Labels ``rack0``, ``rack1``, ... follow that order.
+    """
+    if not views:
+        raise ToolcogError("no rack view to perceive")
+    points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
+    middle = np.mean([v.viewpoint for v in views], axis=0)
+    board = rack_plane(points, middle)
+    keep = outside_boxes(points, fixtures)
+    groups = rack_clusters(points, board, 0.01, cluster_eps, min_points, keep)
+    ordered = rack_order([points[g] for g in groups], shelf_z)
+    return [
+        SeenObject(f"rack{i}", points[groups[k]], normals[groups[k]], middle)
+        for i, k in enumerate(ordered)
+    ]
+
+
+def rack_order(clouds: Sequence[FloatArray], shelf_z: float | None = None) -> list[int]:
+    """Indices of ``clouds`` (world frame, z up [m]) in rack order: hanging ones by rows
+    from the top (tops within ROW_BAND of the row's highest), each row by x; then the ones
+    standing on the shelf at ``shelf_z`` by x."""
+    tops = np.array([c[:, 2].max() for c in clouds])
+    lows = np.array([c[:, 2].min() for c in clouds])
+    xs = np.array([c[:, 0].mean() for c in clouds])
+    standing = np.zeros(len(clouds), dtype=bool) if shelf_z is None else lows < shelf_z + SHELF_BAND
+    order: list[int] = []
+    hanging = [int(i) for i in np.argsort(-tops) if not standing[i]]
+    while hanging:
+        row = [i for i in hanging if tops[i] > tops[hanging[0]] - ROW_BAND]
+        order += sorted(row, key=lambda i: xs[i])
+        hanging = [i for i in hanging if i not in row]
+    order += sorted(np.flatnonzero(standing).tolist(), key=lambda i: xs[i])
+    return order

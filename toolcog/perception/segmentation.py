@@ -198,6 +198,25 @@ def _pick(clusters: list[Cluster], colour: FloatArray, tolerance: float) -> Clus
     return max(matching, key=lambda k: len(k.indices)) if matching else None
 
 
+def rack_plane(
+    points: FloatArray,
+    viewpoint: ArrayLike,
+    up_hint: ArrayLike = (0.0, 0.0, 1.0),
+    plane_distance: float = 0.006,
+) -> Plane:
+    """The rack's vertical plane (its board): the largest RANSAC plane whose normal is within
+    30° of horizontal (perpendicular to ``up_hint``), normal towards ``viewpoint``."""
+    p = check_cloud(points, min_points=3)
+    up = unit_vector(up_hint, "up hint")
+    allowed = np.ones(len(p), dtype=bool)
+    for attempt in range(4):
+        rack = fit_plane(p, plane_distance, allowed=allowed, seed=attempt)
+        if abs(rack.normal @ up) < np.sin(np.deg2rad(30.0)):
+            return _oriented(rack, np.asarray(viewpoint, float))
+        allowed[rack.inliers] = False  # a horizontal plane (floor, shelf): look for the next
+    raise ToolcogError("no vertical rack plane found in the cloud")
+
+
 def segment_rack_tool(
     points: ArrayLike,
     colours: ArrayLike | None = None,
@@ -208,25 +227,31 @@ def segment_rack_tool(
     cluster_eps: float = 0.02,
     min_cluster_points: int = 50,
 ) -> RackTool:
-    """The tool on the rack: fit the rack's vertical plane (normal within 30° of horizontal,
-    perpendicular to ``up_hint``), keep points more than ``min_offset`` [m] in front of it
-    (on the ``viewpoint``'s side), and return their largest cluster.
+    """The tool on the rack: fit the rack's vertical plane (:func:`rack_plane`), keep points
+    more than ``min_offset`` [m] in front of it (on the ``viewpoint``'s side), and return
+    their largest cluster.
     """
     p = check_cloud(points, min_points=3)
     c = np.zeros_like(p) if colours is None else _check_colours(colours, len(p))
-    up = unit_vector(up_hint, "up hint")
-    view = np.asarray(viewpoint, float)
-    allowed = np.ones(len(p), dtype=bool)
-    for attempt in range(4):
-        rack = fit_plane(p, plane_distance, allowed=allowed, seed=attempt)
-        if abs(rack.normal @ up) < np.sin(np.deg2rad(30.0)):
-            break
-        allowed[rack.inliers] = False  # a horizontal plane (floor, shelf): look for the next
-    else:
-        raise ToolcogError("no vertical rack plane found in the cloud")
-    rack = _oriented(rack, view)
-    front = np.flatnonzero(rack.signed_distance(p) > min_offset)
-    groups = euclidean_clusters(p[front], cluster_eps, min_cluster_points)
+    rack = rack_plane(p, viewpoint, up_hint, plane_distance)
+    groups = rack_clusters(p, rack, min_offset, cluster_eps, min_cluster_points)
     if not groups:
         raise ToolcogError("nothing in front of the rack plane: no tool on the rack")
-    return RackTool(_cluster(front[groups[0]], p, c, rack), rack)
+    return RackTool(_cluster(groups[0], p, c, rack), rack)
+
+
+def rack_clusters(
+    points: FloatArray,
+    rack: Plane,
+    min_offset: float = 0.01,
+    cluster_eps: float = 0.02,
+    min_cluster_points: int = 50,
+    keep: NDArray[np.bool_] | None = None,
+) -> list[IntArray]:
+    """DBSCAN clusters (indices into ``points``, largest first) of the points more than
+    ``min_offset`` [m] in front of the ``rack`` plane (and ``keep``, when given)."""
+    front = rack.signed_distance(points) > min_offset
+    if keep is not None:
+        front &= keep
+    index = np.flatnonzero(front)
+    return [index[g] for g in euclidean_clusters(points[index], cluster_eps, min_cluster_points)]

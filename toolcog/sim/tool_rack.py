@@ -81,11 +81,14 @@ def peg_pose(
     shift: float = 0.03,
     max_turn: float = np.deg2rad(3.0),
     drop: float = 0.002,
+    balanced: bool = False,
 ) -> SE3:
     """``T_world_object`` of ``model`` just above the pegs, in its rack orientation turned
     by U(±max_turn) [rad] about the board normal and about the vertical, shifted along the
     rack by U(±shift) [m], its back U(gap) [m] in front of the board, its lowest point over
-    the pegs ``drop`` [m] above their tops."""
+    the pegs ``drop`` [m] above their tops. Centred on the rack: its bounding box, or with
+    ``balanced`` where it rests level on both pegs with its centre of mass between them
+    (:func:`balanced_middle`: a tool heavy at one end, such as an umbrella, would tip)."""
     p = params or PegParams()
     pegs = peg_boxes(layout, p)
     turn, yaw = rng.uniform(-max_turn, max_turn, size=2)
@@ -99,6 +102,8 @@ def peg_pose(
     v = np.vstack([model.mesh.vertices, surface]) @ R.T
     t = np.zeros(3)
     middle = 0.5 * (v[:, 0].min() + v[:, 0].max())
+    if balanced:
+        middle = balanced_middle(v, float(R[0] @ hull_mass_centre(model.mesh)), pegs)
     t[0] = layout.rack_center[0] + rng.uniform(-shift, shift) - middle
     t[1] = board_front_y(layout) + rng.uniform(*gap) - v[:, 1].min()
     over = np.zeros(len(v), dtype=bool)
@@ -115,10 +120,47 @@ def peg_pose(
     return SE3(R, t)
 
 
+def balanced_middle(
+    v: FloatArray, mass_x: float, pegs: tuple[Box, ...], step: float = 0.005
+) -> float:
+    """The x of a tool's points ``v`` (N, 3) (in its rack orientation, tool's origin) to put
+    at the middle between the ``pegs``: of the places (every ``step`` [m]) where its centre
+    of mass ``mass_x`` lies between the pegs (2 cm in), the one where the tool's underside
+    is most level over both pegs, each 1 cm wider on either side (its lowest points at
+    their middles and edges differ least: it rests on both); each cm away from its bounding
+    box's middle counts as 0.1 mm more (the middle wins a tie). The bounding box's middle
+    when there is no such place."""
+    x0 = 0.5 * (pegs[0].center[0] + pegs[-1].center[0])
+    samples = np.concatenate(
+        [peg.center[0] - x0 + np.array([-1.0, 0.0, 1.0]) * (peg.half[0] + 0.01) for peg in pegs]
+    )
+    offsets = [peg.center[0] - x0 for peg in pegs]
+    mid = 0.5 * (v[:, 0].min() + v[:, 0].max())
+    best, best_score = mid, np.inf
+    for m in np.arange(v[:, 0].min(), v[:, 0].max() + step, step):
+        lows = [v[np.abs(v[:, 0] - (m + x)) <= 0.003, 2] for x in samples]
+        inside = min(offsets) + 0.02 < mass_x - m < max(offsets) - 0.02
+        if not inside or any(len(z) == 0 for z in lows):
+            continue
+        score = float(np.ptp([z.min() for z in lows])) + 0.01 * abs(m - mid)
+        if score < best_score:
+            best, best_score = float(m), score
+    return best
+
+
 def convex_parts(mesh: trimesh.Trimesh) -> list[FloatArray]:
     """Convex-hull vertices (k_i, 3) of each connected part of ``mesh`` [m]."""
     parts = mesh.split(only_watertight=False) or [mesh]
     return [np.asarray(p.convex_hull.vertices, dtype=float) for p in parts if len(p.vertices) >= 4]
+
+
+def hull_mass_centre(mesh: trimesh.Trimesh) -> FloatArray:
+    """Centre of mass (3,) [m] of the body :func:`add_free_tool` builds from ``mesh``: its
+    parts' convex hulls, of uniform density (a hook's hull fills its crook, so it lies
+    towards the hook from the mesh's own)."""
+    hulls = [trimesh.convex.convex_hull(part) for part in convex_parts(mesh)]
+    volumes = np.array([h.volume for h in hulls])
+    return np.asarray(volumes @ np.array([h.center_mass for h in hulls]) / volumes.sum())
 
 
 def add_free_tool(

@@ -24,6 +24,7 @@ from toolcog.perception.cloud import check_cloud
 from toolcog.perception.detect import DetectionResult, DetectParams, detect
 from toolcog.perception.matching import FunctionalityCandidate
 from toolcog.perception.outline2d import dominant_plane_frame
+from toolcog.perception.rack import SeenObject as SeenObject  # what perceive_rack takes
 from toolcog.perception.segmentation import segment_table_scene
 from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.tool2d import Tool2D
@@ -49,19 +50,6 @@ class BackingRule:
 
     distance: float = 0.03
     angle: float = np.deg2rad(45.0)
-
-
-@dataclass(frozen=True)
-class SeenObject:
-    """One object the rack cameras saw, segmented: points (N, 3) [m] and unit normals
-    (N, 3) facing the cameras (or None), world frame; ``viewpoint`` (3,) the cameras'
-    mean optical centre [m]; ``label`` the robot's name for it (``rack0``, ... in rack
-    order)."""
-
-    label: str
-    points: FloatArray
-    normals: FloatArray | None
-    viewpoint: FloatArray
 
 
 class NotATool(ToolcogError):
