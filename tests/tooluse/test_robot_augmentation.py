@@ -137,3 +137,16 @@ def test_bounds_are_exact_for_zero(robot: ToolUseRobot) -> None:
                         pruned += 1
                         assert problem.utility((2 * g + o, p)) == 0.0
     assert pruned > 0
+
+
+def test_heat_map_figure_is_written(s2_result, tmp_path) -> None:
+    from toolcog.tooluse.robot_figures import tool_figure, utility_matrices
+
+    tool = rack_tool()
+    (matrix,) = utility_matrices(s2_result, tool.tool2d)
+    assert matrix.shape == (tool.tool2d.n_grasp, tool.tool2d.n_push)
+    plan = s2_result.plan
+    assert matrix[plan.grasp, plan.points[0]] == pytest.approx(plan.utility)
+    path = tmp_path / "rack0.png"
+    tool_figure(path, tool, s2_result, "S2-1")
+    assert path.stat().st_size > 10_000

@@ -118,6 +118,7 @@ class ToolAugmentation:
         elapsed_s: wall time [s]; reason: why infeasible ("" when feasible).
         utilities: every evaluated action's utility, keyed by (go, p) or (go, v, p1, p2).
         pushes_checked: pushes that reached the IK; failures: how often each check failed.
+        bound_evaluations: prefixes MCTS bounded (0 for the exhaustive search).
     """
 
     tool: str
@@ -133,6 +134,7 @@ class ToolAugmentation:
     utilities: dict[tuple[int, ...], float] = field(repr=False, default_factory=dict)
     pushes_checked: int = 0
     failures: dict[str, int] = field(default_factory=dict)
+    bound_evaluations: int = 0
 
     @property
     def utility(self) -> float:
@@ -153,6 +155,7 @@ class ToolAugmentation:
             "reason": self.reason,
             "pushes_checked": self.pushes_checked,
             "failures": dict(self.failures),
+            "bound_evaluations": self.bound_evaluations,
         }
 
 
@@ -204,12 +207,12 @@ def solve_tool(
     started = time.perf_counter()
     problem = RobotToolProblem(task, tool, robot, motion, params)
     if method == "mcts":
-        utilities, evaluations = _search_mcts(
+        utilities, evaluations, bounded = _search_mcts(
             problem, nsim, seed, progress, bounds, prune_dominated, greedy_rollouts
         )
     else:
         utilities = {a: problem.utility(a) for a in problem.actions()}
-        evaluations = len(utilities)
+        evaluations, bounded = len(utilities), 0
     feasible = {a: u for a, u in utilities.items() if u > 0.0}
     best = max(feasible, key=lambda a: (feasible[a], [-i for i in a]), default=None)
     plan = describe_plan(problem, best, feasible[best]) if best is not None else None
@@ -227,6 +230,7 @@ def solve_tool(
         utilities=utilities,
         pushes_checked=problem.pushes_checked,
         failures=dict(problem.failures),
+        bound_evaluations=bounded,
     )
 
 
@@ -261,10 +265,10 @@ def _search_mcts(
     bounds: Sequence[str],
     prune_dominated: bool,
     greedy_rollouts: bool,
-) -> tuple[dict[tuple[int, ...], float], int]:
+) -> tuple[dict[tuple[int, ...], float], int, int]:
     space = RobotToolSpace(problem, bounds)
     if space.empty:
-        return {}, 0
+        return {}, 0, 0
     result = mcts(
         space,
         nsim,
@@ -275,7 +279,7 @@ def _search_mcts(
         greedy_rollouts=greedy_rollouts,
     )
     utilities = {space.to_problem_action(a): r for a, r in result.rewards.items()}
-    return utilities, result.evaluations
+    return utilities, result.evaluations, result.bounds
 
 
 def infeasible_reason(problem: RobotToolProblem) -> str:
