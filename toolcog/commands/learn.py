@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -29,10 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from toolcog.errors import ToolcogError
-    from toolcog.functionality.config import load_acquisition_config
-    from toolcog.functionality.learn import acquisition_request, check_seed
-    from toolcog.functionality.template import load_template, save_template, template_path
-    from toolcog.limits import MAX_TRIALS, check_output_dir, check_range
+    from toolcog.functionality.learn import check_seed
+    from toolcog.limits import MAX_TRIALS, check_range
     from toolcog.motion.task_controllers import check_task
 
     task = check_task(args.task)
@@ -42,26 +43,70 @@ def run(args: argparse.Namespace) -> int:
         check_seed(args.seed)
     except ToolcogError:
         raise ToolcogError(f"--seed must be an integer >= 0, got {args.seed}") from None
-    path = template_path(task, args.out)
-    config = load_acquisition_config(args.config)
-    n_trials = args.trials if args.trials is not None else config.trials
-    request = acquisition_request(config, n_trials, args.seed)
+    learnt = learn_or_load(
+        task,
+        args.trials,
+        args.seed,
+        args.out,
+        args.config,
+        args.force,
+        announce=None if args.json else print,
+        show_bar=not args.json,
+    )
+    _report(learnt.template, learnt.path, learnt.figure, args.json, learnt.cached, learnt.stale)
+    return 0
+
+
+@dataclass(frozen=True)
+class Learnt:
+    """A template on disk: ``path``, its picture ``figure`` (None when it was cached),
+    whether it was ``cached``, and why a cached one was relearnt (``stale``)."""
+
+    template: Any
+    path: Path
+    figure: Path | None
+    cached: bool
+    stale: str | None
+
+
+def learn_or_load(
+    task: str,
+    trials: int | None = None,
+    seed: int = 0,
+    out: Path | None = None,
+    config_path: Path | None = None,
+    force: bool = False,
+    announce: Callable[[str], None] | None = None,
+    show_bar: bool = True,
+) -> Learnt:
+    """The template of ``task``: the cached one when it was made with the same trials,
+    seed and config (and has its picture), else acquired in SAPIEN now (a progress bar on
+    stderr with ``show_bar``; why a cached one is relearnt goes to ``announce``) and
+    cached."""
+    from toolcog.functionality.config import load_acquisition_config
+    from toolcog.functionality.learn import acquisition_request
+    from toolcog.functionality.template import load_template, save_template, template_path
+    from toolcog.limits import check_output_dir
+
+    path = template_path(task, out)
+    config = load_acquisition_config(config_path)
+    n_trials = trials if trials is not None else config.trials
+    request = acquisition_request(config, n_trials, seed)
     picture = path.with_suffix(".png")
     stale = None
-    if path.is_file() and not args.force:
+    if path.is_file() and not force:
         template = load_template(path)
         if template.request == request and picture.is_file():
-            _report(template, path, None, args.json, cached=True)
-            return 0
+            return Learnt(template, path, None, True, None)
         stale = (
             f"cached template {path} was made with {_describe(template.request)}; "
             f"relearning with {_describe(request)}"
             if template.request != request
             else f"cached template {path} has no picture {picture.name}; relearning"
         )
-        if not args.json:
-            print(f"{task}: {stale}", flush=True)
-    check_output_dir("--out" if args.out is not None else "template cache", path.parent)
+        if announce is not None:
+            announce(f"{task}: {stale}")
+    check_output_dir("--out" if out is not None else "template cache", path.parent)
 
     from tqdm import tqdm
 
@@ -69,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     from toolcog.functionality.learn import acquire
     from toolcog.sim.contact_trial import sapien_trial_scene
 
-    with tqdm(total=n_trials, desc=f"learn {task}", unit="trial", disable=args.json) as bar:
+    with tqdm(total=n_trials, desc=f"learn {task}", unit="trial", disable=not show_bar) as bar:
         successes = 0
 
         def progress(_k: int, success: bool) -> None:
@@ -78,14 +123,13 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix(success=successes)
             bar.update(1)
 
-        acq = acquire(task, config, args.seed, n_trials, progress, scenes=sapien_trial_scene)
+        acq = acquire(task, config, seed, n_trials, progress, scenes=sapien_trial_scene)
     # The template is written last, so a template on disk always has its own picture: an
     # interrupted run leaves no template (the next run relearns) or both files.
     path.unlink(missing_ok=True)
     figure = save_acquisition_figure(acq, picture)
     save_template(acq.template, path)
-    _report(acq.template, path, figure, args.json, cached=False, stale=stale)
-    return 0
+    return Learnt(acq.template, path, figure, False, stale)
 
 
 def _describe(request: dict | None) -> str:  # type: ignore[type-arg]

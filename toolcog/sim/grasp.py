@@ -112,6 +112,7 @@ class Picker:
         self.executor = Executor(self.drive)
         self.limits = robot_limits(config)
         self.squeezing = False
+        self.finger_hold: FloatArray | None = None  # fingers held at these positions
         self.tracking_error = 0.0
         self._watch: list[tuple[str, SE3, FloatArray]] = []  # (tool, T_tcp_tool ref, point)
         self.worst = NO_SLIP
@@ -165,6 +166,8 @@ class Picker:
 
     def _finger_targets(self) -> FloatArray:
         g = self.gripper
+        if self.finger_hold is not None and not self.squeezing:
+            return self.finger_hold.copy()
         if not self.squeezing:
             return np.full(len(self.fingers), g.open)
         mean = float(np.mean(self.world.joint_positions()[self.fingers]))
@@ -182,8 +185,18 @@ class Picker:
     def open_gripper(self) -> None:
         """Fingers to the open position at once (before an approach)."""
         self.squeezing = False
+        self.finger_hold = None
         q = self.world.joint_positions()
         q[self.fingers] = self.gripper.open
+        self.world.set_joint_positions(q)
+
+    def hold_fingers(self, q_fingers: FloatArray) -> None:
+        """Fingers to positions ``q_fingers`` at once, and held there (a hand posture for
+        pushing with the bare hand) [m]."""
+        self.squeezing = False
+        self.finger_hold = np.asarray(q_fingers, dtype=float).copy()
+        q = self.world.joint_positions()
+        q[self.fingers] = self.finger_hold
         self.world.set_joint_positions(q)
 
     def close_gripper(self, timeout: float = 2.0, settle: float = 0.3) -> float:
@@ -304,6 +317,15 @@ class Picker:
                 True,
             )
         return None
+
+    def move_by(
+        self, offset: FloatArray, allowed: Collection[str] = (), speed: float = 0.08
+    ) -> str:
+        """Move the TCP straight by ``offset`` (3,) [m] (world, orientation kept), e.g. to
+        lift a held tool off the object after a push; "" or why not."""
+        here = self.tcp_pose()
+        there = SE3(here.rotation, here.translation + np.asarray(offset, dtype=float))
+        return self._cartesian(here, there, speed, allowed)
 
     # -- the pick ------------------------------------------------------------------------------
     def _cartesian(self, T_start: SE3, T_end: SE3, speed: float, allowed: Collection[str]) -> str:

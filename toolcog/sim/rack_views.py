@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from toolcog.kinematics.poses import FloatArray
 from toolcog.perception.rack import SeenObject, perceive_rack_objects
 from toolcog.sim.object_scene import RenderedCloud, render_cloud, render_rack_views
 from toolcog.sim.tooluse_world import TooluseWorld
 from toolcog.sim.world import WorldLayout
-from toolcog.tooluse.perceive_tools import TablePerception, perceive_table
+from toolcog.tooluse.perceive_tools import TablePerception, perceive_object, perceive_table
 
 #: The table camera's region of interest reaches this high above the table top [m].
 TABLE_ROI_HEIGHT = 0.3
@@ -36,6 +37,15 @@ def see_table(
     (:func:`toolcog.tooluse.perceive_tools.perceive_table`), the view cut to the table."""
     cloud = table_region(render_cloud(tw.world, camera, rng, depth_noise), tw.world.layout)
     return perceive_table(cloud.points, cloud.colours)
+
+
+def see_object(
+    tw: TooluseWorld, rng: np.random.Generator, camera: str = "table", depth_noise: float = 0.001
+) -> FloatArray:
+    """The object's centre (2,) [m] as ``camera`` sees it (the target may be hidden under
+    it, or the obstacles behind the arm: only the object is asked for)."""
+    cloud = table_region(render_cloud(tw.world, camera, rng, depth_noise), tw.world.layout)
+    return perceive_object(cloud.points, cloud.colours)
 
 
 def table_region(cloud: RenderedCloud, layout: WorldLayout, margin: float = 0.02) -> RenderedCloud:

@@ -245,6 +245,17 @@ def perceive_table(
     )
 
 
+def perceive_object(
+    points: ArrayLike, colours: ArrayLike, object_colour: ArrayLike = (1.0, 1.0, 0.0)
+) -> FloatArray:
+    """The object's centre (2,) [m] (the object-coloured cluster) in a tabletop cloud, as
+    :func:`perceive_table` finds it; raises ToolcogError when it is not seen."""
+    scene = segment_table_scene(points, colours, object_colour=object_colour)
+    if scene.object is None:
+        raise ToolcogError("table perception: no object (object-coloured cluster) on the table")
+    return scene.object.position[:2].copy()
+
+
 def _half_width(points: FloatArray) -> float:
     """Half the widest extent [m] of ``points`` along world x or y."""
     extent = points[:, :2].max(axis=0) - points[:, :2].min(axis=0)

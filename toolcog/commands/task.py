@@ -1,0 +1,158 @@
+"""``toolcog task``: one tool-use scene end to end in SAPIEN (paper Sec. 4.6).
+
+Perceive the table, try the bare hand, else turn to the rack, perceive its objects, choose
+a tool by utility, grasp it and do the task with it; write a report folder. The command
+contract is in the README ("Commands").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from toolcog.limits import check_nsim, check_seed
+
+#: Where the functionality templates come from.
+TEMPLATE_SOURCES = ("learnt", "example")
+#: The templates of each motion (acquisition task names).
+MOTION_TASKS = {"push": ("push-forward", "push-sideways"), "pull": ("pull-back",)}
+DEFAULT_NSIM = 800
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "task",
+        help="run one tool-use scene end to end in SAPIEN (paper Sec. 4.6)",
+        description="Perceive the scene, try the bare hand, else choose a tool from the rack "
+        "by utility, grasp it and do the task with it; writes a report folder.",
+    )
+    parser.add_argument("scene", type=Path, help="scene YAML, e.g. config/scenes/s2_trial1.yaml")
+    parser.add_argument(
+        "--report", type=Path, default=None, help="report folder (default toolcog-reports/SCENE)"
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the world's noise and of the search (default: the scene's, else 0)",
+    )
+    add_run_options(parser)
+    parser.set_defaults(handler=run)
+
+
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """Options shared with ``toolcog tooluse-experiment``."""
+    parser.add_argument(
+        "--nsim", type=int, default=DEFAULT_NSIM, help=f"MCTS simulations per tool ({DEFAULT_NSIM})"
+    )
+    parser.add_argument(
+        "--templates",
+        choices=TEMPLATE_SOURCES,
+        default="learnt",
+        help="functionality templates: learnt with the robot's own hand (learnt first when "
+        "not cached, about 35 s each) or the synthetic examples",
+    )
+    parser.add_argument(
+        "--open-loop", action="store_true", help="execute the plan without looking again"
+    )
+    parser.add_argument(
+        "--no-hand",
+        action="store_true",
+        help="skip the bare-hand check: go to the rack at once (tests tool use anywhere)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from toolcog.limits import check_output_dir
+    from toolcog.tooluse.scene import load_scene
+
+    check_nsim(args.nsim, "--nsim")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
+    scene = load_scene(args.scene)
+    folder = check_output_dir("--report", args.report or Path("toolcog-reports") / scene.name)
+    seed = args.seed if args.seed is not None else (scene.seed or 0)
+    templates = motion_templates(args.templates)
+    outcome = run_scene(
+        scene, seed, args.nsim, templates, not args.open_loop, folder, not args.no_hand
+    )
+    if args.json:
+        json.dump(outcome, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    print(summary_line(outcome, folder))
+    return 0
+
+
+def summary_line(outcome: dict[str, Any], folder: Path) -> str:
+    result = "success" if outcome["success"] else f"failed ({outcome['failure_stage']})"
+    tool = outcome["tool"] or "the bare hand"
+    line = (
+        f"{outcome['scene']}: {result} with {tool}; object {outcome['final_distance_m']:.3f} m "
+        f"from the target; {outcome['elapsed_s']:.1f} s; report in {folder}"
+    )
+    return line + (f"\n  {outcome['reason']}" if outcome["reason"] else "")
+
+
+def motion_templates(source: str) -> dict[str, list[Any]]:
+    """The functionality templates of each motion: learnt (acquired now when not cached)
+    or the synthetic examples."""
+    from toolcog.perception.from_acquisition import load_surface_templates
+    from toolcog.perception.template import example_template_sets
+
+    examples = example_template_sets()
+
+    templates: dict[str, list[Any]] = {}
+    for motion, tasks in MOTION_TASKS.items():
+        templates[motion] = []
+        for task in tasks:
+            if source == "learnt":
+                from toolcog.commands.learn import learn_or_load
+
+                learn_or_load(task, announce=_say)
+                templates[motion] += load_surface_templates(task)
+            else:
+                if task in examples:  # push-sideways has no synthetic example
+                    templates[motion] += load_surface_templates(f"example:{task}")
+    return templates
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def run_scene(
+    scene: Any,
+    seed: int,
+    nsim: int,
+    templates: dict[str, list[Any]],
+    closed_loop: bool,
+    folder: Path,
+    try_hand: bool = True,
+) -> dict[str, Any]:
+    """Run one scene in SAPIEN and write its report folder; returns the outcome object."""
+    import numpy as np
+
+    from toolcog.sim.tooluse_task import SapienTaskWorld
+    from toolcog.tooluse.pipeline import TaskOptions, run_task
+    from toolcog.tooluse.report import write_report
+    from toolcog.tooluse.tooluse_robot import ToolUseRobot
+
+    started = time.perf_counter()
+
+    def progress(stage: str) -> None:
+        _say(f"[{time.perf_counter() - started:6.1f} s] {scene.name}: {stage}")
+
+    progress("building the world")
+    world = SapienTaskWorld.build(scene, np.random.default_rng(seed))
+    robot = ToolUseRobot(world.world.robot_config, world.layout)
+    options = TaskOptions(nsim=nsim, seed=seed, closed_loop=closed_loop, try_hand=try_hand)
+    report = run_task(scene, world, robot, templates, options, progress=progress)
+    write_report(folder, report, world.snapshots)
+    progress("done" if report.success else f"failed ({report.failure_stage}): {report.reason}")
+    return report.to_json()

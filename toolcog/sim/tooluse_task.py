@@ -1,0 +1,218 @@
+"""The Sec. 4.6 pipeline's world in SAPIEN: :class:`SapienTaskWorld` implements
+:class:`toolcog.tooluse.pipeline.TaskWorld` on a :class:`~toolcog.sim.tooluse_world.TooluseWorld`.
+
+Seeing goes through the rendered cameras (:mod:`toolcog.sim.rack_views`); doing goes
+through the :class:`~toolcog.sim.grasp.Picker` (OMPL-planned, Ruckig-timed free moves and
+IK-tracked Cartesian moves streamed by the executor to the joint drives). The simulator's
+truth is read only where a real robot would have a sensor we do not model (which body the
+fingers hold, and the tool's pose in the hand: the in-hand pose measurement) and for the
+report's outcome. World frame [m].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.tool_extension import (
+    attach_perceived_tool,
+    corrected_tool_pose,
+    perceived_tool_pieces,
+)
+from toolcog.kinematics.tool_geometry import grown_cells
+from toolcog.motion.cartesian_tracking import JointPath
+from toolcog.motion.planning import ToolAttachment
+from toolcog.motion.planning_scene import Box as PlanningBox
+from toolcog.motion.planning_scene import ConvexMesh, Cylinder, Primitive
+from toolcog.motion.task_controllers import MotionParams, plan_push
+from toolcog.perception.rack import SeenObject
+from toolcog.planar.task import Circle
+from toolcog.sim.grasp import Picker
+from toolcog.sim.rack_views import see_object, see_rack_objects, see_table
+from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
+from toolcog.sim.world import WorldLayout
+from toolcog.tooluse.grasp_sequence import GraspParams, plan_grasp_sequence
+from toolcog.tooluse.hand_check import HandPlan
+from toolcog.tooluse.perceive_tools import TablePerception
+from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.pipeline import Outcome
+from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
+from toolcog.tooluse.scene import OBJECT_HEIGHT, OBJECT_RADIUS, OBSTACLE_HEIGHT, Scene
+
+#: A push with a held tool: 6 cm/s, the tool kept 1.5 cm clear of the table.
+TOOL_PUSH = MotionParams(speed=0.06, table_clearance=0.015)
+#: After a push the held tool goes back and up by this much [m], out of the object's way and
+#: of the table camera's view of it.
+BACK_OFF = 0.03
+LIFT_OFF = 0.08
+#: Moments whose camera pictures the report keeps, and the cameras pictured.
+SNAPSHOT_CAMERAS = ("table", "rack")
+#: Reasons of the Picker that mean no motion was found (rather than a motion that failed).
+_PLANNING_REASONS = ("planning", "timing", "no collision-free", "the push has no IK path")
+
+
+def _stage(reason: str) -> str:
+    return "planning" if reason.startswith(_PLANNING_REASONS) else "execution"
+
+
+class SapienTaskWorld:
+    """The pipeline's eyes and hands in a SAPIEN :class:`TooluseWorld`."""
+
+    def __init__(self, tw: TooluseWorld, rng: np.random.Generator, depth_noise: float = 0.001):
+        self.tw, self.world, self.rng, self.depth_noise = tw, tw.world, rng, depth_noise
+        self.picker = Picker(self.world)
+        self.snapshots: dict[str, dict[str, np.ndarray]] = {}
+        self._table: TablePerception | None = None
+        self._seen: dict[str, SeenObject] = {}
+        self._held: str | None = None
+        self._T_tcp_plane: SE3 | None = None
+
+    @staticmethod
+    def build(scene: Scene, rng: np.random.Generator) -> SapienTaskWorld:
+        """The world of ``scene``: its object, target, obstacles and rack."""
+        tw = tooluse_world(scene.object_xy, scene.target_xy, scene.obstacles_xy, scene.rack, rng)
+        return SapienTaskWorld(tw, rng)
+
+    @property
+    def layout(self) -> WorldLayout:
+        return self.world.layout
+
+    # --- seeing ---------------------------------------------------------------------------
+    def see_table(self) -> TablePerception:
+        self._table = see_table(self.tw, self.rng, depth_noise=self.depth_noise)
+        return self._table
+
+    def see_object(self) -> FloatArray:
+        """The object's centre (2,) [m] as the table camera sees it now."""
+        return see_object(self.tw, self.rng, depth_noise=self.depth_noise)
+
+    def see_rack(self) -> Sequence[SeenObject]:
+        seen = see_rack_objects(self.tw, self.rng, self.depth_noise)
+        self._seen = {s.label: s for s in seen}
+        return seen
+
+    def snapshot(self, label: str) -> None:
+        self.snapshots[label] = {
+            name: self.world.capture(name).rgb
+            for name in SNAPSHOT_CAMERAS
+            if name in self.world.cameras
+        }
+
+    # --- truth, for the report and the simulator's bookkeeping ---------------------------
+    def truth_name(self, label: str) -> str | None:
+        seen = self._seen.get(label)
+        if seen is None:
+            return None
+        return self.tw.truth.nearest_slot(seen.points.mean(axis=0)).name
+
+    def object_to_target(self) -> float:
+        xy = self.world.object_pose("object").translation[:2]
+        return float(np.linalg.norm(xy - self.tw.truth.target_xy))
+
+    # --- doing ----------------------------------------------------------------------------
+    def _cylinders(self, obstacles: Sequence[Circle]) -> list[Primitive]:
+        """Perceived obstacles as standing cylinders for the planner."""
+        z = self.layout.table_z + OBSTACLE_HEIGHT / 2
+        return [
+            Cylinder(
+                f"seen_obstacle{i}", o.radius, OBSTACLE_HEIGHT, SE3.from_translation([*o.centre, z])
+            )
+            for i, o in enumerate(obstacles)
+        ]
+
+    def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
+        picker = self.picker
+        for k, push in enumerate(plan.pushes):
+            picker.hold_fingers(push.q[0][picker.fingers])
+            zeros = np.zeros(len(push.times))
+            path = JointPath(push.times, push.q, zeros, zeros, True)
+            planner = picker.planner(obstacles=self._cylinders(obstacles))
+            reason = picker.move_to(path.q[0], planner)
+            if reason:
+                return Outcome(False, f"push {k + 1}: to its start: {reason}", _stage(reason))
+            result = picker.follow(path, allowed={"object"})
+            if not result.success:
+                return Outcome(False, f"push {k + 1}: {result.message}", "execution")
+        return Outcome(True)
+
+    def _rack_obstacles(self, tool: PerceivedTool) -> list[Primitive]:
+        """The rack's pegs and every seen rack object (grown voxel cells of its cloud)."""
+        pegs: list[Primitive] = [
+            PlanningBox(f"peg{i}", tuple(2.0 * b.half), SE3.from_translation(b.center))  # type: ignore[arg-type]
+            for i, b in enumerate(self.tw.fixtures)
+        ]
+        cells: list[Primitive] = []
+        for label, seen in self._seen.items():
+            for i, v in enumerate(grown_cells(seen.points)):
+                cells.append(ConvexMesh(f"seen_{label}_{i}", v, SE3.identity()))
+        return pegs + cells
+
+    def grasp(self, tool: PerceivedTool, plan: ToolPlan) -> Outcome:
+        name = self.truth_name(tool.label)
+        if name is None:
+            return Outcome(False, f"{tool.label} was not seen on the rack", "perception")
+        T_world_body_seen = self.world.object_pose(name)  # the in-hand pose measurement's reference
+        sequence = plan_grasp_sequence(plan.T_world_tcp_grasp, GraspParams())
+        report = self.picker.pick(name, sequence, self.rng, self._rack_obstacles(tool), hold=0.5)
+        if not report.lifted:
+            return Outcome(False, f"grasp: {report.reason}", _stage(report.reason))
+        T_tcp_body_planned = plan.T_world_tcp_grasp.inverse() @ T_world_body_seen
+        self._T_tcp_plane = corrected_tool_pose(
+            plan.T_tcp_plane, T_tcp_body_planned, self.picker.in_hand(name)
+        )
+        self._held = name
+        return Outcome(True, slip_mm=report.slip_carry.mm)
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        if self._held is None or self._T_tcp_plane is None:
+            return Outcome(False, "no tool in the hand", "execution")
+        picker = self.picker
+        points_plane = tool.T_world_plane.inverse().apply(tool.points)
+        frames = {"tool_touch": push.T_plane_touch}
+        held = attach_perceived_tool(
+            picker.robot, picker.tcp, self._T_tcp_plane, points_plane, frames=frames
+        )
+        attachment = ToolAttachment(
+            picker.tcp, self._T_tcp_plane, perceived_tool_pieces(points_plane)
+        )
+        start = np.asarray(object_xy, dtype=float)
+        travel = np.asarray(push.object_to, dtype=float) - start
+        distance = float(np.linalg.norm(travel))
+        if distance < 1e-3:
+            return Outcome(True)
+        direction = np.array([*(travel / distance), 0.0])
+        z = self.layout.table_z
+        centre = np.array([*start, z + OBJECT_HEIGHT / 2])
+        body = push.T_plane_touch.inverse().apply(points_plane)
+        # The part of the tool in the object's lateral span is what meets it (the plan
+        # checked that no other part does): it decides how far the touching frame goes.
+        body = body[np.abs(body[:, 1]) < OBJECT_RADIUS]
+        motion = plan_push(
+            direction, centre, OBJECT_RADIUS, OBJECT_HEIGHT, z, body, distance, TOOL_PUSH
+        )
+        report = picker.push(
+            self._held,
+            held,
+            attachment,
+            "tool_touch",
+            motion,
+            self.rng,
+            "object",
+            self._cylinders(obstacles),
+        )
+        slip = max(report.slip.mm, report.slip_carry.mm)
+        if not report.done:
+            return Outcome(False, report.reason, _stage(report.reason), slip)
+        why = picker.move_by(np.array([*(-BACK_OFF * direction[:2]), LIFT_OFF]), {self._held})
+        if why:
+            return Outcome(False, f"backing off after the push: {why}", "execution", slip)
+        return Outcome(True, slip_mm=slip)

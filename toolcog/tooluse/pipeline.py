@@ -1,0 +1,394 @@
+"""The Sec. 4.6 task, end to end: perceive the table, try the bare hand, else perceive the
+rack, choose a tool by utility, grasp it and do the task with it, re-planning when what is
+seen after a push differs from what the plan expected (closed loop, beyond the paper).
+
+The sequence runs against a :class:`TaskWorld`: what the robot can see and do. SAPIEN
+implements it (:class:`toolcog.sim.tooluse_task.SapienTaskWorld`); another simulator or a
+real robot can provide the same few methods. Everything the pipeline decides, it decides
+from what the world's cameras returned, never from the world's truth; the truth is asked
+once, at the end, to report the outcome. World frame of Tables S2-S4 (the robot's base at
+the origin, x towards the table, y left), metres, seconds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol, TypeVar
+
+import numpy as np
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import FloatArray
+from toolcog.perception.rack import SeenObject
+from toolcog.perception.template import SurfaceTemplate
+from toolcog.planar.task import Circle, PlanarTask
+from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
+from toolcog.tooluse.perceive_tools import TablePerception, perceive_rack
+from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
+from toolcog.tooluse.replan import replan_held
+from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush, choose_tool
+from toolcog.tooluse.scene import OBJECT_RADIUS, Scene, default_motion
+from toolcog.tooluse.tooluse_robot import ToolUseRobot
+
+T = TypeVar("T")
+
+#: Stages a task can fail in (``TaskReport.failure_stage``), in the order they run.
+STAGES = ("perception", "augmentation", "planning", "grasp", "execution")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the world reports after doing something: ``ok``, why not (``reason``), the
+    stage a failure belongs to (``planning`` when no motion was found, ``execution`` when
+    the motion did not run through), and the worst slip of a held tool in the hand [mm]."""
+
+    ok: bool
+    reason: str = ""
+    stage: str = "execution"
+    slip_mm: float = 0.0
+
+
+class TaskWorld(Protocol):
+    """What the pipeline asks of the world it runs in."""
+
+    def see_table(self) -> TablePerception:
+        """The object, target and obstacles as the table camera sees them (world frame)."""
+        ...
+
+    def see_object(self) -> FloatArray:
+        """The object's centre (2,) [m] as the table camera sees it now."""
+        ...
+
+    def see_rack(self) -> Sequence[SeenObject]:
+        """Every object seen on the rack, in rack order."""
+        ...
+
+    def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
+        """Execute the bare hand's pushes of ``plan`` among ``obstacles`` (as perceived)."""
+        ...
+
+    def grasp(self, tool: PerceivedTool, plan: ToolPlan) -> Outcome:
+        """Take ``tool`` from the rack with the plan's grasp and hold it."""
+        ...
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        """Do one push of ``plan`` with the held tool among ``obstacles``, the object seen
+        at ``object_xy`` (2,) [m]: it is pushed from there to the push's ``object_to``."""
+        ...
+
+    def snapshot(self, label: str) -> None:
+        """Keep the cameras' pictures now, under ``label`` (for the report)."""
+        ...
+
+    def object_to_target(self) -> float:
+        """Truth, for the report only: the object's distance to the target [m]."""
+        ...
+
+    def truth_name(self, label: str) -> str | None:
+        """Truth, for the report only: the library name of the rack object ``label``."""
+        ...
+
+
+@dataclass(frozen=True)
+class TaskOptions:
+    """Settings of one run.
+
+    Fields:
+        nsim: MCTS simulations per tool.
+        seed: MCTS seed (the same seed gives the same plan).
+        success_radius: the object within this distance of the target is a success [m].
+        replan_distance: after a push, the object farther than this from where the plan
+            expected it triggers a re-plan [m].
+        replan_slip_mm: a tool slip in the hand beyond this triggers a re-plan [mm].
+        max_replans: re-plans allowed per task.
+        closed_loop: False executes the plan open-loop, as the paper does.
+        try_hand: False skips the bare-hand check and goes to the rack at once (to test
+            tool use where the hand could do the task).
+    """
+
+    nsim: int = 800
+    seed: int = 0
+    success_radius: float = 0.02
+    replan_distance: float = 0.02
+    replan_slip_mm: float = 5.0
+    max_replans: int = 2
+    closed_loop: bool = True
+    try_hand: bool = True
+
+
+@dataclass
+class TaskReport:
+    """The outcome of one scene (``toolcog task --json`` prints :meth:`to_json`)."""
+
+    scene: str
+    success: bool = False
+    tool: str | None = None
+    tool_label: str | None = None
+    motion: str | None = None
+    failure_stage: str | None = None
+    reason: str = ""
+    final_distance_m: float | None = None
+    hand_feasible: bool | None = None
+    hand_reason: str = ""
+    stages: dict[str, float] = field(default_factory=dict)
+    elapsed_s: float = 0.0
+    replans: int = 0
+    replan_reasons: list[str] = field(default_factory=list)
+    pushes: list[dict[str, Any]] = field(default_factory=list)
+    perceived: dict[str, Any] = field(default_factory=dict)
+    choice: ToolChoice | None = None
+    plan: ToolPlan | None = None
+    hand_plan: HandPlan | None = None
+    tools: tuple[PerceivedTool, ...] = ()
+
+    def fail(self, stage: str, reason: str) -> TaskReport:
+        self.failure_stage, self.reason = stage, reason
+        return self
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "scene": self.scene,
+            "success": self.success,
+            "tool": self.tool,
+            "tool_label": self.tool_label,
+            "motion": self.motion,
+            "failure_stage": self.failure_stage,
+            "reason": self.reason,
+            "final_distance_m": self.final_distance_m,
+            "hand_feasible": self.hand_feasible,
+            "hand_reason": self.hand_reason,
+            "stages": dict(self.stages),
+            "elapsed_s": self.elapsed_s,
+            "replans": self.replans,
+            "replan_reasons": list(self.replan_reasons),
+            "pushes": list(self.pushes),
+            "perceived": self.perceived,
+            "augmentation": self.choice.to_dict() if self.choice is not None else None,
+        }
+
+
+class _Stages:
+    """Wall time per stage [s], summed when a stage runs more than once."""
+
+    def __init__(self, report: TaskReport, progress: Callable[[str], None] | None) -> None:
+        self.report, self.progress = report, progress
+
+    def run(self, stage: str, work: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+        """``work(*args, **kwargs)``, its wall time added to ``stage``'s."""
+        if self.progress is not None:
+            self.progress(stage)
+        started = time.perf_counter()
+        try:
+            return work(*args, **kwargs)
+        finally:
+            spent = time.perf_counter() - started
+            self.report.stages[stage] = self.report.stages.get(stage, 0.0) + spent
+
+
+def task_from_view(view: TablePerception, name: str = "perceived") -> PlanarTask:
+    """The planar task of what the table camera saw: the object as a disc of the scene's
+    radius, the obstacles as discs of their perceived half widths, at the perceived
+    centres."""
+    return PlanarTask(
+        name=name,
+        object=Circle(np.asarray(view.object_xy, dtype=float), OBJECT_RADIUS),
+        target=np.asarray(view.target_xy, dtype=float),
+        obstacles=tuple(
+            Circle(np.asarray(xy, dtype=float), float(r))
+            for xy, r in zip(view.obstacles_xy, view.obstacle_radii, strict=True)
+        ),
+    )
+
+
+def run_task(
+    scene: Scene,
+    world: TaskWorld,
+    robot: ToolUseRobot,
+    templates: dict[str, list[SurfaceTemplate]],
+    options: TaskOptions | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> TaskReport:
+    """Run ``scene`` in ``world`` with ``robot``; ``templates`` per motion ("push",
+    "pull") are the functionality templates the rack objects are matched against."""
+    options = options or TaskOptions()
+    started = time.perf_counter()
+    report = TaskReport(scene=scene.name)
+    stages = _Stages(report, progress)
+    try:
+        _run(scene, world, robot, templates, options, report, stages)
+    finally:
+        report.final_distance_m = float(world.object_to_target())
+        report.success = report.failure_stage is None and (
+            report.final_distance_m <= options.success_radius
+        )
+        if report.failure_stage is None and not report.success:
+            report.fail("execution", f"the object ended {report.final_distance_m:.3f} m away")
+        report.elapsed_s = time.perf_counter() - started
+    return report
+
+
+def _run(
+    scene: Scene,
+    world: TaskWorld,
+    robot: ToolUseRobot,
+    templates: dict[str, list[SurfaceTemplate]],
+    options: TaskOptions,
+    report: TaskReport,
+    stages: _Stages,
+) -> None:
+    world.snapshot("start")
+    try:
+        view = stages.run("perception", world.see_table)
+    except ToolcogError as error:
+        report.fail("perception", f"table: {error}")
+        return
+    task = task_from_view(view, scene.name)
+    report.perceived = _describe_task(task)
+    motion: Motion = scene.task or default_motion(task)  # type: ignore[assignment]
+    report.motion = motion
+
+    if options.try_hand:
+        hand = stages.run("augmentation", plan_by_hand, task, robot.config, motion, robot.layout)
+        report.hand_plan, report.hand_feasible = hand, hand.feasible
+        report.hand_reason = hand.reason
+    if report.hand_plan is not None and report.hand_plan.feasible:
+        hand = report.hand_plan
+        done = stages.run("execution", world.do_by_hand, hand, task.obstacles)
+        world.snapshot("end")
+        if not done.ok:
+            report.fail(done.stage, f"by hand: {done.reason}")
+        return
+
+    seen = stages.run("perception", world.see_rack)
+    rack = stages.run("perception", perceive_rack, seen, templates)
+    report.perceived["rack"] = [s.label for s in seen]
+    report.perceived["not_tools"] = dict(rack.rejected)
+    tools = list(rack.tools)
+    report.tools = tuple(tools)
+    world.snapshot("rack")
+    among = robot.with_obstacles(task.obstacles)
+    choice: ToolChoice = stages.run(
+        "augmentation",
+        choose_tool,
+        task,
+        tools,
+        among,
+        motion,
+        nsim=options.nsim,
+        seed=options.seed,
+    )
+    report.choice = choice
+    if choice.best is None or choice.best.plan is None:
+        report.fail("augmentation", choice.reason or "no tool can do this")
+        return
+    plan = choice.best.plan
+    tool = next(t for t in tools if t.label == plan.tool)
+    report.plan, report.tool_label = plan, tool.label
+    report.tool = world.truth_name(tool.label)
+
+    taken = stages.run("grasp", world.grasp, tool, plan)
+    world.snapshot("grasped")
+    if not taken.ok:
+        report.fail("grasp" if taken.stage == "execution" else taken.stage, taken.reason)
+        return
+    _use_tool(task, tool, plan, world, among, motion, options, report, stages)
+    world.snapshot("end")
+
+
+def _use_tool(
+    task: PlanarTask,
+    tool: PerceivedTool,
+    plan: ToolPlan,
+    world: TaskWorld,
+    robot: ToolUseRobot,
+    motion: Motion,
+    options: TaskOptions,
+    report: TaskReport,
+    stages: _Stages,
+) -> None:
+    """The plan's pushes, one by one; after each, look again and re-plan from what is seen
+    (with the same grasp: the tool stays in the hand) when the object is not where the plan
+    expected it or the tool slipped."""
+    pushes = list(plan.pushes)
+    object_xy = np.asarray(pushes[0].object_from, dtype=float)
+    while pushes:
+        push = pushes.pop(0)
+        done = stages.run(
+            "execution",
+            world.push_with_tool,
+            tool,
+            plan,
+            push,
+            object_xy,
+            task.obstacles,
+        )
+        if not done.ok:
+            report.fail(done.stage, done.reason)
+            return
+        object_xy = np.asarray(push.object_to, dtype=float)
+        if not options.closed_loop:
+            continue
+        try:
+            object_xy = np.asarray(stages.run("perception", world.see_object), dtype=float)
+        except ToolcogError as error:
+            report.fail("perception", f"table after a push: {error}")
+            return
+        off = float(np.linalg.norm(object_xy - push.object_to))
+        report.pushes.append(
+            {
+                "expected": [float(v) for v in push.object_to],
+                "seen": [float(v) for v in object_xy],
+                "off_m": off,
+                "slip_mm": done.slip_mm,
+            }
+        )
+        why = ""
+        if off > options.replan_distance:
+            why = f"object {off:.3f} m from where the plan expected it"
+        elif done.slip_mm > options.replan_slip_mm:
+            why = f"the tool slipped {done.slip_mm:.1f} mm in the hand"
+        at_target = float(np.linalg.norm(object_xy - task.target))
+        if not why or (at_target <= options.success_radius and not pushes):
+            continue
+        if report.replans >= options.max_replans:
+            return  # the outcome tells how far it got
+        report.replans += 1
+        report.replan_reasons.append(why)
+        # The obstacles stand still: keep the ones seen before the robot's arm and the held
+        # tool came over the table (the camera would take them for obstacles).
+        now = PlanarTask(task.name, Circle(object_xy, OBJECT_RADIUS), task.target, task.obstacles)
+        again = stages.run(
+            "augmentation",
+            replan_held,
+            now,
+            tool,
+            robot.with_obstacles(now.obstacles),
+            motion,
+            plan.grasp,
+            plan.orientation,
+            nsim=options.nsim,
+            seed=options.seed + report.replans,
+        )
+        if again.plan is None:
+            report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
+            return
+        plan = again.plan
+        report.plan = plan
+        pushes = list(plan.pushes)
+
+
+def _describe_task(task: PlanarTask) -> dict[str, Any]:
+    return {
+        "object": [float(v) for v in task.object.centre],
+        "target": [float(v) for v in task.target],
+        "obstacles": [[float(v) for v in o.centre] for o in task.obstacles],
+    }

@@ -1,0 +1,85 @@
+"""Re-planning with the tool already in the hand: the same search as
+:func:`toolcog.tooluse.robot_solve.solve_tool`, its grasp and orientation fixed.
+
+After a push the object may not be where the plan expected it (closed loop, see
+:mod:`toolcog.tooluse.pipeline`). The robot keeps the tool it holds, so only the push points
+(and via route) are searched again, from the object's perceived position.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from toolcog.augmentation.mcts import Action, mcts
+from toolcog.planar.task import PlanarTask
+from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
+from toolcog.tooluse.robot_problem import RobotToolProblem
+from toolcog.tooluse.robot_solve import ToolAugmentation, describe_plan, infeasible_reason
+from toolcog.tooluse.robot_space import RobotToolSpace
+from toolcog.tooluse.tooluse_robot import ToolUseRobot
+
+
+class HeldGraspSpace(RobotToolSpace):
+    """:class:`RobotToolSpace` with the grasp and orientation of the tool in the hand."""
+
+    def __init__(self, problem: RobotToolProblem, grasp: int, orientation: int) -> None:
+        super().__init__(problem)
+        self.held = (grasp, orientation)
+
+    @property
+    def empty(self) -> bool:
+        return self.held[0] not in super().children(())
+
+    def children(self, prefix: Action) -> Sequence[int]:
+        if len(prefix) < 2:
+            return (self.held[len(prefix)],)
+        return super().children(prefix)
+
+
+def replan_held(
+    task: PlanarTask,
+    tool: PerceivedTool,
+    robot: ToolUseRobot,
+    motion: Motion,
+    grasp: int,
+    orientation: int,
+    nsim: int = 400,
+    seed: int = 0,
+) -> ToolAugmentation:
+    """The best push points of the held ``tool`` (grasped at ``grasp``, ``orientation``)
+    for ``task``; infeasible with a reason when none works."""
+    started = time.perf_counter()
+    problem = RobotToolProblem(task, tool, robot, motion)
+    space = HeldGraspSpace(problem, grasp, orientation)
+    rewards: dict[tuple[int, ...], float] = {}
+    evaluations = 0
+    if not space.empty:
+        result = mcts(
+            space,
+            nsim,
+            np.random.default_rng(seed),
+            problem.params.exploration,
+            prune_dominated=True,
+            greedy_rollouts=True,
+        )
+        rewards = {space.to_problem_action(a): r for a, r in result.rewards.items()}
+        evaluations = result.evaluations
+    feasible = {a: u for a, u in rewards.items() if u > 0.0}
+    best = max(feasible, key=lambda a: (feasible[a], [-i for i in a]), default=None)
+    plan = describe_plan(problem, best, feasible[best]) if best is not None else None
+    return ToolAugmentation(
+        tool=tool.label,
+        method="mcts",
+        nsim=nsim,
+        seed=seed,
+        feasible=plan is not None,
+        plan=plan,
+        n_solutions=len(feasible),
+        evaluations=evaluations,
+        elapsed_s=time.perf_counter() - started,
+        reason="" if plan is not None else infeasible_reason(problem),
+        utilities=rewards,
+    )
