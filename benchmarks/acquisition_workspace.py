@@ -20,8 +20,8 @@ from toolcog.functionality.limb import frame_in_limb, limb_geometry, surface_sam
 from toolcog.kinematics.ik import solve_ik
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import load_robot
+from toolcog.layout import WorldLayout
 from toolcog.motion.task_controllers import clear_height, touch_rotation
-from toolcog.sim.layout import WorldLayout
 from toolcog.sim.world import OLIVIA_HOME
 
 

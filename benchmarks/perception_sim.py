@@ -46,12 +46,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
+from toolcog.layout import WorldLayout
 from toolcog.objects.library import OBJECT_NAMES, FunctionalRegion, draw_variant, make_object
 from toolcog.perception.detect import detect
 from toolcog.perception.figures import save_detection_figure
 from toolcog.perception.from_acquisition import EXAMPLE_PREFIX, load_surface_templates
 from toolcog.perception.rack import perceive_rack_tool
-from toolcog.sim.layout import WorldLayout
 from toolcog.sim.object_scene import hang_on_rack, rack_cameras, render_rack_views
 from toolcog.sim.world import World
 

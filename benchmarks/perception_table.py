@@ -23,9 +23,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 from tqdm import tqdm
 
+from toolcog.layout import WorldLayout
 from toolcog.objects.library import draw_variant
 from toolcog.perception.segmentation import segment_table_scene
-from toolcog.sim.layout import WorldLayout
 from toolcog.sim.object_scene import render_cloud, table_cameras, table_scene
 from toolcog.sim.world import World
 

@@ -10,9 +10,9 @@ from toolcog.functionality.limb import frame_in_limb, limb_geometry, surface_sam
 from toolcog.functionality.objects import ObjectSpec
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_model import load_robot
+from toolcog.layout import PlacedObject
 from toolcog.motion.cartesian_tracking import track_motion
 from toolcog.motion.task_controllers import MotionParams, plan_push
-from toolcog.sim.layout import PlacedObject
 from toolcog.sim.world import OLIVIA_HOME, World
 
 

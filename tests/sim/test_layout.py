@@ -7,12 +7,12 @@ import sys
 
 import numpy as np
 
-from toolcog.sim.layout import WorldLayout
+from toolcog.layout import WorldLayout
 
 
 def test_layout_and_the_sim_package_import_without_sapien() -> None:
     code = (
-        "import sys, toolcog.sim, toolcog.sim.layout, toolcog.kinematics.pinhole; "
+        "import sys, toolcog.sim, toolcog.layout, toolcog.kinematics.pinhole; "
         "print('sapien' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

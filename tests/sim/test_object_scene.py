@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from toolcog.errors import ToolcogError
+from toolcog.layout import WorldLayout
 from toolcog.objects.library import make_object
 from toolcog.perception.cloud import fuse_views
 from toolcog.perception.segmentation import segment_rack_tool, segment_table_scene
-from toolcog.sim.layout import WorldLayout
 from toolcog.sim.object_scene import (
     add_mesh_object,
     board_front_y,

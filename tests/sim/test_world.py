@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from toolcog.errors import ToolcogError
+from toolcog.layout import WorldLayout
 from toolcog.sim.cameras import CameraSpec, look_at
-from toolcog.sim.layout import WorldLayout
 from toolcog.sim.scenes import reset_tabletop, tabletop_scene
 
 LAYOUT = WorldLayout()

@@ -19,9 +19,9 @@ import trimesh
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_x, rotation_y, rotation_z
+from toolcog.layout import PlacedObject, WorldLayout
 from toolcog.objects.library import FunctionalRegion, ObjectModel
 from toolcog.sim.cameras import CameraFrame, CameraSpec, look_at
-from toolcog.sim.layout import PlacedObject, WorldLayout
 from toolcog.sim.world import World
 
 TOOL_COLOUR = (0.25, 0.45, 0.8, 1.0)

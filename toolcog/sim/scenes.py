@@ -11,8 +11,8 @@ import numpy as np
 from toolcog.errors import ToolcogError
 from toolcog.functionality.objects import ObjectSpec, Shape
 from toolcog.kinematics.poses import SE3
+from toolcog.layout import PlacedObject, WorldLayout
 from toolcog.sim.cameras import CameraSpec
-from toolcog.sim.layout import PlacedObject, WorldLayout
 from toolcog.sim.world import World
 
 OBJECT_COLORS = (

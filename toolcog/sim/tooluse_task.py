@@ -16,17 +16,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.kinematics.tool_extension import (
-    attach_perceived_tool,
-    corrected_tool_pose,
-    perceived_tool_pieces,
-)
+from toolcog.kinematics.tool_extension import corrected_tool_pose
 from toolcog.kinematics.tool_geometry import grown_cells
 from toolcog.motion.cartesian_tracking import JointPath
-from toolcog.motion.planning import ToolAttachment
 from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Cylinder, Primitive
-from toolcog.motion.task_controllers import MotionParams, plan_push
 from toolcog.perception.rack import SeenObject
 from toolcog.planar.task import Circle
 from toolcog.sim.grasp import Picker
@@ -39,10 +33,9 @@ from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
-from toolcog.tooluse.scene import OBJECT_HEIGHT, OBJECT_RADIUS, OBSTACLE_HEIGHT, Scene
+from toolcog.tooluse.scene import OBSTACLE_HEIGHT, Scene
+from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
 
-#: A push with a held tool: 6 cm/s, the tool kept 1.5 cm clear of the table.
-TOOL_PUSH = MotionParams(speed=0.06, table_clearance=0.015)
 #: After a push the held tool goes back and up by this much [m], out of the object's way and
 #: of the table camera's view of it.
 BACK_OFF = 0.03
@@ -176,34 +169,16 @@ class SapienTaskWorld:
         if self._held is None or self._T_tcp_plane is None:
             return Outcome(False, "no tool in the hand", "execution")
         picker = self.picker
-        points_plane = tool.T_world_plane.inverse().apply(tool.points)
-        frames = {"tool_touch": push.T_plane_touch}
-        held = attach_perceived_tool(
-            picker.robot, picker.tcp, self._T_tcp_plane, points_plane, frames=frames
-        )
-        attachment = ToolAttachment(
-            picker.tcp, self._T_tcp_plane, perceived_tool_pieces(points_plane)
-        )
-        start = np.asarray(object_xy, dtype=float)
-        travel = np.asarray(push.object_to, dtype=float) - start
-        distance = float(np.linalg.norm(travel))
-        if distance < 1e-3:
+        held, attachment = held_tool(picker.robot, picker.tcp, self._T_tcp_plane, tool, push)
+        motion = push_motion(tool, push, object_xy, self.layout.table_z)
+        if motion is None:
             return Outcome(True)
-        direction = np.array([*(travel / distance), 0.0])
-        z = self.layout.table_z
-        centre = np.array([*start, z + OBJECT_HEIGHT / 2])
-        body = push.T_plane_touch.inverse().apply(points_plane)
-        # The part of the tool in the object's lateral span is what meets it (the plan
-        # checked that no other part does): it decides how far the touching frame goes.
-        body = body[np.abs(body[:, 1]) < OBJECT_RADIUS]
-        motion = plan_push(
-            direction, centre, OBJECT_RADIUS, OBJECT_HEIGHT, z, body, distance, TOOL_PUSH
-        )
+        direction = motion.rotation[:, 2]
         report = picker.push(
             self._held,
             held,
             attachment,
-            "tool_touch",
+            TOUCH_FRAME,
             motion,
             self.rng,
             "object",

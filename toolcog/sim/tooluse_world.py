@@ -33,10 +33,10 @@ from numpy.typing import ArrayLike
 from toolcog.errors import ToolcogError
 from toolcog.functionality.objects import ObjectSpec
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_z
+from toolcog.layout import PlacedObject
 from toolcog.objects.fixtures import Box
 from toolcog.objects.library import OBJECT_NAMES, ObjectModel, make_object
 from toolcog.sim.contact_trial import PhysicsParams
-from toolcog.sim.layout import PlacedObject
 from toolcog.sim.object_scene import (
     GOAL_COLOUR,
     OBJECT_COLOUR,

@@ -5,7 +5,7 @@ The robot is the ``olivia`` articulation with stiff joint PD drives and gravity 
 on its links, so it tracks joint targets closely (a position-controlled robot); its links
 do not collide with each other (self-collision is the planner's job), only with the world. World frame:
 origin on the floor under the robot, x towards the table, y left, z up; metres, seconds.
-Where the table and rack stand is a :class:`~toolcog.sim.layout.WorldLayout` (plain data);
+Where the table and rack stand is a :class:`~toolcog.layout.WorldLayout` (plain data);
 scenes to start from are made in :mod:`toolcog.sim.scenes`.
 """
 
@@ -20,9 +20,9 @@ from scipy.spatial import ConvexHull
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
+from toolcog.layout import PlacedObject, WorldLayout
 from toolcog.sim.assets import ensure_runtime_dir, sapien_urdf
 from toolcog.sim.cameras import CameraFrame, CameraSpec, capture, look_at
-from toolcog.sim.layout import PlacedObject, WorldLayout
 from toolcog.sim.sapien_pose import sapien_from_se3, se3_from_sapien
 
 # Shapes sharing a bit of collision group 2 (and group 3) never collide (SAPIEN's filter).

@@ -36,12 +36,12 @@ from toolcog.kinematics.ik import IKSolver
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig
 from toolcog.kinematics.robot_model import RobotModel
+from toolcog.layout import WorldLayout
 from toolcog.motion.cartesian_tracking import track_motion
 from toolcog.motion.planning_scene import Cylinder, PlanningScene, tabletop_obstacles, to_coal
 from toolcog.motion.task_controllers import MotionParams, TaskMotion, plan_push
 from toolcog.planar.routes import Leg, plan_routes
 from toolcog.planar.task import PlanarTask
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.scene import OBJECT_HEIGHT, OBSTACLE_HEIGHT, Motion
 
 #: The hand's learnt functionalities (acquisition task names) that do each motion.

@@ -15,7 +15,7 @@ import numpy as np
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.robot_config import RobotConfig
-from toolcog.sim.layout import WorldLayout
+from toolcog.layout import WorldLayout
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.scene import OBJECT_RADIUS, OBSTACLE_RADIUS, Scene, parse_scene
 

@@ -22,9 +22,9 @@ from toolcog.kinematics.collision import CollisionChecker, with_convex_hulls
 from toolcog.kinematics.ik import IKSolver
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig
+from toolcog.layout import WorldLayout
 from toolcog.motion.planning_scene import tabletop_obstacles, to_coal
 from toolcog.planar.task import Circle, PlanarTask
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.scene import OBJECT_RADIUS
 

@@ -13,7 +13,7 @@ disc and the obstacles on the table, and names the library objects hung on the r
 
 World frame of Tables S2-S4: origin at the robot's base joint, x towards the table, y to
 the robot's left; metres. Every object must stand fully on the table top
-(:class:`~toolcog.sim.layout.WorldLayout`), the target must lie on it, and nothing may
+(:class:`~toolcog.layout.WorldLayout`), the target must lie on it, and nothing may
 overlap (the object with an obstacle, an obstacle with another, the target with an
 obstacle widened by the object's radius).
 """
@@ -30,10 +30,10 @@ from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 from toolcog.config import did_you_mean, parse_model, read_yaml
 from toolcog.errors import ConfigError, GeometryError
 from toolcog.kinematics.poses import FloatArray
+from toolcog.layout import WorldLayout
 from toolcog.limits import MAX_SEED
 from toolcog.objects.library import OBJECT_NAMES
 from toolcog.planar.task import Circle, PlanarTask, check_task_geometry
-from toolcog.sim.layout import WorldLayout
 
 #: The object: a cylinder 0.08 m across and 0.1 m high (Sec. 4.6) [m].
 OBJECT_RADIUS = 0.04

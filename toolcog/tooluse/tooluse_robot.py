@@ -6,7 +6,7 @@ joints, a Coal collision checker of the robot among the static world (floor, tab
 pedestal and the task's obstacle cylinders), the normalisation of det(JJ^T) and an
 admissible reach bound. Tool-specific checks (the held tool against the arm, the arm
 against the pushed object) go through :meth:`ToolUseRobot.hits`, against Coal shapes the
-caller places. World frame as in :mod:`toolcog.sim.layout`: x towards the table, y left,
+caller places. World frame as in :mod:`toolcog.layout`: x towards the table, y left,
 z up; metres, radians.
 """
 
@@ -26,6 +26,7 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
 from toolcog.kinematics.robot_model import RobotModel
 from toolcog.kinematics.tool_extension import descends_from
+from toolcog.layout import WorldLayout
 from toolcog.motion.planning import scene_checker
 from toolcog.motion.planning_scene import (
     Cylinder,
@@ -35,7 +36,6 @@ from toolcog.motion.planning_scene import (
     to_coal,
 )
 from toolcog.planar.task import Circle
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.robot_params import ToolUseParams
 
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
@@ -114,7 +114,7 @@ class ToolUseRobot:
 
     Args:
         config: the robot; joint limits come from its model, never from here.
-        layout: the table and rack (default: :class:`~toolcog.sim.layout.WorldLayout`).
+        layout: the table and rack (default: :class:`~toolcog.layout.WorldLayout`).
         obstacles: the task's obstacles, cylinders of ``params.obstacle_height`` standing
             on the table.
         params: margins, IK settings.
