@@ -11,9 +11,49 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from toolcog.augmentation.mcts import Action
 from toolcog.planar.problem import PlanarProblem
+from toolcog.planar.tool2d import Tool2D
+
+
+def candidate_layers(
+    tool: Tool2D, candidates: NDArray[np.bool_]
+) -> tuple[dict[int, list[int]], dict[tuple[int, int], list[int]]]:
+    """The segments per grasp and the points per (grasp, segment) offered by a layered
+    space, from the (G, P) candidate push points of each grasp; grasps without one left out."""
+    segments: dict[int, list[int]] = {}
+    points: dict[tuple[int, int], list[int]] = {}
+    for g in range(tool.n_grasp):
+        usable = np.nonzero(candidates[g])[0]
+        found = sorted({int(tool.push_segment[p]) for p in usable})
+        if found:
+            segments[g] = found
+        for s in found:
+            points[(g, s)] = [int(p) for p in usable if tool.push_segment[p] == s]
+    return segments, points
+
+
+def layered_children(
+    prefix: Action,
+    grasps: Sequence[int],
+    segments: dict[int, list[int]],
+    points: dict[tuple[int, int], list[int]],
+    n_routes: int,
+) -> Sequence[int]:
+    """Options at layer ``len(prefix)``: g, o, s, p — or g, o, s1, p1, v, s2, p2."""
+    layer = len(prefix)
+    if layer == 0:
+        return grasps
+    g = prefix[0]
+    if layer == 1:
+        return (0, 1)
+    if layer in (2, 5):
+        return segments[g]
+    if layer in (3, 6):
+        return points[(g, prefix[layer - 1])]
+    return range(n_routes)  # layer 4: the via point
 
 
 class PlanarSpace:
@@ -23,15 +63,7 @@ class PlanarSpace:
         self.problem = problem
         tool = problem.tool
         self.depth = 7 if problem.has_via else 4
-        self._points: dict[tuple[int, int], list[int]] = {}
-        self._segments: dict[int, list[int]] = {}
-        for g in range(tool.n_grasp):
-            usable = np.nonzero(~tool.covered[g])[0]
-            segments = sorted({int(tool.push_segment[p]) for p in usable})
-            if segments:
-                self._segments[g] = segments
-            for s in segments:
-                self._points[(g, s)] = [int(p) for p in usable if tool.push_segment[p] == s]
+        self._segments, self._points = candidate_layers(tool, ~tool.covered)
         self._grasps = sorted(self._segments) if problem.routes else []
 
     @property
@@ -40,17 +72,9 @@ class PlanarSpace:
         return not self._grasps
 
     def children(self, prefix: Action) -> Sequence[int]:
-        layer = len(prefix)
-        if layer == 0:
-            return self._grasps
-        g = prefix[0]
-        if layer == 1:
-            return (0, 1)
-        if layer in (2, 5):
-            return self._segments[g]
-        if layer in (3, 6):
-            return self._points[(g, prefix[layer - 1])]
-        return range(len(self.problem.routes))  # layer 4: the via point
+        return layered_children(
+            prefix, self._grasps, self._segments, self._points, len(self.problem.routes)
+        )
 
     def bound(self, prefix: Action) -> float:
         """Upper bound on the reward of any completion of ``prefix`` (MCTS pruning).

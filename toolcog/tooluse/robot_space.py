@@ -32,6 +32,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from toolcog.augmentation.mcts import Action
+from toolcog.planar.space import candidate_layers, layered_children
 from toolcog.tooluse.robot_problem import RobotToolProblem
 
 #: The bounds a space can use.
@@ -50,15 +51,10 @@ class RobotToolSpace:
         self._bounds: dict[Action, float] = {}
         tool = problem.tool.tool2d
         self.depth = 7 if problem.has_via else 4
-        self._points: dict[tuple[int, int], list[int]] = {}
-        self._segments: dict[int, list[int]] = {}
-        for g in range(tool.n_grasp):
-            usable = np.nonzero(problem.candidates(2 * g))[0]
-            segments = sorted({int(tool.push_segment[p]) for p in usable})
-            if segments:
-                self._segments[g] = segments
-            for s in segments:
-                self._points[(g, s)] = [int(p) for p in usable if tool.push_segment[p] == s]
+        candidates = np.array([problem.candidates(2 * g) for g in range(tool.n_grasp)])
+        self._segments, self._points = candidate_layers(
+            tool, candidates.reshape(tool.n_grasp, tool.n_push)
+        )
         self._grasps = sorted(self._segments) if problem.routes else []
 
     @property
@@ -67,17 +63,9 @@ class RobotToolSpace:
         return not self._grasps
 
     def children(self, prefix: Action) -> Sequence[int]:
-        layer = len(prefix)
-        if layer == 0:
-            return self._grasps
-        g = prefix[0]
-        if layer == 1:
-            return (0, 1)
-        if layer in (2, 5):
-            return self._segments[g]
-        if layer in (3, 6):
-            return self._points[(g, prefix[layer - 1])]
-        return range(len(self.problem.routes))  # layer 4: the via point
+        return layered_children(
+            prefix, self._grasps, self._segments, self._points, len(self.problem.routes)
+        )
 
     def bound(self, prefix: Action) -> float:
         """Upper bound on the reward of any completion of ``prefix`` (see the module doc)."""
