@@ -11,6 +11,11 @@ are run as pulls when the perceived umbrella has pull functionality, as pushes o
 
     .venv/bin/python benchmarks/tooluse_augmentation.py [--seeds 10] [--nsim 400]
         [--ablation] [--figures DIR]
+
+Columns: the exhaustive optimum, its evaluations (actions) and wall time; the fraction of
+MCTS seeds within 1% of the optimum, MCTS's full evaluations and bounded prefixes (means),
+the first-sample IKs of each search (IK0: the bound's unit of work) and MCTS's wall time
+(mean-max over seeds) [s].
 """
 
 from __future__ import annotations
@@ -116,7 +121,8 @@ def main() -> None:
     )
     header = (
         f"{'scene':6} {'set':8} {'tool':14} {'motion':6} {'optimum':>8} {'ex evals':>8} "
-        f"{'ex s':>6} {'within1%':>8} {'mcts evals':>10} {'bounds':>7} {'mcts s':>12}"
+        f"{'ex s':>6} {'within1%':>8} {'mcts evals':>10} {'bounds':>7} {'IK0 ex/mcts':>11} "
+        f"{'mcts s':>12}"
     )
     print(header)
     mcts_times: list[float] = []
@@ -142,6 +148,7 @@ def main() -> None:
                 f"{exhaustive.evaluations:8d} {exhaustive.elapsed_s:6.2f} {within:8.0%} "
                 f"{statistics.mean(r.evaluations for r in runs):10.1f} "
                 f"{statistics.mean(r.bound_evaluations for r in runs):7.0f} "
+                f"{exhaustive.first_samples:5d}/{statistics.mean(r.first_samples for r in runs):5.0f} "
                 f"{statistics.mean(times):5.2f}-{max(times):5.2f}"
             )
             if not exhaustive.feasible:

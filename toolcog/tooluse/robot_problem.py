@@ -123,12 +123,14 @@ class RobotToolProblem:
             else ()
         )
         self._rack: dict[int, RackGrasp] = {}
+        self._grasp_poses: dict[int, SE3] = {}
         self._pushes: dict[tuple[int, int], dict[int, PushOutcome]] = {}
         self._sweeps: dict[int, tuple[ToolSweep, BoolArray]] = {}
         self._reach: dict[tuple[int, int], BoolArray] = {}
         self._first: dict[tuple[int, int, int], FloatArray | None] = {}
         self.failures: Counter[str] = Counter()
-        self.pushes_checked = 0  # pushes that reached the IK: the real compute
+        self.pushes_checked = 0  # pushes that reached the sweep's IK: the real compute
+        self.first_samples = 0  # first-sample IKs (bounds and sweeps share them)
 
     def _use_frame(self, tool: PerceivedTool) -> None:
         """The use height of the plane frame and the tool's collision pieces (plane frame).
@@ -142,11 +144,18 @@ class RobotToolProblem:
         bottom = min(float(local[:, 2].min()), top - tool.thickness)
         self.z_use = self.robot.layout.table_z + self.params.table_clearance - bottom
         self.contact_z = 0.5 * (top + bottom)
-        back = local.copy()
-        back[:, 2] = bottom
-        solid = np.vstack([local, back])
-        cells = grown_cells(solid, self.params.tool_cell, self.params.tool_margin)
-        self.pieces = RigidShapes.of([convex_hull(c) for c in cells])  # plane frame
+        prm = self.params
+        # The pieces depend on the tool alone: kept on the robot, with the tool (so that its
+        # id is not reused), for the next task or re-plan with the same tool.
+        key = (id(tool), bottom, prm.tool_cell, prm.tool_margin)
+        cached = self.robot.tool_cache.get(key)
+        if cached is None or cached[0] is not tool:
+            back = local.copy()
+            back[:, 2] = bottom
+            cells = grown_cells(np.vstack([local, back]), prm.tool_cell, prm.tool_margin)
+            cached = (tool, RigidShapes.of([convex_hull(c) for c in cells]))
+            self.robot.tool_cache[key] = cached
+        self.pieces = cached[1]  # plane frame
         h = self.params.object_height
         self._object = RigidShapes.of([coal.Cylinder(float(self.task.object.radius), float(h))])
         self._object_z = self.robot.layout.table_z + h / 2
@@ -172,10 +181,7 @@ class RobotToolProblem:
         if grasp is not None:
             return grasp
         robot, prm, tool = self.robot, self.params, self.tool
-        g, o = divmod(go, 2)
-        T_world_tcp = grasp_pose(self._grasps[g], tool.points, tool.approach, prm.grasp)
-        if o == 1:
-            T_world_tcp = T_world_tcp @ SE3(rotation_z(np.pi), np.zeros(3))
+        T_world_tcp = self._world_tcp(go)
         T_plane_tcp = tool.T_world_plane.inverse() @ T_world_tcp
         approach = T_world_tcp.rotation[:, 2]
         rng = np.random.default_rng(1000 + go)
@@ -241,12 +247,21 @@ class RobotToolProblem:
         cached = self._rack.get(go)
         if cached is not None:
             return cached.T_plane_tcp
+        return self.tool.T_world_plane.inverse() @ self._world_tcp(go)
+
+    def _world_tcp(self, go: int) -> SE3:
+        """``T_world_tcp`` of grasp ``go`` on the rack: :func:`grasp_pose` of candidate
+        go // 2 (once per candidate, from the cloud near it), turned by pi about the
+        approach for orientation 1."""
         g, o = divmod(go, 2)
-        tool = self.tool
-        T_world_tcp = grasp_pose(self._grasps[g], tool.points, tool.approach, self.params.grasp)
-        if o == 1:
-            T_world_tcp = T_world_tcp @ SE3(rotation_z(np.pi), np.zeros(3))
-        return tool.T_world_plane.inverse() @ T_world_tcp
+        T = self._grasp_poses.get(g)
+        if T is None:
+            tool, candidate = self.tool, self._grasps[g]
+            # grasp_pose reads the cloud within 8 cm of the candidate at most
+            near = tool.points[np.linalg.norm(tool.points - candidate.position, axis=1) < 0.15]
+            T = grasp_pose(candidate, near, tool.approach, self.params.grasp)
+            self._grasp_poses[g] = T
+        return T @ SE3(rotation_z(np.pi), np.zeros(3)) if o == 1 else T
 
     def cheap_ok(self, go: int, p: int, leg: int) -> bool:
         """The push passes the checks that need no IK: a candidate, its outline clear in 2D
@@ -292,6 +307,7 @@ class RobotToolProblem:
         if key in self._first:
             return self._first[key]
         robot = self.robot
+        self.first_samples += 1
         _, _, R_tcp, t_tcps = self._sweep_frames(go, p, leg)
         rng = np.random.default_rng(((go * 997 + p) * 31 + leg) * 7)
         q = robot.solve_tcp(

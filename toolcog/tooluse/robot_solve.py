@@ -119,6 +119,7 @@ class ToolAugmentation:
         utilities: every evaluated action's utility, keyed by (go, p) or (go, v, p1, p2).
         pushes_checked: pushes that reached the IK; failures: how often each check failed.
         bound_evaluations: prefixes MCTS bounded (0 for the exhaustive search).
+        first_samples: first-sample IKs run (for bounds or sweeps; each one IK solve).
     """
 
     tool: str
@@ -135,6 +136,7 @@ class ToolAugmentation:
     pushes_checked: int = 0
     failures: dict[str, int] = field(default_factory=dict)
     bound_evaluations: int = 0
+    first_samples: int = 0
 
     @property
     def utility(self) -> float:
@@ -156,6 +158,7 @@ class ToolAugmentation:
             "pushes_checked": self.pushes_checked,
             "failures": dict(self.failures),
             "bound_evaluations": self.bound_evaluations,
+            "first_samples": self.first_samples,
         }
 
 
@@ -231,6 +234,7 @@ def solve_tool(
         pushes_checked=problem.pushes_checked,
         failures=dict(problem.failures),
         bound_evaluations=bounded,
+        first_samples=problem.first_samples,
     )
 
 

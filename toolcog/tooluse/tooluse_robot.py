@@ -143,6 +143,11 @@ class ToolUseRobot:
         self._geom_model = self.robot.collision_model
         self._geom_data = self._geom_model.createData()
         self.tcp_id = model.getFrameId(config.tcp)
+        # Per-tool geometry a problem derives (e.g. the held tool's collision pieces),
+        # keyed by the problem and holding the tool itself; shared with with_obstacles.
+        self.tool_cache: dict[tuple[int, float, float, float], tuple[object, RigidShapes]] = (
+            {} if _shared is None else _shared.tool_cache
+        )
         if _shared is None:
             self.ik = IKSolver(self.robot, config.tcp, config.planning_joints, tol=prm.ik_tol)
             self.c1 = 1.0 / self._max_manipulability(prm.manipulability_samples)
