@@ -68,7 +68,8 @@ ABLATION = {
     "+ first-sample bound": (("rack", "cheap", "start"), False, False),
     "+ dominance pruning": (("rack", "cheap", "start"), True, False),
     "+ greedy rollouts": (("rack", "cheap", "start"), True, True),
-    "+ lookahead (default)": (("rack", "cheap", "start", "lookahead", "first"), True, True),
+    "+ lookahead (default)": (("rack", "cheap", "start", "lookahead"), True, True),
+    "+ first-push bound": (("rack", "cheap", "start", "lookahead", "first"), True, True),
 }
 
 
@@ -171,6 +172,7 @@ def main() -> None:
 def ablation(tools: list[PerceivedTool], base: ToolUseRobot, seeds: int) -> None:
     """Each bound's effect on the tuned scenes with the L tool, at Nsim 50 and 200."""
     print("\nablation (L tool, tuned scenes): within 1% / mean evaluations / mean wall time")
+    print("  (evaluations: full rewards; the bounds' first-sample IKs come on top)")
     tool = tools[0]
     for scene in [s for s in SCENES if s.tuned]:
         task = planar_task(scene)

@@ -150,3 +150,40 @@ def test_heat_map_figure_is_written(s2_result, tmp_path) -> None:
     path = tmp_path / "rack0.png"
     tool_figure(path, tool, s2_result, "S2-1")
     assert path.stat().st_size > 10_000
+
+
+def small_tool() -> PerceivedTool:
+    """The L with every fourth push point of its handle's long edge and end functional."""
+    tool2d = Tool2D.from_outline(L_OUTLINE, "small")
+    mask = np.isin(tool2d.push_segment, [0, 1]) & (np.arange(tool2d.n_push) % 4 == 0)
+    return rack_tool("small", mask)
+
+
+def test_first_sample_bound_is_admissible(robot: ToolUseRobot) -> None:
+    problem = RobotToolProblem(task((0.85, 0.10), (1.05, 0.10)), small_tool(), robot, "push")
+    feasible = 0
+    for go, p in problem.actions():
+        u = problem.utility((go, p))
+        assert problem.start_bound(go, p, 0) >= u
+        feasible += u > 0
+    assert feasible > 0
+
+
+def test_mcts_equals_exhaustive_round_an_obstacle(robot: ToolUseRobot) -> None:
+    t = PlanarTask(
+        "via",
+        Circle(np.array([0.80, 0.25]), 0.04),
+        np.array([1.05, 0.0]),
+        (Circle(np.array([0.93, 0.125]), 0.02),),
+    )
+    held = robot.with_obstacles(t.obstacles)
+    exhaustive = solve_tool(t, small_tool(), held, "push", "exhaustive")
+    assert exhaustive.feasible and exhaustive.plan is not None
+    assert exhaustive.plan.via is not None and len(exhaustive.plan.pushes) == 2
+    first, second = exhaustive.plan.pushes
+    assert np.allclose(first.object_to, second.object_from)
+    for seed in range(3):
+        search = solve_tool(t, small_tool(), held, "push", "mcts", nsim=400, seed=seed)
+        assert search.plan is not None
+        assert search.plan.utility == pytest.approx(exhaustive.plan.utility)
+        assert search.evaluations < exhaustive.evaluations

@@ -22,7 +22,7 @@ from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
 from toolcog.tooluse.robot_params import ToolUseParams
 from toolcog.tooluse.robot_problem import PushOutcome, RobotToolProblem
-from toolcog.tooluse.robot_space import BOUNDS, RobotToolSpace
+from toolcog.tooluse.robot_space import DEFAULT_BOUNDS, RobotToolSpace
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
 METHODS: tuple[str, ...] = ("mcts", "exhaustive")
@@ -188,7 +188,7 @@ def solve_tool(
     seed: int = 0,
     params: ToolUseParams | None = None,
     progress: Callable[[int], None] | None = None,
-    bounds: Sequence[str] = BOUNDS,
+    bounds: Sequence[str] = DEFAULT_BOUNDS,
     prune_dominated: bool = True,
     greedy_rollouts: bool = True,
 ) -> ToolAugmentation:

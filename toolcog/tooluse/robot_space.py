@@ -37,12 +37,16 @@ from toolcog.tooluse.robot_problem import RobotToolProblem
 
 #: The bounds a space can use.
 BOUNDS: tuple[str, ...] = ("rack", "cheap", "start", "lookahead", "first")
+#: Those used by default: "first" costs a full first push per candidate (for via routes),
+#: more than it saves once "start" bounds both pushes (measured in
+#: benchmarks/tooluse_augmentation.py --ablation).
+DEFAULT_BOUNDS: tuple[str, ...] = ("rack", "cheap", "start", "lookahead")
 
 
 class RobotToolSpace:
     """Adapter from a RobotToolProblem to the layered space MCTS searches."""
 
-    def __init__(self, problem: RobotToolProblem, bounds: Sequence[str] = BOUNDS):
+    def __init__(self, problem: RobotToolProblem, bounds: Sequence[str] = DEFAULT_BOUNDS):
         unknown = sorted(set(bounds) - set(BOUNDS))
         if unknown:
             raise ValueError(f"unknown bounds {unknown}; bounds: {', '.join(BOUNDS)}")
