@@ -187,3 +187,12 @@ def test_mcts_equals_exhaustive_round_an_obstacle(robot: ToolUseRobot) -> None:
         assert search.plan is not None
         assert search.plan.utility == pytest.approx(exhaustive.plan.utility)
         assert search.evaluations < exhaustive.evaluations
+
+
+def test_a_fixture_in_front_of_the_rack_blocks_every_grasp(robot: ToolUseRobot) -> None:
+    from toolcog.motion.planning_scene import Box
+
+    wall = Box("wall", (0.8, 0.1, 0.5), SE3.from_translation([0.15, -0.9, 1.2]))
+    blocked = ToolUseRobot(robot.config, robot.layout, (), robot.params, (wall,))
+    result = solve_tool(task(S2_OBJECT, S2_TARGET), small_tool(), blocked, "push", nsim=50)
+    assert not result.feasible and "rack grasp" in result.reason

@@ -30,6 +30,7 @@ from toolcog.motion.planning import scene_checker
 from toolcog.motion.planning_scene import (
     Cylinder,
     PlanningScene,
+    Primitive,
     pedestal,
     tabletop_obstacles,
     to_coal,
@@ -118,6 +119,7 @@ class ToolUseRobot:
         obstacles: the task's obstacles, cylinders of ``params.obstacle_height`` standing
             on the table.
         params: margins, IK settings.
+        fixtures: more static obstacles of the world (e.g. the rack's pegs), world frame.
     """
 
     def __init__(
@@ -126,10 +128,12 @@ class ToolUseRobot:
         layout: WorldLayout | None = None,
         obstacles: Sequence[Circle] = (),
         params: ToolUseParams | None = None,
+        fixtures: Sequence[Primitive] = (),
         *,
         _shared: ToolUseRobot | None = None,
     ) -> None:
         self.config = config
+        self.fixtures = tuple(fixtures)
         self.layout = layout or WorldLayout()
         self.params = params or ToolUseParams()
         self.obstacles = tuple(obstacles)
@@ -193,18 +197,21 @@ class ToolUseRobot:
         layout: WorldLayout | None = None,
         obstacles: Sequence[Circle] = (),
         params: ToolUseParams | None = None,
+        fixtures: Sequence[Primitive] = (),
     ) -> ToolUseRobot:
         """The robot of ``config/robots/<name>.yaml`` (or a robot YAML path)."""
-        return ToolUseRobot(load_robot_config(name), layout, obstacles, params)
+        return ToolUseRobot(load_robot_config(name), layout, obstacles, params, fixtures)
 
     def with_obstacles(self, obstacles: Sequence[Circle]) -> ToolUseRobot:
         """The same robot among other obstacles (its model, IK solver, c1 and reach shared;
         only the collision checker is rebuilt)."""
-        return ToolUseRobot(self.config, self.layout, obstacles, self.params, _shared=self)
+        return ToolUseRobot(
+            self.config, self.layout, obstacles, self.params, self.fixtures, _shared=self
+        )
 
     # --- the world ------------------------------------------------------------------------
     def _scene(self) -> PlanningScene:
-        """Floor, table, rack, the robot's pedestal and the obstacle cylinders."""
+        """Floor, table, rack, the robot's pedestal, the fixtures and the obstacle cylinders."""
         scene = tabletop_obstacles(self.layout)
         config = self.config
         if config.pedestal_size is not None:
@@ -215,7 +222,7 @@ class ToolUseRobot:
             Cylinder(f"obstacle{i}", o.radius, h, SE3.from_translation([*o.centre, z]))
             for i, o in enumerate(self.obstacles)
         ]
-        return scene.with_obstacles(*cylinders)
+        return scene.with_obstacles(*self.fixtures, *cylinders)
 
     # --- kinematics -----------------------------------------------------------------------
     @property
