@@ -39,6 +39,7 @@ from toolcog.sim.rack_views import see_rack_objects  # noqa: E402
 from toolcog.sim.tooluse_world import tooluse_world  # noqa: E402
 from toolcog.tooluse.perceive_tools import perceive_rack  # noqa: E402
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool  # noqa: E402
+from toolcog.tooluse.robot_problem import RobotToolProblem  # noqa: E402
 from toolcog.tooluse.robot_solve import solve_tool  # noqa: E402
 from toolcog.tooluse.tooluse_robot import ToolUseRobot  # noqa: E402
 
@@ -134,6 +135,8 @@ def main() -> None:
             motion = scene.motion
             if motion == "pull" and not tool.usable("pull").any():
                 motion = "push"
+            # both searches then find the tool's collision pieces cached (built once a tool)
+            RobotToolProblem(task, tool, robot, motion)
             exhaustive = solve_tool(task, tool, robot, motion, "exhaustive")
             optimum = exhaustive.utility
             runs = [
