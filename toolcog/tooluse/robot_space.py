@@ -32,16 +32,21 @@ from collections.abc import Sequence
 import numpy as np
 
 from toolcog.augmentation.mcts import Action
+from toolcog.planar.space import candidate_layers, layered_children
 from toolcog.tooluse.robot_problem import RobotToolProblem
 
 #: The bounds a space can use.
 BOUNDS: tuple[str, ...] = ("rack", "cheap", "start", "lookahead", "first")
+#: Those used by default: "first" costs a full first push per candidate (for via routes),
+#: more than it saves once "start" bounds both pushes (measured in
+#: benchmarks/tooluse_augmentation.py --ablation).
+DEFAULT_BOUNDS: tuple[str, ...] = ("rack", "cheap", "start", "lookahead")
 
 
 class RobotToolSpace:
     """Adapter from a RobotToolProblem to the layered space MCTS searches."""
 
-    def __init__(self, problem: RobotToolProblem, bounds: Sequence[str] = BOUNDS):
+    def __init__(self, problem: RobotToolProblem, bounds: Sequence[str] = DEFAULT_BOUNDS):
         unknown = sorted(set(bounds) - set(BOUNDS))
         if unknown:
             raise ValueError(f"unknown bounds {unknown}; bounds: {', '.join(BOUNDS)}")
@@ -50,15 +55,10 @@ class RobotToolSpace:
         self._bounds: dict[Action, float] = {}
         tool = problem.tool.tool2d
         self.depth = 7 if problem.has_via else 4
-        self._points: dict[tuple[int, int], list[int]] = {}
-        self._segments: dict[int, list[int]] = {}
-        for g in range(tool.n_grasp):
-            usable = np.nonzero(problem.candidates(2 * g))[0]
-            segments = sorted({int(tool.push_segment[p]) for p in usable})
-            if segments:
-                self._segments[g] = segments
-            for s in segments:
-                self._points[(g, s)] = [int(p) for p in usable if tool.push_segment[p] == s]
+        candidates = np.array([problem.candidates(2 * g) for g in range(tool.n_grasp)])
+        self._segments, self._points = candidate_layers(
+            tool, candidates.reshape(tool.n_grasp, tool.n_push)
+        )
         self._grasps = sorted(self._segments) if problem.routes else []
 
     @property
@@ -67,17 +67,9 @@ class RobotToolSpace:
         return not self._grasps
 
     def children(self, prefix: Action) -> Sequence[int]:
-        layer = len(prefix)
-        if layer == 0:
-            return self._grasps
-        g = prefix[0]
-        if layer == 1:
-            return (0, 1)
-        if layer in (2, 5):
-            return self._segments[g]
-        if layer in (3, 6):
-            return self._points[(g, prefix[layer - 1])]
-        return range(len(self.problem.routes))  # layer 4: the via point
+        return layered_children(
+            prefix, self._grasps, self._segments, self._points, len(self.problem.routes)
+        )
 
     def bound(self, prefix: Action) -> float:
         """Upper bound on the reward of any completion of ``prefix`` (see the module doc)."""
