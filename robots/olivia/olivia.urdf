@@ -35,7 +35,14 @@
 
   Collision geometry: primitives for the torso and head; the Panda's STL meshes (convex
   hulls in SAPIEN) and its finger boxes. Within the limits the arm's base stays above a
-  0.72 m table top (torso leant fully forward, lift down).
+  0.72 m table top (lift down).
+
+  Proportions and torso limits are chosen so that the bare hand reaches only the near part
+  of the table and the tool-use task needs a tool (docs/deviations.md, "Scenes and the
+  bare-hand check"): the torso box is 0.35 m tall (its top below the shoulder); the arm is
+  mounted 0.15 m above the waist pitch axis, 0.26 m to the right, turned 0.2 rad outwards;
+  the torso turns only to the right (yaw -1.6..0 rad, towards the rack) and leans back but
+  not forward (pitch -0.2..0 rad).
 -->
 <robot name="olivia">
   <link name="base_link">
@@ -67,20 +74,20 @@
     <child link="torso_yaw_link"/>
     <origin xyz="0 0 0.05" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.6" upper="2.6" effort="300" velocity="1.0"/>
+    <limit lower="-1.6" upper="0.0" effort="300" velocity="1.0"/>
   </joint>
 
   <link name="torso_link">
-    <visual><origin xyz="0 0 0.27"/><geometry><box size="0.24 0.36 0.5"/></geometry></visual>
-    <collision><origin xyz="0 0 0.27"/><geometry><box size="0.24 0.36 0.5"/></geometry></collision>
-    <inertial><origin xyz="0 0 0.27"/><mass value="15"/><inertia ixx="0.47" ixy="0" ixz="0" iyy="0.38" iyz="0" izz="0.23"/></inertial>
+    <visual><origin xyz="0 0 0.195"/><geometry><box size="0.24 0.36 0.35"/></geometry></visual>
+    <collision><origin xyz="0 0 0.195"/><geometry><box size="0.24 0.36 0.35"/></geometry></collision>
+    <inertial><origin xyz="0 0 0.195"/><mass value="15"/><inertia ixx="0.47" ixy="0" ixz="0" iyy="0.38" iyz="0" izz="0.23"/></inertial>
   </link>
   <joint name="torso_pitch_joint" type="revolute">
     <parent link="torso_yaw_link"/>
     <child link="torso_link"/>
     <origin xyz="0 0 0.12" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.2" upper="0.6" effort="500" velocity="0.8"/>
+    <limit lower="-0.2" upper="0.0" effort="500" velocity="0.8"/>
   </joint>
 
   <link name="head_link">
@@ -102,11 +109,11 @@
     <origin xyz="0.085 0 0.02" rpy="0 0.75 0"/>
   </joint>
 
-  <!-- the arm is mounted on the torso's right front corner -->
+  <!-- the arm is mounted low on the torso's right front corner, clear of its side -->
   <joint name="arm_mount_joint" type="fixed">
     <parent link="torso_link"/>
     <child link="panda_link0"/>
-    <origin xyz="0.14 -0.20 0.30" rpy="0 0 0"/>
+    <origin xyz="0.089 -0.263 0.15" rpy="0 0 -0.2"/>
   </joint>
 
     <link name="panda_link0">

@@ -140,7 +140,8 @@ def test_the_controller_moves_a_tool_frame_as_it_moves_the_palm(olivia: RobotMod
     held = attach_perceived_tool(olivia, "tcp", T_tcp_tool, cloud, frames={"push": T_tool_push})
     body_push = T_tool_push.inverse().apply(cloud)
     params = MotionParams()
-    centre, table_z = np.array([0.85, -0.1, 0.75]), 0.72
+    # in front of the arm, within the palm's reach (olivia's reach: docs/deviations.md)
+    centre, table_z = np.array([0.55, -0.2, 0.75]), 0.72
     hold = {"torso_lift_joint": 0.1, "panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     paths = {}
     for robot, frame, body in (

@@ -27,7 +27,7 @@ def test_a_tool_frame_follows_the_same_controller(robot):
     with_tool = attach_tool(robot, "tcp", T_tcp_tip, name="stick_tip")
     tip_body = np.zeros((1, 3))  # only the tip matters for the table clearance here
     motion = plan_push(
-        (1, 0, 0), (0.9, -0.1, 0.75), 0.02, 0.04, 0.72, tip_body, 0.1, MotionParams()
+        (1, 0, 0), (0.7, -0.2, 0.75), 0.02, 0.04, 0.72, tip_body, 0.1, MotionParams()
     )
     path = track_motion(
         with_tool,

@@ -49,7 +49,8 @@ def fresh(world, olivia):
 def swing(olivia) -> np.ndarray:
     """Home -> waist turned and arm reaching out -> back: a 3-waypoint path (3, 10)."""
     q0 = olivia.planning_from_full(olivia.home)
-    reach = q0 + np.array([0.1, 0.8, 0.2, 0.5, 0.4, -0.4, 0.6, 0.5, -0.3, 0.6])
+    # the waist turns right and leans back: olivia's torso turns and leans only that way
+    reach = q0 + np.array([0.1, -0.8, -0.15, 0.5, 0.4, -0.4, 0.6, 0.5, -0.3, 0.6])
     return np.array([q0, reach, q0])
 
 
@@ -129,9 +130,10 @@ def test_a_tracked_push_runs_on_the_executor(fresh, olivia):
     limb = limb_geometry(robot, 0.0)
     body = frame_in_limb(robot, "palm").inverse().apply(surface_samples(limb, 0.004)[0])
     table_z = fresh.layout.table_z
-    center = np.array([0.75, -0.2, table_z + 0.03])
+    # within the palm's reach, where the tracked path is smooth (no fast joint motion)
+    center = np.array([0.65, -0.25, table_z + 0.03])
     motion = plan_push((1, 0, 0), center, 0.025, 0.06, table_z, body, 0.1, MotionParams())
-    held = {"torso_lift_joint": 0.1, "torso_pitch_joint": 0.2}
+    held = {"torso_lift_joint": 0.1, "torso_pitch_joint": 0.0}
     held |= {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     # A tight IK tolerance: the 1 mm default lets samples jitter, which is jerk.
     path = track_motion(robot, "palm", motion, olivia.home, rate=50, fixed_joints=held, tol=1e-5)

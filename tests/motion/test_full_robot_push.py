@@ -24,10 +24,10 @@ def test_robot_pushes_an_object_forward_with_its_palm():
     body = T_touch_limb.apply(surface_samples(limb, 0.004)[0])
     table_z = 0.72
     cylinder = ObjectSpec("cylinder", (0.05, 0.05, 0.06))
-    center = np.array([0.75, -0.2, table_z + 0.03])
+    center = np.array([0.55, -0.2, table_z + 0.03])  # within the palm's reach
     direction = np.array([1.0, 0.0, 0.0])
     motion = plan_push(direction, center, 0.025, 0.06, table_z, body, 0.1, MotionParams(settle=0.3))
-    held = {"torso_lift_joint": 0.1, "torso_pitch_joint": 0.2}
+    held = {"torso_lift_joint": 0.1, "torso_pitch_joint": 0.0}
     held |= {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     path = track_motion(robot, "palm", motion, OLIVIA_HOME, rate=50, fixed_joints=held)
     assert path.success

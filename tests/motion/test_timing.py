@@ -234,8 +234,8 @@ def test_a_planned_timed_trajectory_passes_a_dense_recheck(olivia, limits):
         Box("post", (0.1, 0.1, 0.6), SE3.from_translation([0.6, -0.1, 1.02]))
     )
     planner = MotionPlanner(olivia, scene)
-    left = [0.0, 0.301, 0.155, -1.715, -0.938, 2.326, -2.303, 1.62, 2.634, 0.387]
-    right = [0.006, -0.172, 0.229, -0.157, 0.46, 0.035, -2.612, -0.088, 3.299, 0.574]
+    left = [0.0, 0.0, 0.0, 0.401, 0.448, 0.45, -1.904, -0.255, 2.297, 1.568]
+    right = [0.0, 0.0, 0.0, -0.041, 0.119, 0.168, -2.345, -0.031, 2.462, 0.736]
     start = olivia.full_from_planning(np.array(left))
     plan = planner.plan(start, np.array(right))
     assert plan.success, plan.reason

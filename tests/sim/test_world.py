@@ -40,7 +40,7 @@ def test_state_round_trip_restores_the_scene(world):
     state = world.get_state()
     before = world.capture("head")
     q = world.joint_positions()
-    q[1] += 0.3  # turn the waist: the head camera moves
+    q[1] -= 0.3  # turn the waist (right, as olivia turns): the head camera moves
     world.set_joint_targets(q)
     world.step(60)
     assert not np.allclose(world.joint_positions(), state.qpos, atol=1e-3)

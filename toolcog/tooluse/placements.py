@@ -29,7 +29,7 @@ TOOL_Y = (-0.50, 0.40)
 PATH_LENGTH = (0.10, 0.30)
 #: The near region: in front of the arm (mounted at y = -0.24 m), close to the robot [m].
 NEAR_X = (0.42, 0.60)
-NEAR_Y = (-0.40, 0.00)
+NEAR_Y = (-0.35, 0.00)
 NEAR_PATH_LENGTH = (0.08, 0.18)
 #: Draws tried per placement before giving up.
 MAX_DRAWS = 200
