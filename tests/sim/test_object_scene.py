@@ -96,5 +96,7 @@ def test_the_low_rack_view_sees_what_the_high_one_cannot():
     down = normals[:, 2] < -0.9
     assert np.count_nonzero(down[split:] & on_tool[split:]) > 100
     assert np.count_nonzero(down[:split] & on_tool[:split]) == 0
-    with pytest.raises(ToolcogError, match="1 or 2"):
-        rack_cameras(LAYOUT, views=3)
+    with pytest.raises(ToolcogError, match="1, 2 or 3"):
+        rack_cameras(LAYOUT, views=4)
+    names = [c.name for c in rack_cameras(LAYOUT, views=3)]
+    assert names == ["rack", "rack-low", "rack-low-left"]

@@ -59,7 +59,7 @@ def l_tool(templates):
     return perceive_tool(points, normals, viewpoint, templates, "rack0", "l_tool"), obj
 
 
-def _functional_near(
+def functional_near(
     tool, motion: str, world_point: np.ndarray, world_normal: np.ndarray, angle: float = 45.0
 ) -> bool:
     """Whether a push point functional for ``motion`` lies within 3 cm of ``world_point``
@@ -96,10 +96,10 @@ def test_l_tool_pushes_at_its_end_and_pulls_at_its_hook(l_tool) -> None:
     end = obj.regions_for("push")[0]
     assert end.normal @ [-1.0, 0.0, 0.0] > 0.99
     point, normal = T_WORLD_HUNG.apply(end.position), T_WORLD_HUNG.apply_direction(end.normal)
-    assert _functional_near(tool, "push", point, normal)
+    assert functional_near(tool, "push", point, normal)
     hook = obj.regions_for("pull")[0]
     point, normal = T_WORLD_HUNG.apply(hook.position), T_WORLD_HUNG.apply_direction(hook.normal)
-    assert _functional_near(tool, "pull", point, normal)
+    assert functional_near(tool, "pull", point, normal)
     # candidates back some push points, not all: the hook's inside is no pushing face
     assert 0 < tool.usable("pull").sum() < 0.25 * tool.tool2d.n_push
     assert tool.usable("push").sum() < tool.tool2d.n_push
@@ -155,7 +155,7 @@ def test_umbrella_crook_pulls(templates) -> None:
     normal = T_WORLD_HUNG.apply_direction(crook.normal)
     # push points lie every 2 cm on the outline's edges: round a 3 cm crook the nearest to
     # its deepest point can face 50° away from it
-    assert _functional_near(tool, "pull", point, normal, angle=60.0)
+    assert functional_near(tool, "pull", point, normal, angle=60.0)
     assert tool.usable("pull").sum() <= 6
 
 

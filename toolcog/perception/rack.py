@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from toolcog.errors import ToolcogError
 from toolcog.objects.fixtures import Box, outside_boxes
 from toolcog.perception.cloud import fuse_views
-from toolcog.perception.segmentation import rack_clusters, rack_plane, segment_rack_tool
+from toolcog.perception.segmentation import euclidean_clusters, rack_plane, segment_rack_tool
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -31,6 +31,10 @@ MIN_OBJECT_POINTS = 150
 SHELF_BAND = 0.03
 #: Clusters whose tops lie within this of each other hang in one row [m].
 ROW_BAND = 0.04
+#: Points drawn from the views to fit the board's plane to.
+PLANE_SAMPLES = 30_000
+#: The cell [m] clustering thins the cloud to.
+CLUSTER_VOXEL = 0.005
 
 
 class ColouredView(Protocol):
@@ -107,29 +111,58 @@ def perceive_rack_objects(
     shelf_z: float | None = None,
     cluster_eps: float = RACK_CLUSTER_EPS,
     min_points: int = MIN_OBJECT_POINTS,
+    min_offset: float = 0.01,
+    seed: int = 0,
 ) -> list[SeenObject]:
     """Every object in front of the rack board, each its own cluster, in rack order.
 
-    The views are fused (normals facing each view's camera), the board plane fitted
-    (:func:`toolcog.perception.segmentation.rack_plane`), the points on the rack's known
-    ``fixtures`` (pegs; boxes grown by 3 mm) dropped, and the points in front of the board
-    clustered (``cluster_eps`` [m], clusters under ``min_points`` dropped as noise). Order:
-    the hanging objects row by row from the top (left to right within a row), then those
-    standing on the shelf at ``shelf_z`` [m] (lowest point within SHELF_BAND of it) left to
-    right; "left" is world -x. Labels ``rack0``, ``rack1``, ... follow that order.
+    The board plane is fitted (:func:`toolcog.perception.segmentation.rack_plane`) to
+    PLANE_SAMPLES points drawn from all views (generator seeded by ``seed``); each view
+    keeps the points more than ``min_offset`` [m] in front of it and off the rack's known
+    ``fixtures`` (pegs; boxes grown by 3 mm), with normals estimated on its own and facing
+    its camera; the fused points are clustered (:func:`voxel_clusters`, ``cluster_eps``
+    [m], clusters under ``min_points`` dropped as noise). Order: the hanging objects row by
+    row from the top (left to right within a row), then those standing on the shelf at
+    ``shelf_z`` [m] (lowest point within SHELF_BAND of it) left to right; "left" is world
+    -x. Labels ``rack0``, ``rack1``, ... follow that order.
     """
     if not views:
         raise ToolcogError("no rack view to perceive")
-    points, normals = fuse_views([(v.points, v.viewpoint) for v in views])
     middle = np.mean([v.viewpoint for v in views], axis=0)
-    board = rack_plane(points, middle)
-    keep = outside_boxes(points, fixtures)
-    groups = rack_clusters(points, board, 0.01, cluster_eps, min_points, keep)
+    stacked = np.vstack([v.points for v in views])
+    rng = np.random.default_rng(seed)
+    sample = stacked[rng.choice(len(stacked), min(len(stacked), PLANE_SAMPLES), replace=False)]
+    board = rack_plane(sample, middle)
+    front = []
+    for v in views:
+        keep = (board.signed_distance(v.points) > min_offset) & outside_boxes(v.points, fixtures)
+        if np.count_nonzero(keep) >= 3:
+            front.append((v.points[keep], v.viewpoint))
+    if not front:
+        return []
+    points, normals = fuse_views(front)
+    groups = voxel_clusters(points, cluster_eps, min_points)
     ordered = rack_order([points[g] for g in groups], shelf_z)
     return [
         SeenObject(f"rack{i}", points[groups[k]], normals[groups[k]], middle)
         for i, k in enumerate(ordered)
     ]
+
+
+def voxel_clusters(
+    points: FloatArray, eps: float, min_points: int, voxel: float = CLUSTER_VOXEL
+) -> list[IntArray]:
+    """Euclidean clusters (index arrays, largest first) of ``points``: DBSCAN (``eps``
+    [m]) over one point per occupied ``voxel`` [m] cell, each point joining its cell's
+    cluster; clusters of fewer than ``min_points`` points are dropped."""
+    cells = np.floor(points / voxel).astype(np.int64)
+    _, first, cell_of = np.unique(cells, axis=0, return_index=True, return_inverse=True)
+    labels = np.full(len(first), -1)
+    for k, group in enumerate(euclidean_clusters(points[first], eps, min_points=1)):
+        labels[group] = k
+    point_labels = labels[cell_of.reshape(-1)]
+    groups = [np.flatnonzero(point_labels == k) for k in range(int(labels.max(initial=-1)) + 1)]
+    return sorted((g for g in groups if len(g) >= min_points), key=len, reverse=True)
 
 
 def rack_order(clouds: Sequence[FloatArray], shelf_z: float | None = None) -> list[int]:

@@ -5,8 +5,9 @@ World frame as in :mod:`toolcog.sim.world` (metres). The rack's back board is a 
 plane whose front face looks along +y; a tool "hangs" in front of it with its lying plane
 (the object frame's xy plane, see :mod:`toolcog.objects.library`) parallel to the board,
 a small gap in front of it and clear of the shelf, turned and leaned by a few degrees drawn
-from the passed generator. Objects are kinematic (or static) actors: a visual mesh and one
-convex-hull collision shape per connected part of the mesh.
+from the passed generator. Objects are kinematic (or static) actors, or dynamic ones: a
+visual mesh and convex collision pieces (a bent part split so that its crook stays open,
+:mod:`toolcog.objects.convex_pieces`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import trimesh
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_x, rotation_y, rotation_z
+from toolcog.objects.convex_pieces import convex_pieces
 from toolcog.objects.library import FunctionalRegion, ObjectModel
 from toolcog.sim.cameras import CameraFrame, CameraSpec, look_at
 from toolcog.sim.layout import PlacedObject, WorldLayout
@@ -62,20 +64,24 @@ def rack_cameras(
 ) -> tuple[CameraSpec, ...]:
     """The cameras facing the rack, with their own image size [px] and vertical field of
     view [rad]: ``rack`` from the left and above the tools (the pose of
-    :func:`toolcog.sim.world.default_cameras`) and, with ``views`` = 2, ``rack-low`` from
+    :func:`toolcog.sim.world.default_cameras`) and, with ``views`` >= 2, ``rack-low`` from
     the right and below them, a second look such as a robot turning its head takes: a
-    hook opening downwards is hidden from the first."""
-    if views not in (1, 2):
-        raise ToolcogError(f"the rack has 1 or 2 camera views, not {views}")
+    hook opening downwards is hidden from the first; with ``views`` = 3, ``rack-low-left``
+    from the left and below as well: a hook opening downwards at a tool's right end faces
+    left, away from ``rack-low``."""
+    if views not in (1, 2, 3):
+        raise ToolcogError(f"the rack has 1, 2 or 3 camera views, not {views}")
     rx, ry = layout.rack_center
     target = (rx, ry, layout.rack_z + 0.2)
     poses = [look_at((rx - 0.7, ry + 0.7, 1.6), target)]
     names = ["rack"]
-    if views == 2:
-        poses.append(
-            look_at((rx + 0.6, ry + 0.75, layout.rack_z + 0.15), (rx, ry, layout.rack_z + 0.35))
-        )
+    low_target = (rx, ry, layout.rack_z + 0.35)
+    if views >= 2:
+        poses.append(look_at((rx + 0.6, ry + 0.75, layout.rack_z + 0.15), low_target))
         names.append("rack-low")
+    if views == 3:
+        poses.append(look_at((rx - 0.6, ry + 0.75, layout.rack_z + 0.15), low_target))
+        names.append("rack-low-left")
     return tuple(
         CameraSpec(name, width=width, height=height, fovy=fovy, pose=pose)
         for name, pose in zip(names, poses, strict=True)
@@ -141,48 +147,13 @@ def table_pose(
     return SE3(R, t)
 
 
-def _collision_parts(mesh: trimesh.Trimesh) -> list[FloatArray]:
-    """Convex-hull vertex arrays, one per connected part of ``mesh`` [m]."""
-    parts = mesh.split(only_watertight=False) or [mesh]
-    hulls = []
-    for part in parts:
-        if len(part.vertices) < 4:
-            continue
-        hulls.append(np.asarray(part.convex_hull.vertices, dtype=float))
-    return hulls
-
-
-def add_mesh_object(
-    world: World,
-    name: str,
-    mesh: trimesh.Trimesh,
-    T_world_object: SE3,
-    colour: tuple[float, float, float, float] = TOOL_COLOUR,
-    kinematic: bool = True,
-) -> sapien.Entity:
-    """Add ``mesh`` (object frame [m]) to ``world`` at ``T_world_object`` as a kinematic
-    (or, with ``kinematic=False``, static) actor: its triangles as the visual, the convex
-    hulls of its connected parts as the collision shapes."""
-    if name in world.objects:
-        raise ToolcogError(f"an object named {name!r} is already in the scene")
+def mesh_visual(
+    mesh: trimesh.Trimesh, colour: tuple[float, float, float, float]
+) -> sapien.render.RenderBodyComponent:
+    """``mesh``'s triangles (object frame [m]) as a render body of one ``colour``, flat
+    shaded: each triangle its own corners, so sharp tool edges stay sharp."""
     vertices = np.asarray(mesh.vertices, dtype=np.float32)
     faces = np.asarray(mesh.faces, dtype=np.uint32)
-    if len(faces) == 0 or not np.all(np.isfinite(vertices)):
-        raise ToolcogError(f"object {name!r}: the mesh has no faces or non-finite vertices")
-    material = sapien.physx.PhysxMaterial(0.5, 0.5, 0.0)
-    body: sapien.physx.PhysxRigidBaseComponent
-    if kinematic:
-        dynamic = sapien.physx.PhysxRigidDynamicComponent()
-        dynamic.set_kinematic(True)
-        body = dynamic
-    else:
-        body = sapien.physx.PhysxRigidStaticComponent()
-    for hull in _collision_parts(mesh):
-        shape = sapien.physx.PhysxCollisionShapeConvexMesh(
-            hull.astype(np.float32), np.ones(3, dtype=np.float32), material
-        )
-        body.attach(shape)
-    # flat shading: each triangle its own corners, so sharp tool edges stay sharp
     corners = vertices[faces].reshape(-1, 3)
     normals = np.repeat(np.asarray(mesh.face_normals, dtype=np.float32), 3, axis=0)
     visual = sapien.render.RenderBodyComponent()
@@ -195,7 +166,75 @@ def add_mesh_object(
             sapien.render.RenderMaterial(base_color=colour),
         )
     )
-    return world.add_entity(name, body, visual, T_world_object)
+    return visual
+
+
+def attach_convex_pieces(
+    body: sapien.physx.PhysxRigidBaseComponent,
+    mesh: trimesh.Trimesh,
+    material: sapien.physx.PhysxMaterial,
+    density: float | None = None,
+) -> None:
+    """Attach ``mesh``'s convex pieces (:func:`toolcog.objects.convex_pieces.convex_pieces`:
+    a crook stays open) to ``body`` as its collision shapes, of ``material`` and ``density``
+    [kg/m^3] (SAPIEN's default when None)."""
+    for piece in convex_pieces(mesh):
+        shape = sapien.physx.PhysxCollisionShapeConvexMesh(
+            piece.astype(np.float32), np.ones(3, dtype=np.float32), material
+        )
+        if density is not None:
+            shape.set_density(density)
+        body.attach(shape)
+
+
+def add_mesh_object(
+    world: World,
+    name: str,
+    mesh: trimesh.Trimesh,
+    T_world_object: SE3,
+    colour: tuple[float, float, float, float] = TOOL_COLOUR,
+    kinematic: bool = True,
+) -> sapien.Entity:
+    """Add ``mesh`` (object frame [m]) to ``world`` at ``T_world_object`` as a kinematic
+    (or, with ``kinematic=False``, static) actor: its triangles as the visual, its convex
+    pieces as the collision shapes."""
+    _check_new_mesh(world, name, mesh)
+    material = sapien.physx.PhysxMaterial(0.5, 0.5, 0.0)
+    body: sapien.physx.PhysxRigidBaseComponent
+    if kinematic:
+        dynamic = sapien.physx.PhysxRigidDynamicComponent()
+        dynamic.set_kinematic(True)
+        body = dynamic
+    else:
+        body = sapien.physx.PhysxRigidStaticComponent()
+    attach_convex_pieces(body, mesh, material)
+    return world.add_entity(name, body, mesh_visual(mesh, colour), T_world_object)
+
+
+def _check_new_mesh(world: World, name: str, mesh: trimesh.Trimesh) -> None:
+    if name in world.objects:
+        raise ToolcogError(f"an object named {name!r} is already in the scene")
+    if len(mesh.faces) == 0 or not np.all(np.isfinite(np.asarray(mesh.vertices))):
+        raise ToolcogError(f"object {name!r}: the mesh has no faces or non-finite vertices")
+
+
+def add_dynamic_mesh_object(
+    world: World,
+    name: str,
+    mesh: trimesh.Trimesh,
+    T_world_object: SE3,
+    colour: tuple[float, float, float, float],
+    material: sapien.physx.PhysxMaterial,
+    density: float,
+) -> sapien.physx.PhysxRigidDynamicComponent:
+    """Add ``mesh`` to ``world`` as a dynamic rigid body (gravity on): its triangles as the
+    visual, its convex pieces of ``material`` and ``density`` [kg/m^3] as the collision
+    shapes; returns its body."""
+    _check_new_mesh(world, name, mesh)
+    body = sapien.physx.PhysxRigidDynamicComponent()
+    attach_convex_pieces(body, mesh, material, density)
+    world.add_entity(name, body, mesh_visual(mesh, colour), T_world_object)
+    return body
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,16 @@ import trimesh
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.objects.convex_pieces import convex_pieces
 from toolcog.objects.fixtures import Box
 from toolcog.objects.library import ObjectModel
-from toolcog.sim.object_scene import R_RACK_OBJECT, TOOL_COLOUR, board_front_y, table_pose
+from toolcog.sim.object_scene import (
+    R_RACK_OBJECT,
+    TOOL_COLOUR,
+    add_dynamic_mesh_object,
+    board_front_y,
+    table_pose,
+)
 from toolcog.sim.world import World, WorldLayout
 
 #: Friction of the tool's surface (printed plastic on rubber pads grips well).
@@ -148,17 +155,10 @@ def balanced_middle(
     return best
 
 
-def convex_parts(mesh: trimesh.Trimesh) -> list[FloatArray]:
-    """Convex-hull vertices (k_i, 3) of each connected part of ``mesh`` [m]."""
-    parts = mesh.split(only_watertight=False) or [mesh]
-    return [np.asarray(p.convex_hull.vertices, dtype=float) for p in parts if len(p.vertices) >= 4]
-
-
 def hull_mass_centre(mesh: trimesh.Trimesh) -> FloatArray:
     """Centre of mass (3,) [m] of the body :func:`add_free_tool` builds from ``mesh``: its
-    parts' convex hulls, of uniform density (a hook's hull fills its crook, so it lies
-    towards the hook from the mesh's own)."""
-    hulls = [trimesh.convex.convex_hull(part) for part in convex_parts(mesh)]
+    convex pieces, of uniform density."""
+    hulls = [trimesh.convex.convex_hull(piece) for piece in convex_pieces(mesh)]
     volumes = np.array([h.volume for h in hulls])
     return np.asarray(volumes @ np.array([h.center_mass for h in hulls]) / volumes.sum())
 
@@ -169,19 +169,17 @@ def add_free_tool(
     T_world_object: SE3,
     friction: float = TOOL_FRICTION,
     density: float = TOOL_DENSITY,
-) -> sapien.Entity:
-    """Add ``model`` as a dynamic rigid body (gravity on) made of its parts' convex hulls,
-    with ``friction`` (static and dynamic) and no restitution."""
-    entity = world.add_convex_object(
-        model.name, convex_parts(model.mesh), T_world_object, TOOL_COLOUR, density
-    )
+) -> sapien.physx.PhysxRigidDynamicComponent:
+    """Add ``model`` as a dynamic rigid body (gravity on): its mesh as the visual, its
+    convex pieces as the collision shapes, with ``friction`` (static and dynamic) and no
+    restitution; returns its body."""
     material = sapien.physx.PhysxMaterial(friction, friction, 0.0)
-    body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
-    for shape in body.get_collision_shapes():
-        shape.set_physical_material(material)
+    body = add_dynamic_mesh_object(
+        world, model.name, model.mesh, T_world_object, TOOL_COLOUR, material, density
+    )
     body.set_solver_position_iterations(20)
     body.set_solver_velocity_iterations(4)
-    return entity
+    return body
 
 
 def settle(world: World, name: str, max_time: float = 2.0, speed: float = 1e-3) -> float:

@@ -56,8 +56,11 @@ TARGET_RADIUS = 0.025
 OBSTACLE_COLOUR = (0.45, 0.45, 0.5, 1.0)
 #: Highest and lowest peg tops of the rack's rows [m] (the arm's reach on the rack).
 ROW_TOP_Z, ROW_BOTTOM_Z = 1.40, 0.95
-#: Clearance between a hanging tool and the next one below it, or the shelf's objects [m].
-ROW_GAP = 0.05
+#: Clearance between a hanging tool and the next one below it [m] (a tool settling on
+#: its pegs may swing a few centimetres lower than it was put).
+ROW_GAP = 0.07
+#: Clearance between the lowest hanging tool and the shelf's objects [m].
+SHELF_CLEARANCE = 0.04
 #: A hanging tool's top stays this far below the board's top edge [m].
 BOARD_MARGIN = 0.02
 #: Clearance of a shelf object's back from the board [m].
@@ -94,7 +97,8 @@ class RackSlot:
 @dataclass(frozen=True)
 class TooluseTruth:
     """Where the set-up put things, world frame [m]: the object's, the target's and the
-    obstacles' centres on the table (2,), (2,), (K, 2), and the rack's objects."""
+    obstacles' centres on the table (2,), (2,), (K, 2), and the rack's objects in the
+    rack list's order."""
 
     object_xy: FloatArray
     target_xy: FloatArray
@@ -130,12 +134,15 @@ def tooluse_world(
     robot: str = "olivia",
     layout: WorldLayout | None = None,
     camera_size: tuple[int, int] = (640, 480),
+    rack_views: int = 3,
 ) -> TooluseWorld:
     """Build the world (see the module docstring): the table's object at ``object_xy``,
     the target at ``target_xy``, obstacles at ``obstacles_xy`` (K, 2) [m], the rack
     holding the library objects ``rack_names`` (each at most once; hung or stood, placed
-    with seeded small turns and shifts from ``rng``), the robot ``robot`` at home; rack and
-    table cameras of ``camera_size`` (width, height) [px]. Raises ToolcogError for an
+    with seeded small turns and shifts from ``rng``), the robot ``robot`` at home; ``rack_views`` rack cameras
+    (:func:`~toolcog.sim.object_scene.rack_cameras`: the tools hang in rows from 0.95 to
+    1.45 m, and an L's hook at its right end opens down and to the left) and the table
+    camera, of ``camera_size`` (width, height) [px]. Raises ToolcogError for an
     unknown or repeated name, a point off the table, or more tools than the rack's rows
     hold."""
     layout = layout or WorldLayout()
@@ -147,11 +154,14 @@ def tooluse_world(
     for i, xy in enumerate(obstacles):
         _on_table(xy, layout, f"obstacle {i}")
     models = _rack_models(rack_names)
+    plan = plan_rack(list(models.values()), layout)
     width, height = camera_size
-    cameras = rack_cameras(layout, width, height) + table_cameras(layout, width, height)
+    cameras = rack_cameras(layout, width, height, views=rack_views)
+    cameras += table_cameras(layout, width, height)
     world = World(layout, cameras, robot=robot)
     _add_table_things(world, object_at, target_at, obstacles)
-    fixtures, slots = _fill_rack(world, list(models.values()), rng)
+    fixtures, slots = _fill_rack(world, plan, rng)
+    slots = tuple(sorted(slots, key=lambda s: list(models).index(s.name)))
     truth = TooluseTruth(object_at, target_at, obstacles, slots)
     return TooluseWorld(world, fixtures, models, truth)
 
@@ -220,7 +230,7 @@ def hang_extent(model: ObjectModel, layout: WorldLayout) -> tuple[float, float]:
 def row_heights(tools: Sequence[ObjectModel], layout: WorldLayout, shelf_top: float) -> list[float]:
     """The peg tops' heights [m] of one row per tool, from the top: as high as the board
     (and ROW_TOP_Z) allows, each next one ROW_GAP below the tool above; every tool's lowest
-    point ROW_GAP above ``shelf_top`` (the tallest shelf object's top). Raises ToolcogError
+    point SHELF_CLEARANCE above ``shelf_top`` (the tallest shelf object's top). Raises ToolcogError
     when they do not fit between ROW_TOP_Z and ROW_BOTTOM_Z."""
     board_top = layout.rack_z + 0.7
     heights: list[float] = []
@@ -228,7 +238,7 @@ def row_heights(tools: Sequence[ObjectModel], layout: WorldLayout, shelf_top: fl
     for model in tools:
         above, below = hang_extent(model, layout)
         z = min(ROW_TOP_Z, board_top - BOARD_MARGIN - above, low - ROW_GAP - above)
-        if z < ROW_BOTTOM_Z or z - below < shelf_top + ROW_GAP:
+        if z < ROW_BOTTOM_Z or z - below < shelf_top + SHELF_CLEARANCE:
             names = ", ".join(m.name for m in tools)
             raise ToolcogError(
                 f"rack: {names} do not fit on the board: {model.name} would hang at "
@@ -240,19 +250,36 @@ def row_heights(tools: Sequence[ObjectModel], layout: WorldLayout, shelf_top: fl
     return heights
 
 
-def _fill_rack(
-    world: World, models: list[ObjectModel], rng: np.random.Generator
-) -> tuple[tuple[Box, ...], tuple[RackSlot, ...]]:
-    """Hang the tools on rows of pegs and stand the rest on the shelf, all settled."""
-    layout = world.layout
-    tools = [m for m in models if hangs(m)]
-    standing = [m for m in models if not hangs(m)]
+@dataclass(frozen=True)
+class RackPlan:
+    """Where the rack's objects go: the ``tools`` to hang, one row each at peg tops
+    ``rows`` [m], and the objects ``standing`` on the shelf, left to right."""
+
+    tools: tuple[ObjectModel, ...]
+    rows: tuple[float, ...]
+    standing: tuple[ObjectModel, ...]
+
+
+def plan_rack(models: Sequence[ObjectModel], layout: WorldLayout) -> RackPlan:
+    """Sort ``models`` into hanging tools (their rows: :func:`row_heights`) and shelf
+    objects, keeping their order; raises ToolcogError when the tools do not fit."""
+    tools = tuple(m for m in models if hangs(m))
+    standing = tuple(m for m in models if not hangs(m))
     shelf_top = layout.rack_z + max((m.mesh.extents[2] for m in standing), default=0.0)
+    return RackPlan(tools, tuple(row_heights(tools, layout, shelf_top)), standing)
+
+
+def _fill_rack(
+    world: World, plan: RackPlan, rng: np.random.Generator
+) -> tuple[tuple[Box, ...], tuple[RackSlot, ...]]:
+    """Hang the tools on rows of pegs and stand the rest on the shelf, all settled; the
+    slots in the order of the plan's tools, then its standing objects."""
+    layout = world.layout
+    tools, standing = plan.tools, plan.standing
+    models = [*tools, *standing]
     fixtures: list[Box] = []
     placed: dict[str, tuple[Place, int]] = {}
-    for row, (model, z) in enumerate(
-        zip(tools, row_heights(tools, layout, shelf_top), strict=True)
-    ):
+    for row, (model, z) in enumerate(zip(tools, plan.rows, strict=True)):
         params = PegParams(height=z - layout.rack_z)
         fixtures += add_pegs(world, params)
         add_free_tool(world, model, peg_pose(model, layout, rng, params, HANG_GAP, balanced=True))
