@@ -143,3 +143,31 @@ def test_a_flat_pull_template_is_flagged(stick_file, capsys, tmp_path, monkeypat
     out = capsys.readouterr()
     assert json.loads(out.out)["candidates"] is not None
     assert "warning: template pull-back is flat" in out.err
+
+
+def test_viewpoint_orients_a_single_view(capsys, tmp_path):
+    from toolcog.kinematics.poses import SE3
+    from toolcog.objects.library import make_object
+    from toolcog.objects.sampling import cast_view, look_at_camera
+
+    obj = make_object("frying_pan")
+    cam = look_at_camera(np.zeros(3), 0.7, 0.5, 1.0, width=640, height=480)
+    path = tmp_path / "pan.ply"
+    write_cloud(path, cast_view(obj.mesh, SE3.identity(), cam, np.random.default_rng(3)).points)
+    viewpoint = ",".join(f"{v:.6f}" for v in cam.position)
+    out = run_json(
+        capsys, "--cloud", str(path), "--template", "example:lift", "--viewpoint", viewpoint
+    )
+    region = obj.regions_for("lift")[0]
+    assert any(
+        region.distance(np.array([c["position"]]))[0] < 0.015
+        and np.array(c["direction"]) @ region.normal > np.cos(np.deg2rad(20))
+        for c in out["candidates"]
+    )
+    for bad in ("1,2", "a,b,c", "1,2,nan"):
+        assert (
+            main(["detect", "--cloud", str(path), "--template", "example:lift", "--viewpoint", bad])
+            == 2
+        )
+        err = capsys.readouterr().err
+        assert "--viewpoint" in err and err.count("\n") == 1, err

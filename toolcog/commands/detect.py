@@ -36,6 +36,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "example:TASK (the synthetic template set of a task, e.g. example:pull-back), "
         "example:NAME (one synthetic template), or a template .json file",
     )
+    parser.add_argument(
+        "--viewpoint",
+        default=None,
+        metavar="X,Y,Z",
+        help="the camera centre [m] in the cloud's frame, for a single view without normals "
+        "(estimated normals are turned towards it); without it, and without normals in the "
+        "file, the cloud is matched from both sides of its surface",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.add_argument("--picture", type=Path, default=None, help="write a Fig. 3-style PNG")
     parser.add_argument("--seed", type=int, default=0, help="seed of a rendered object (default 0)")
@@ -63,6 +71,26 @@ def _rendered(name: str, seed: int, depth_noise: float) -> dict[str, Any]:
         "viewpoint": None,
         "scene": rack.points,
     }
+
+
+def parse_viewpoint(text: str | None) -> Any:
+    """``--viewpoint X,Y,Z`` as a (3,) array [m], None when not given; ToolcogError when it
+    is not three finite numbers."""
+    import numpy as np
+
+    from toolcog.errors import ToolcogError
+
+    if text is None:
+        return None
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        values = np.zeros(0)
+    if values.shape != (3,) or not np.all(np.isfinite(values)):
+        raise ToolcogError(
+            f"--viewpoint must be three finite numbers X,Y,Z in metres, got {text!r}"
+        )
+    return values
 
 
 def names_a_file(cloud: str) -> bool:
@@ -97,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
     from toolcog.perception.from_acquisition import load_surface_templates
 
     check_seed(args.seed, "--seed")
+    viewpoint = parse_viewpoint(args.viewpoint)
     if args.picture is not None:
         check_output_file("--picture", args.picture)
     # a file is read and checked first (cheap); a library object is rendered (seconds) only
@@ -113,6 +142,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if data is None:
         data = load_input(args.cloud, args.seed, args.depth_noise)
+    if viewpoint is not None:
+        data["viewpoint"] = viewpoint
     result = detect(
         data["points"], data["normals"], templates, DetectParams(viewpoint=data["viewpoint"])
     )

@@ -42,7 +42,8 @@ class DetectParams:
     outline_resolution: raster cell of the outline [m].
     viewpoint: the camera position (3,) [m] in the cloud's frame, for a single view without
     normals (the origin for a cloud in its camera's frame); when None, estimated normals are
-    oriented along the surface instead.
+    made to agree along the surface and the templates are matched against both of its sides,
+    each candidate's side being the one where the template's free space is clear.
     max_points: a denser cloud is thinned to this many points, drawn uniformly by a
     generator seeded with thin_seed (see toolcog.limits.MAX_DETECT_POINTS).
     """

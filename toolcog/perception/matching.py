@@ -13,6 +13,7 @@ frame [m].
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -122,12 +123,60 @@ def match_templates(
     (N, 3) [m], best score first. The cloud is cut into surfels once per voxel size, and
     templates of one voxel size and quantisation share its scene pairs (computed out to the
     largest of their radii) and occupancy grids."""
+    if normals is None and viewpoint is None:
+        return _match_either_side(points, prepared, params)
+    return _match_oriented(points, normals, prepared, params, viewpoint)
+
+
+def _match_either_side(
+    points: FloatArray, prepared: Sequence[PreparedTemplate], params: Sequence[MatchParams]
+) -> list[FunctionalityCandidate]:
+    """Candidates on a cloud whose normals' signs nothing tells (no normals, no camera).
+
+    The estimated normals are made to agree along the surface, but which side of the
+    surface is out is a guess; so the templates are matched against the surfels as
+    oriented and against them all turned round, and each hypothesis of either keeps its
+    side only where the template's free space is clear there (a flat patch on a thin
+    plate fits from both sides, and both are kept)."""
     scenes: dict[float, Surfels] = {}
-    shared: dict[tuple[float, Quantisation], ScenePairs] = {}
+    for prep in prepared:
+        size = prep.surfels.voxel_size
+        if size not in scenes:
+            scenes[size] = compute_surfels(points, None, size)
+    found: list[FunctionalityCandidate] = []
+    for sign in (1.0, -1.0):
+        turned = {
+            size: dataclasses.replace(s, normals=sign * s.normals) for size, s in scenes.items()
+        }
+        found += _match_surfels(turned, prepared, params)
+    return sorted(found, key=lambda c: -c.score)
+
+
+def _match_oriented(
+    points: FloatArray,
+    normals: FloatArray | None,
+    prepared: Sequence[PreparedTemplate],
+    params: Sequence[MatchParams],
+    viewpoint: FloatArray | None,
+) -> list[FunctionalityCandidate]:
+    """Candidates on a cloud with normals, or whose camera ``viewpoint`` orients them."""
+    scenes: dict[float, Surfels] = {}
     for prep in prepared:
         size = prep.surfels.voxel_size
         if size not in scenes:
             scenes[size] = compute_surfels(points, normals, size, viewpoint=viewpoint)
+    return _match_surfels(scenes, prepared, params)
+
+
+def _match_surfels(
+    scenes: dict[float, Surfels],
+    prepared: Sequence[PreparedTemplate],
+    params: Sequence[MatchParams],
+) -> list[FunctionalityCandidate]:
+    """The union of the templates' candidates on scene surfels cut at each voxel size."""
+    shared: dict[tuple[float, Quantisation], ScenePairs] = {}
+    for prep in prepared:
+        size = prep.surfels.voxel_size
         q = prep.table.quantisation
         if (size, q) not in shared:
             group = [
