@@ -51,6 +51,12 @@ tasks:
   push-forward:  {touch_frame: palm,      distance: 0.10, tolerance: 0.02, max_tilt: 0.35, finger_opening: 0.04,
                   spheres: {theta: 0.25, gamma: 1.75e-6, r_min: 0.008}}
   push-sideways: {touch_frame: palm_side, distance: 0.10, tolerance: 0.02, max_tilt: 0.35, finger_opening: 0.0}
-  pull-back:     {touch_frame: palm_side, distance: 0.10, tolerance: 0.02, max_tilt: 0.35, finger_opening: 0.0}
+  # pull-back hooks the object: the hand's underside pulls it while the closed fingers' outer
+  # face runs along its side (object_side_y: the object's near side 0.2 mm off that wall,
+  # 1 cm along -y of palm_hook); objects of 4-8 cm, so that they reach the underside's face
+  # above the hand's rounded lower edge
+  pull-back:     {touch_frame: palm_hook, distance: 0.10, tolerance: 0.02, max_tilt: 0.35, finger_opening: 0.0,
+                  object_side_y: -0.0098,
+                  objects: {shapes: [box, cylinder], min_size: 0.04, max_size: 0.08, density: 400.0}}
   lift:          {touch_frame: hand_flat, distance: 0.10, tolerance: 0.02, max_tilt: 0.35, finger_opening: 0.0,
                   spheres: {theta: 0.25, gamma: 1.05e-6, r_min: 0.008}}

@@ -16,6 +16,7 @@ extra_frames:
   palm: {parent: panda_hand, xyz: [0.02445, 0.0, 0.03526], rpy: [-1.329456, 0.0, -1.5707963267948966]}
   palm_side: {parent: panda_hand, xyz: [0.0, 0.1004, 0.0396], rpy: [1.5707963267948966, 0.0, 3.141592653589793]}
   hand_flat: {parent: panda_hand, xyz: [-0.02388, 0.0, 0.03511], rpy: [0.0, -1.309807, 0.0]}
+  palm_hook: {parent: panda_hand, xyz: [0.0, 0.036, 0.066]}
 
 planning_joints:
   - panda_joint1

@@ -29,6 +29,11 @@
     hand_flat    on the flat facet of the hand's broad -x side, the surface that faces up
                  when the hand carries an object: z = its outward normal, x = along the
                  facet towards the fingers.
+    palm_hook    on the hand's underside (the face the fingers stand on), 1 cm beside the
+                 closed left finger's outer face: the floor of the hooking corner that
+                 underside and finger make (a bay round an object's back when pulling):
+                 z = the underside's outward normal (the hand's z), x, y = the hand's x, y
+                 (the finger's wall lies 1 cm along -y).
   Each touching frame has z along the outward normal of its surface, so a task controller
   moves an object along +z of the frame that touches it; the controllers turn x up (for a
   push) or forward (for a lift), which keeps the fingers pointing away from the arm.
@@ -461,5 +466,12 @@
     <parent link="panda_hand"/>
     <child link="hand_flat"/>
     <origin xyz="-0.02388 0 0.03511" rpy="0 -1.309807 0"/>
+  </joint>
+  <!-- hooking corner: the hand's underside beside the closed left finger -->
+  <link name="palm_hook"><inertial><mass value="0.001"/><inertia ixx="1e-7" ixy="0" ixz="0" iyy="1e-7" iyz="0" izz="1e-7"/></inertial></link>
+  <joint name="palm_hook_joint" type="fixed">
+    <parent link="panda_hand"/>
+    <child link="palm_hook"/>
+    <origin xyz="0 0.036 0.066" rpy="0 0 0"/>
   </joint>
 </robot>

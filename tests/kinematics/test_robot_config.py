@@ -63,7 +63,7 @@ def test_panda_extra_frames_match_olivias_hand(rng: np.random.Generator) -> None
     qo = rng.uniform(olivia.robot.lower, olivia.robot.upper)
     qp = qo[olivia.planning_q[3:]]
     qp = np.concatenate([qp, qo[olivia.gripper.q_indices]])
-    for frame in ("tcp", "palm", "palm_side", "hand_flat"):
+    for frame in ("tcp", "palm", "palm_side", "hand_flat", "palm_hook"):
         in_olivia = forward_kinematics(olivia.robot, qo, "panda_hand").inverse() @ (
             forward_kinematics(olivia.robot, qo, frame)
         )

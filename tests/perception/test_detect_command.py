@@ -127,22 +127,31 @@ def test_a_task_set_unites_its_templates(stick_file, capsys):
     capsys.readouterr()
 
 
-def test_a_flat_pull_template_is_flagged(stick_file, capsys, tmp_path, monkeypatch):
+def test_the_learnt_pull_is_a_hook_and_a_flat_one_is_flagged(
+    stick_file, capsys, tmp_path, monkeypatch
+):
+    import dataclasses
+
     from toolcog.functionality.config import load_acquisition_config
     from toolcog.functionality.learn import acquire
     from toolcog.functionality.template import save_template, template_path
     from toolcog.sim.contact_trial import sapien_trial_scene
 
     monkeypatch.setenv("TOOLCOG_CACHE", str(tmp_path))
-    learnt = acquire(
-        "pull-back", load_acquisition_config(), seed=1, trials=3, scenes=sapien_trial_scene
-    ).template
+    config = load_acquisition_config()
+    learnt = acquire("pull-back", config, seed=1, trials=3, scenes=sapien_trial_scene).template
     save_template(learnt, template_path("pull-back"))
     path, _ = stick_file
     assert main(["detect", "--cloud", str(path), "--template", "pull-back", "--json"]) == 0
     out = capsys.readouterr()
     assert json.loads(out.out)["candidates"] is not None
-    assert "warning: template pull-back is flat" in out.err
+    assert out.err == ""  # the hand's hooking corner is concave: no flatness warning
+    # a pull learnt with a flat face (the side of the palm, as push-sideways touches) is flagged
+    side = acquire("push-sideways", config, seed=1, trials=3, scenes=sapien_trial_scene).template
+    flat = tmp_path / "flat-pull.json"
+    save_template(dataclasses.replace(side, task="pull-back"), flat)
+    assert main(["detect", "--cloud", str(path), "--template", str(flat), "--json"]) == 0
+    assert "warning: template pull-back is flat" in capsys.readouterr().err
 
 
 def test_viewpoint_orients_a_single_view(capsys, tmp_path):

@@ -113,3 +113,56 @@ def test_task_free_space_follows_the_learnt_direction(learnt):
         np.testing.assert_allclose(r @ [0.0, 0.0, 1.0], d, atol=1e-9)
         np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-9)
         assert np.linalg.det(r) > 0
+
+
+@pytest.fixture(scope="module")
+def learnt_pull():
+    return acquire(
+        "pull-back", load_acquisition_config(), seed=2, trials=20, scenes=sapien_trial_scene
+    ).template
+
+
+def test_the_learnt_pull_hooks_round_the_object(learnt_pull):
+    assert learnt_pull.trials["successful"] == 20
+    # the hand touched the object with the underside's face and with the finger beside it
+    d = learnt_pull.direction / np.linalg.norm(learnt_pull.direction)
+    touched = np.asarray(learnt_pull.counts) > 0
+    along = np.asarray(learnt_pull.normals)[touched] @ d
+    assert np.sum(along > 0.9) >= 10 and np.sum(np.abs(along) < 0.6) >= 3
+    t = surface_template(learnt_pull)
+    assert t.learnt and not t.is_flat()
+    # the bend's frame: the face at the origin faces +z, the wall stands on its -x side
+    face = t.normals[:, 2] > 0.9
+    wall = t.normals[:, 0] > 0.7
+    assert np.mean(np.abs(t.points[face, 2]) < 0.004) > 0.8
+    assert np.sum(wall) > 20 and np.all(t.points[wall, 0] < -0.012)
+    assert np.all(np.abs(t.points[:, 1]) <= 0.0051)  # a cross-section 1 cm wide
+    assert len(t.free) > 0
+
+
+def test_the_learnt_pull_finds_a_hook_and_not_a_box(learnt_pull):
+    from toolcog.kinematics.poses import SE3
+    from toolcog.objects.library import make_object
+    from toolcog.objects.sampling import cast_view, look_at_camera
+    from toolcog.perception.cloud import fuse_views
+    from toolcog.perception.matching import detect_functionality
+
+    t = surface_template(learnt_pull)
+    rng = np.random.default_rng(0)
+    found = {}
+    for name in ("l_tool", "box"):
+        obj = make_object(name)
+        centre = obj.mesh.bounds.mean(axis=0)
+        cams = [look_at_camera(centre, 0.7, az, 0.8, width=640, height=480) for az in (2, 3.5, 5)]
+        views = [(cast_view(obj.mesh, SE3.identity(), c, rng).points, c.position) for c in cams]
+        points, normals = fuse_views(views)
+        regions = obj.regions_for("pull")
+        cands = detect_functionality(points, normals, t)
+        found[name] = (cands, regions)
+    cands, regions = found["l_tool"]
+    assert any(
+        regions[0].distance(c.position[None])[0] < 0.015
+        and c.direction @ regions[0].normal > np.cos(np.deg2rad(20))
+        for c in cands
+    )
+    assert found["box"][0] == []

@@ -10,7 +10,7 @@ from toolcog.kinematics.kinematics import forward_kinematics
 from toolcog.kinematics.robot_model import load_robot
 from toolcog.sim.world import World
 
-TOUCH_FRAMES = ("palm", "palm_side", "hand_flat")
+TOUCH_FRAMES = ("palm", "palm_side", "hand_flat", "palm_hook")
 
 
 @pytest.fixture(scope="module")

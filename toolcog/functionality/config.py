@@ -95,6 +95,11 @@ class TaskConfig(_Strict):
     max_tilt: float = Field(gt=0)
     finger_opening: float = Field(ge=0, le=0.04)
     spheres: SphereParams | None = None  # overrides the global contracting-sphere parameters
+    objects: ObjectParams | None = None  # overrides the global object draw
+    # When set, the hand is aimed across the task direction so that the object's near side
+    # lies at this y [m] of the touching frame (against the wall of a hooking posture),
+    # rather than the object's centre on the frame's origin.
+    object_side_y: float | None = None
 
 
 class AcquisitionConfig(_Strict):
@@ -116,6 +121,11 @@ class AcquisitionConfig(_Strict):
     physics: PhysicsConfig
     motion: MotionConfig
     tasks: dict[str, TaskConfig]
+
+    def object_params(self, task: str) -> ObjectParams:
+        """The object draw of ``task`` (its own, or the global one)."""
+        own = self.tasks[task].objects if task in self.tasks else None
+        return own if own is not None else self.objects
 
     def sphere_params(self, task: str) -> SphereParams:
         """The contracting-sphere parameters of ``task`` (its own, or the global ones)."""

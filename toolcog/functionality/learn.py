@@ -45,6 +45,7 @@ from toolcog.motion.task_controllers import (
     check_task,
     plan_lift,
     plan_push,
+    touch_rotation,
 )
 
 ProgressFn = Callable[[int, bool], None]
@@ -131,12 +132,13 @@ class TaskWorld:
     def draw(self, rng: np.random.Generator) -> TrialSetup:
         """Draw one trial's object and start position, and plan the controller's motion."""
         c = self.config
-        shape = str(rng.choice(list(c.objects.shapes)))
-        width = float(rng.uniform(c.objects.min_size, c.objects.max_size))
-        height = float(rng.uniform(c.objects.min_size, c.objects.max_size))
+        objects = c.object_params(self.task)
+        shape = str(rng.choice(list(objects.shapes)))
+        width = float(rng.uniform(objects.min_size, objects.max_size))
+        height = float(rng.uniform(objects.min_size, objects.max_size))
         if shape == "box":
             height = width  # a cube (the height draw is kept so both shapes use the rng alike)
-        obj = ObjectSpec(shape, (width, width, height), c.objects.density)  # type: ignore[arg-type]
+        obj = ObjectSpec(shape, (width, width, height), objects.density)  # type: ignore[arg-type]
         offset = rng.uniform(-c.perturbation, c.perturbation, size=2)
         params = self.motion_params
         if self.task == "lift":
@@ -149,6 +151,14 @@ class TaskWorld:
             center = nominal + np.array([offset[0], offset[1], 0.0])
             d = self.direction
             aim = nominal + ((center - nominal) @ d) * d
+            band = None
+            side = self.task_config.object_side_y
+            if side is not None:
+                # a hooking posture: the object's near side against the wall beside the face
+                across = touch_rotation(d)[:, 1]
+                half = obj.half_extent(across)
+                aim = center - (side + half) * across
+                band = (side, side + 2.0 * half)
             motion = plan_push(
                 d,
                 aim,
@@ -158,6 +168,7 @@ class TaskWorld:
                 self.body_points_touch,
                 self.task_config.distance,
                 params,
+                band,
             )
         return TrialSetup(obj, SE3.from_translation(center), motion)
 

@@ -139,6 +139,7 @@ def plan_push(
     body_points_touch: ArrayLike,
     distance: float,
     params: MotionParams,
+    lateral_band: tuple[float, float] | None = None,
 ) -> TaskMotion:
     """Push (or pull) an object on the table by ``distance`` [m] along a horizontal direction.
 
@@ -156,6 +157,9 @@ def plan_push(
             (dense enough to find which part of it meets the object).
         distance: how far the object must move [m].
         params: timing and clearances.
+        lateral_band: the span [m] of the object across the direction, as y of the touching
+            frame: only the body's points there can meet it (None: any, the object being
+            as wide as the body), so a finger beside the object is no part of the face.
     """
     d = np.asarray(direction, dtype=float)
     if abs(d[2]) > 1e-9:
@@ -177,6 +181,8 @@ def plan_push(
     # most advanced point along the push may lie ahead of or behind the frame's origin.
     z_rel = pts @ rotation[2]
     band = (z_rel >= -height) & (z_rel <= object_height - height)
+    if lateral_band is not None:
+        band &= (pts[:, 1] >= lateral_band[0]) & (pts[:, 1] <= lateral_band[1])
     lead = float(np.max(pts[band, 2])) if np.any(band) else 0.0
     face = center - object_half_extent * d
     face[2] = table_z + height

@@ -86,7 +86,9 @@ def detection_figure(
 
     # (b) surfels at the template's voxel size
     ax = fig.add_subplot(1, 4, 2, projection="3d")
-    voxel = prepare_template(template, params_for_template(template.name)).surfels.voxel_size
+    voxel = prepare_template(
+        template, params_for_template(template.name, template.learnt)
+    ).surfels.voxel_size
     surfels = compute_surfels(tool_points, normals, voxel, viewpoint=viewpoint)
     c, n = surfels.centroids, surfels.normals
     ax.scatter(c[:, 0], c[:, 1], c[:, 2], s=2, c="k", depthshade=False)

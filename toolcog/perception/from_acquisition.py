@@ -37,9 +37,11 @@ members); any other string is a path to a template JSON file.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import plane_axes, rotations_between, unit_vector, unit_vectors
@@ -48,14 +50,40 @@ from toolcog.perception.template import (
     SurfaceTemplate,
     example_template_sets,
     example_templates,
+    with_bar_free_space,
+    with_pull_free_space,
 )
 
-FloatArray = np.ndarray
+FloatArray = NDArray[np.float64]
 
 EXAMPLE_PREFIX = "example:"
 LEARNT_NAMES = ("push-forward", "push-sideways", "pull-back", "lift")
 #: patch radius [m] kept around the contact origin, by task (see the module docstring)
 PATCH_RADIUS = {"push-forward": 0.010, "push-sideways": 0.010, "pull-back": 0.012, "lift": 0.025}
+
+
+@dataclass(frozen=True)
+class BendPatch:
+    """The cross-section kept of a learnt feature that bends round a wall (a hook's inside),
+    in metres: the origin lies on the face that meets the object (its normal within 30° of
+    the task direction), ``offset`` from the wall (faces whose normal is within 30° of
+    square to the direction); kept are the points within ``half_width`` of the plane of the
+    direction and the wall's normal, from the wall to ``floor_reach`` beyond the origin, and
+    up to ``wall_reach`` ahead of the face along the direction."""
+
+    offset: float = 0.016
+    half_width: float = 0.005
+    behind_wall: float = 0.006
+    floor_reach: float = 0.010
+    wall_reach: float = 0.025
+    #: fewest wall points that make a feature bent rather than flat
+    min_wall_points: int = 3
+
+
+#: tasks whose learnt feature is cut as a bend when it has a wall (see :class:`BendPatch`)
+BEND_PATCH = {"pull-back": BendPatch()}
+#: [m] free-space bars across a learnt hook's width (see template.with_bar_free_space)
+BEND_BAR_OFFSETS = (0.03, 0.035)
 
 
 def splat(
@@ -111,6 +139,87 @@ def contact_origin(points: FloatArray, direction: FloatArray, radius: float) -> 
     return points[idx[np.argmax(along[idx])]].copy()
 
 
+@dataclass(frozen=True)
+class Bend:
+    """Where a learnt feature bends round a wall: ``origin`` (3,) [m] on the face that meets
+    the object and the frame ``rotation`` (3, 3) whose columns are the wall's normal (from
+    the wall towards the origin), the width across the bend, and the task direction."""
+
+    origin: FloatArray
+    rotation: FloatArray
+
+
+def find_bend(
+    points: FloatArray, normals: FloatArray, direction: FloatArray, patch: BendPatch
+) -> Bend | None:
+    """The :class:`Bend` of a learnt feature (points, normals (N, 3), unit direction (3,)),
+    or None when it has no wall (fewer than ``patch.min_wall_points``): a flat feature."""
+    cos30 = np.cos(np.deg2rad(30.0))
+    along_n = normals @ direction
+    face, wall = along_n > cos30, np.abs(along_n) < 0.6
+    if np.count_nonzero(wall) < patch.min_wall_points or not face.any():
+        return None
+    n_wall = normals[wall].mean(axis=0)
+    n_wall -= (n_wall @ direction) * direction
+    if np.linalg.norm(n_wall) < 1e-6:
+        return None
+    n_wall = unit_vector(n_wall, "wall normal")
+    width = np.cross(direction, n_wall)
+    height = points @ direction
+    level = float(np.median(height[face]))
+    # the face points level with the contact face: where the face meets the wall is their
+    # nearest to it, across the middle of the face's width
+    on_face = face & (np.abs(height - level) < 0.003)
+    s = points @ n_wall
+    wall_s = float(np.percentile(s[on_face], 2.0))
+    w_mid = float(np.median(points[on_face] @ width))
+    target = level * direction + (wall_s + patch.offset) * n_wall + w_mid * width
+    idx = np.flatnonzero(on_face)
+    origin = points[idx[np.argmin(np.linalg.norm(points[idx] - target, axis=1))]].copy()
+    return Bend(origin, np.column_stack([n_wall, width, direction]))
+
+
+def bend_section(points: FloatArray, bend: Bend, patch: BendPatch) -> NDArray[np.bool_]:
+    """Which feature points (N, 3) [m] the cross-section of ``patch`` round ``bend`` keeps."""
+    local = (points - bend.origin) @ bend.rotation
+    return (
+        (np.abs(local[:, 1]) <= patch.half_width)
+        & (local[:, 0] >= -patch.offset - patch.behind_wall)
+        & (local[:, 0] <= patch.floor_reach)
+        & (local[:, 2] >= -0.004)
+        & (local[:, 2] <= patch.wall_reach)
+    )
+
+
+def bent_surface_template(
+    task: str,
+    points: FloatArray,
+    normals: FloatArray,
+    bend: Bend,
+    patch: BendPatch,
+    voxel_size: float,
+    spacing: float,
+    free_space: bool,
+) -> SurfaceTemplate:
+    """The matcher's template of a feature bent round a wall: the cross-section of ``patch``
+    (see :func:`bend_section`), splatted, in the bend's frame (x the wall's normal, y across,
+    z the task direction, origin on the contact face), with the pull's free space in front
+    of it and its own cross-section continued across its width kept clear."""
+    keep = bend_section(points, bend, patch)
+    if np.count_nonzero(keep) < 3:
+        raise ToolcogError(f"learnt template {task!r}: fewer than 3 voxels in its bend")
+    local = (points[keep] - bend.origin) @ bend.rotation
+    local_n = normals[keep] @ bend.rotation
+    dense, dense_n = splat(local, local_n, 0.5 * voxel_size, spacing)
+    inside = np.abs(dense[:, 1]) <= patch.half_width
+    surface = SurfaceTemplate(
+        dense[inside], dense_n[inside], np.array([0.0, 0.0, 1.0]), task, learnt=True
+    )
+    if not free_space:
+        return surface
+    return with_bar_free_space(with_pull_free_space(surface), BEND_BAR_OFFSETS)
+
+
 def surface_template(
     template: object,
     spacing: float = 0.001,
@@ -139,6 +248,28 @@ def surface_template(
         raise ToolcogError(f"learnt template {template.task!r} has zero-length normals")
     normals = unit_vectors(normals, "template normal")
     direction = unit_vector(template.direction, f"learnt template {template.task!r} direction")
+    bend_patch = BEND_PATCH.get(template.task) if patch_radius is None else None
+    # where the feature bends is read off the voxels that touched the object: early in
+    # acquisition the contracting spheres still keep the whole hand round them
+    touched = np.asarray(template.counts) > 0
+    if not touched.any():
+        touched = np.ones(len(points), dtype=bool)
+    bend = (
+        None
+        if bend_patch is None
+        else find_bend(points[touched], normals[touched], direction, bend_patch)
+    )
+    if bend is not None and bend_patch is not None:
+        return bent_surface_template(
+            template.task,
+            points,
+            normals,
+            bend,
+            bend_patch,
+            template.voxel_size,
+            spacing,
+            free_space,
+        )
     origin = contact_origin(points, direction, template.voxel_size)
     radius = PATCH_RADIUS.get(template.task, np.inf) if patch_radius is None else patch_radius
     if not radius > 0:
@@ -152,7 +283,7 @@ def surface_template(
     dense, dense_normals = splat(
         points[keep] - origin, normals[keep], 0.5 * template.voxel_size, spacing
     )
-    surface = SurfaceTemplate(dense, dense_normals, direction, template.task)
+    surface = SurfaceTemplate(dense, dense_normals, direction, template.task, learnt=True)
     return task_free_space(surface) if free_space else surface
 
 

@@ -6,7 +6,7 @@ tuned on the object library (``benchmarks/perception_ppf.py``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -28,6 +28,9 @@ class MatchParams:
     inlier_distance_ratio: a template surfel is matched when a scene surfel lies within
         this many voxel sizes; inlier_angle: and their normals agree within this angle.
     acceptance: minimum fraction of matched template surfels (the Alg. 2 threshold).
+    wall_acceptance: minimum fraction matched of the template's wall surfels (normals more
+        than 45° from the task direction, e.g. a hook's side), when it has any; 0: no such
+        check (a flat face matched alone may then carry a bent template).
     nms_radius, nms_angle: a candidate suppresses weaker ones this close in position and
         direction. max_candidates: at most this many are returned, best first.
     max_votes: vote budget; beyond it, scene references are thinned evenly (bounds the time
@@ -50,6 +53,7 @@ class MatchParams:
     inlier_distance_ratio: float = 1.0
     inlier_angle: float = float(np.deg2rad(15.0))
     acceptance: float = 0.75
+    wall_acceptance: float = 0.0
     nms_radius: float = 0.01
     nms_angle: float = float(np.deg2rad(30.0))
     max_candidates: int = 400
@@ -72,6 +76,7 @@ class MatchParams:
             free_radius_ratio=self.free_radius_ratio,
         )
         require_fraction(owner, "acceptance", self.acceptance, open_at_zero=True)
+        require_fraction(owner, "wall_acceptance", self.wall_acceptance)
         require_fraction(owner, "free_tolerance", self.free_tolerance)
         require_at_least(
             owner,
@@ -85,7 +90,7 @@ class MatchParams:
         )
 
 
-def params_for_template(name: str) -> MatchParams:
+def params_for_template(name: str, learnt: bool = False) -> MatchParams:
     """Detection parameters tuned on the object library (benchmarks/perception_ppf.py) for
     a template name: flat push patches check normals within 12°; the hooks get finer voxels
     (≥ 20 template surfels; ≥ 14 for the smooth crook) and a 20° normal check, and accept
@@ -94,8 +99,14 @@ def params_for_template(name: str) -> MatchParams:
     the open hook every other one. Push templates tolerate 5 of the 16 angular free-space
     sectors of :func:`~toolcog.perception.template.example_templates` blocked near the end
     (the deep ring has its own tolerance), others one blocked sample in 50. Unknown names
-    get the defaults.
+    get the defaults. A learnt pull template (the cross-section of the hand's hooking
+    corner, :mod:`toolcog.perception.from_acquisition`) accepts 60% of its surfels matched,
+    a quarter of its wall's among them: the wall is the Panda finger's outer face, straight
+    for 1 cm and then leaning back, which no tool's shaft follows all the way, and the
+    contact face alone, about half the template, fits any edge (benchmarks/perception_ppf.py).
     """
+    if learnt and name.startswith("pull"):
+        return replace(_hook_params(acceptance=0.6), wall_acceptance=0.25)
     if name.startswith("push"):
         return MatchParams(inlier_angle=float(np.deg2rad(12.0)), free_tolerance=5 / 16)
     if name.startswith("pull-back-open"):

@@ -29,7 +29,7 @@ from toolcog.perception.prepared_template import PreparedTemplate, prepare_templ
 from toolcog.perception.suppression import checked_suppression, non_maximum_suppression
 from toolcog.perception.surfels import Surfels, compute_surfels
 from toolcog.perception.template import SurfaceTemplate
-from toolcog.perception.verification import verify
+from toolcog.perception.verification import matched_surfels
 from toolcog.perception.voting import ScenePairs, hypotheses, pair_radius, scene_pairs, vote
 
 FloatArray = NDArray[np.float64]
@@ -52,6 +52,13 @@ class FunctionalityCandidate:
     template: str = ""
 
 
+def wall_surfels(prepared: PreparedTemplate) -> NDArray[np.bool_]:
+    """The template's surfels (M,) whose normal is more than 45° from the task direction:
+    the wall of a hook, which a flat face alone cannot stand in for."""
+    normals = prepared.surfels.normals
+    return np.asarray(normals @ prepared.template.direction < np.cos(np.pi / 4))
+
+
 def match(
     scene: Surfels,
     prepared: PreparedTemplate,
@@ -69,8 +76,12 @@ def match(
         )
     scene_ref, model_ref, alpha, votes = vote(scene, prepared, params, pairs)
     rot, trans = hypotheses(scene, prepared, scene_ref, model_ref, alpha)
-    score = verify(scene, prepared, rot, trans, params)
+    matched = matched_surfels(scene, prepared, rot, trans, params)
+    score = matched.mean(axis=1) if len(rot) else np.zeros(0)
     ok = score >= params.acceptance
+    wall = wall_surfels(prepared)
+    if params.wall_acceptance > 0 and wall.any():
+        ok &= matched[:, wall].mean(axis=1) >= params.wall_acceptance
     rot, trans, score, votes = rot[ok], trans[ok], score[ok], votes[ok]
     direction = rot @ prepared.template.direction
     # ties in the matched fraction are broken by the votes
@@ -107,7 +118,7 @@ def detect_functionality(
         templates = [templates]
     if not templates:
         raise ToolcogError("detection needs at least one template")
-    chosen = [params or params_for_template(t.name) for t in templates]
+    chosen = [params or params_for_template(t.name, t.learnt) for t in templates]
     prepared = [prepare_template(t, p) for t, p in zip(templates, chosen, strict=True)]
     return match_templates(points, normals, prepared, chosen, viewpoint)
 

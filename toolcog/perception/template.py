@@ -43,7 +43,8 @@ class SurfaceTemplate:
     sample (None: all in set 0; a group's samples share one set), and free_tolerances: per
     set, the largest fraction of its groups that may be blocked (None, or a None entry:
     the matcher's ``free_tolerance``); a pose is refused when any set is blocked beyond
-    its tolerance.
+    its tolerance. learnt: whether it came from the robot's own limb (toolcog learn) rather
+    than a synthetic example; the matcher's parameters may differ between the two.
     """
 
     points: FloatArray
@@ -55,6 +56,7 @@ class SurfaceTemplate:
     free_groups: NDArray[np.int64] | None = None
     free_sets: NDArray[np.int64] | None = None
     free_tolerances: tuple[float | None, ...] | None = None
+    learnt: bool = False
 
     def __post_init__(self) -> None:
         p = check_cloud(self.points, f"template {self.name!r} points", min_points=3)
@@ -296,6 +298,7 @@ def with_free_space(
         np.concatenate([template.groups, labels + first]),
         np.concatenate([template.sets, np.full(len(new), last, dtype=np.int64)]),
         tolerances,
+        template.learnt,
     )
 
 
@@ -329,6 +332,7 @@ def scale_template(template: SurfaceTemplate, k_s: float) -> SurfaceTemplate:
         template.groups,
         template.sets,
         template.free_tolerances,
+        template.learnt,
     )
 
 

@@ -23,9 +23,24 @@ def verify(
     tree: cKDTree | None = None,
 ) -> FloatArray:
     """Fraction (H,) of template surfels landing on a scene surfel under each hypothesis."""
-    m = prepared.surfels
     if len(rot) == 0:
         return np.zeros(0)
+    return matched_surfels(scene, prepared, rot, trans, params, tree).mean(axis=1)
+
+
+def matched_surfels(
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    rot: FloatArray,
+    trans: FloatArray,
+    params: MatchParams,
+    tree: cKDTree | None = None,
+) -> NDArray[np.bool_]:
+    """Whether each template surfel lands on a scene surfel with an agreeing normal under
+    each hypothesis (H, M)."""
+    m = prepared.surfels
+    if len(rot) == 0:
+        return np.zeros((0, len(m)), dtype=bool)
     tree = tree or cKDTree(scene.centroids)
     placed = np.einsum("hab,nb->hna", rot, m.centroids) + trans[:, None, :]
     normals = np.einsum("hab,nb->hna", rot, m.normals)
@@ -37,4 +52,4 @@ def verify(
     agree[found] = np.einsum(
         "ij,ij->i", normals.reshape(-1, 3)[found], scene.normals[idx[found]]
     ) > np.cos(params.inlier_angle)
-    return agree.reshape(len(rot), len(m)).mean(axis=1)
+    return agree.reshape(len(rot), len(m))
