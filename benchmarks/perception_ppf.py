@@ -23,6 +23,8 @@ distractors. OpenCV runs on the first ``--opencv-variants`` + 1 clouds of each o
 Run it in .venv-opencv, which scripts/setup.sh makes (OpenCV's contrib build, no SAPIEN: the two
 OpenCV distributions cannot share an environment, docs/install.md):
     .venv-opencv/bin/python benchmarks/perception_ppf.py [--variants 30] [--opencv-variants 3]
+``--templates learnt`` matches the learnt templates (``toolcog learn``, from $TOOLCOG_CACHE)
+instead, ours and OpenCV's alike.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from toolcog.objects.library import (
 from toolcog.objects.sampling import cast_view, look_at_camera, region_visible
 from toolcog.perception.cloud import estimate_normals
 from toolcog.perception.free_space import free_space_clear, free_space_occupancy
+from toolcog.perception.from_acquisition import load_surface_templates
 from toolcog.perception.match_params import MatchParams, params_for_template
 from toolcog.perception.matching import match_templates
 from toolcog.perception.prepared_template import PreparedTemplate, prepare_template
@@ -182,13 +185,22 @@ def main() -> None:
     ap.add_argument("--opencv-variants", type=int, default=3, help="of which OpenCV also runs on")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--objects", nargs="*", default=list(OBJECT_NAMES))
+    ap.add_argument(
+        "--templates",
+        choices=("example", "learnt"),
+        default="example",
+        help="the example template sets, or the learnt templates from the cache (toolcog learn)",
+    )
     args = ap.parse_args()
 
     rng = np.random.default_rng(args.seed)
-    templates = example_template_sets()
+    if args.templates == "learnt":
+        templates = {name: load_surface_templates(name) for name in TASKS.values()}
+    else:
+        templates = example_template_sets()
     for name in TASKS.values():
         for tpl in templates[name]:
-            PARAMS[tpl.name] = params_for_template(tpl.name)
+            PARAMS[tpl.name] = params_for_template(tpl.name, tpl.learnt)
     prepared = {
         task: [prepare_template(tpl, PARAMS[tpl.name]) for tpl in templates[name]]
         for task, name in TASKS.items()
