@@ -57,7 +57,7 @@ from toolcog.perception.matching import match_templates
 from toolcog.perception.prepared_template import PreparedTemplate, prepare_template
 from toolcog.perception.surfels import compute_surfels
 from toolcog.perception.template import example_template_sets
-from toolcog.perception.verification import verify
+from toolcog.perception.verification import matched_surfels
 
 TASKS = {"push": "push-forward", "pull": "pull-back", "lift": "lift"}
 POS_TOL, ANG_TOL = 0.015, np.deg2rad(20.0)
@@ -254,7 +254,7 @@ def main() -> None:
                     scene = compute_surfels(cloud.points, cloud.normals, prep.surfels.voxel_size)
                     rot, trans = poses[:, :3, :3], poses[:, :3, 3]
                     params = PARAMS[prep.template.name]
-                    score = verify(scene, prep, rot, trans, params)
+                    score = matched_surfels(scene, prep, rot, trans, params).mean(axis=1)
                     blocked = free_space_occupancy(
                         scene, prep, rot, trans, params.free_radius_ratio * scene.voxel_size
                     )

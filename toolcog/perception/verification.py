@@ -14,20 +14,6 @@ from toolcog.perception.surfels import Surfels
 FloatArray = NDArray[np.float64]
 
 
-def verify(
-    scene: Surfels,
-    prepared: PreparedTemplate,
-    rot: FloatArray,
-    trans: FloatArray,
-    params: MatchParams,
-    tree: cKDTree | None = None,
-) -> FloatArray:
-    """Fraction (H,) of template surfels landing on a scene surfel under each hypothesis."""
-    if len(rot) == 0:
-        return np.zeros(0)
-    return matched_surfels(scene, prepared, rot, trans, params, tree).mean(axis=1)
-
-
 def matched_surfels(
     scene: Surfels,
     prepared: PreparedTemplate,
@@ -37,7 +23,7 @@ def matched_surfels(
     tree: cKDTree | None = None,
 ) -> NDArray[np.bool_]:
     """Whether each template surfel lands on a scene surfel with an agreeing normal under
-    each hypothesis (H, M)."""
+    each hypothesis (H, M); its mean over a row is the hypothesis's matched fraction."""
     m = prepared.surfels
     if len(rot) == 0:
         return np.zeros((0, len(m)), dtype=bool)
