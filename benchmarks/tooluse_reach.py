@@ -24,7 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from toolcog.kinematics.robot_config import load_robot_config
-from toolcog.sim.layout import WorldLayout
+from toolcog.layout import WorldLayout
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.placements import near_scenes
 from toolcog.tooluse.reach import (

@@ -13,6 +13,7 @@ frame [m].
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -28,7 +29,7 @@ from toolcog.perception.prepared_template import PreparedTemplate, prepare_templ
 from toolcog.perception.suppression import checked_suppression, non_maximum_suppression
 from toolcog.perception.surfels import Surfels, compute_surfels
 from toolcog.perception.template import SurfaceTemplate
-from toolcog.perception.verification import verify
+from toolcog.perception.verification import matched_surfels
 from toolcog.perception.voting import ScenePairs, hypotheses, pair_radius, scene_pairs, vote
 
 FloatArray = NDArray[np.float64]
@@ -51,6 +52,13 @@ class FunctionalityCandidate:
     template: str = ""
 
 
+def wall_surfels(prepared: PreparedTemplate) -> NDArray[np.bool_]:
+    """The template's surfels (M,) whose normal is more than 45° from the task direction:
+    the wall of a hook, which a flat face alone cannot stand in for."""
+    normals = prepared.surfels.normals
+    return np.asarray(normals @ prepared.template.direction < np.cos(np.pi / 4))
+
+
 def match(
     scene: Surfels,
     prepared: PreparedTemplate,
@@ -68,8 +76,12 @@ def match(
         )
     scene_ref, model_ref, alpha, votes = vote(scene, prepared, params, pairs)
     rot, trans = hypotheses(scene, prepared, scene_ref, model_ref, alpha)
-    score = verify(scene, prepared, rot, trans, params)
+    matched = matched_surfels(scene, prepared, rot, trans, params)
+    score = matched.mean(axis=1) if len(rot) else np.zeros(0)
     ok = score >= params.acceptance
+    wall = wall_surfels(prepared)
+    if params.wall_acceptance > 0 and wall.any():
+        ok &= matched[:, wall].mean(axis=1) >= params.wall_acceptance
     rot, trans, score, votes = rot[ok], trans[ok], score[ok], votes[ok]
     direction = rot @ prepared.template.direction
     # ties in the matched fraction are broken by the votes
@@ -106,7 +118,7 @@ def detect_functionality(
         templates = [templates]
     if not templates:
         raise ToolcogError("detection needs at least one template")
-    chosen = [params or params_for_template(t.name) for t in templates]
+    chosen = [params or params_for_template(t.name, t.learnt) for t in templates]
     prepared = [prepare_template(t, p) for t, p in zip(templates, chosen, strict=True)]
     return match_templates(points, normals, prepared, chosen, viewpoint)
 
@@ -122,12 +134,60 @@ def match_templates(
     (N, 3) [m], best score first. The cloud is cut into surfels once per voxel size, and
     templates of one voxel size and quantisation share its scene pairs (computed out to the
     largest of their radii) and occupancy grids."""
+    if normals is None and viewpoint is None:
+        return _match_either_side(points, prepared, params)
+    return _match_oriented(points, normals, prepared, params, viewpoint)
+
+
+def _match_either_side(
+    points: FloatArray, prepared: Sequence[PreparedTemplate], params: Sequence[MatchParams]
+) -> list[FunctionalityCandidate]:
+    """Candidates on a cloud whose normals' signs nothing tells (no normals, no camera).
+
+    The estimated normals are made to agree along the surface, but which side of the
+    surface is out is a guess; so the templates are matched against the surfels as
+    oriented and against them all turned round, and each hypothesis of either keeps its
+    side only where the template's free space is clear there (a flat patch on a thin
+    plate fits from both sides, and both are kept)."""
     scenes: dict[float, Surfels] = {}
-    shared: dict[tuple[float, Quantisation], ScenePairs] = {}
+    for prep in prepared:
+        size = prep.surfels.voxel_size
+        if size not in scenes:
+            scenes[size] = compute_surfels(points, None, size)
+    found: list[FunctionalityCandidate] = []
+    for sign in (1.0, -1.0):
+        turned = {
+            size: dataclasses.replace(s, normals=sign * s.normals) for size, s in scenes.items()
+        }
+        found += _match_surfels(turned, prepared, params)
+    return sorted(found, key=lambda c: -c.score)
+
+
+def _match_oriented(
+    points: FloatArray,
+    normals: FloatArray | None,
+    prepared: Sequence[PreparedTemplate],
+    params: Sequence[MatchParams],
+    viewpoint: FloatArray | None,
+) -> list[FunctionalityCandidate]:
+    """Candidates on a cloud with normals, or whose camera ``viewpoint`` orients them."""
+    scenes: dict[float, Surfels] = {}
     for prep in prepared:
         size = prep.surfels.voxel_size
         if size not in scenes:
             scenes[size] = compute_surfels(points, normals, size, viewpoint=viewpoint)
+    return _match_surfels(scenes, prepared, params)
+
+
+def _match_surfels(
+    scenes: dict[float, Surfels],
+    prepared: Sequence[PreparedTemplate],
+    params: Sequence[MatchParams],
+) -> list[FunctionalityCandidate]:
+    """The union of the templates' candidates on scene surfels cut at each voxel size."""
+    shared: dict[tuple[float, Quantisation], ScenePairs] = {}
+    for prep in prepared:
+        size = prep.surfels.voxel_size
         q = prep.table.quantisation
         if (size, q) not in shared:
             group = [
