@@ -1,0 +1,175 @@
+"""The Sec. 4.6 pipeline against a scripted world: real perception of synthetic rack clouds,
+the real bare-hand check and full-robot augmentation; the world only moves the object as
+told (or short of it) instead of simulating physics. SAPIEN runs it in test_task_command."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+import trimesh
+
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.objects.library import make_object
+from toolcog.perception.rack import SeenObject
+from toolcog.perception.template import example_template_sets
+from toolcog.planar.task import Circle
+from toolcog.sim.object_scene import R_RACK_OBJECT
+from toolcog.tooluse.hand_check import HandPlan
+from toolcog.tooluse.perceive_tools import TablePerception
+from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.pipeline import Outcome, TaskOptions, TaskReport, run_task
+from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
+from toolcog.tooluse.scene import Scene
+from toolcog.tooluse.tooluse_robot import ToolUseRobot
+
+VIEWPOINT = np.array([0.15, -0.3, 1.3])  # the rack cameras' side of the board
+
+
+def rack_cloud(name: str, centre: Sequence[float], rng: np.random.Generator) -> FloatArray:
+    """Points of library object ``name`` hung flat on the rack at ``centre`` that face the
+    rack cameras, 1 mm noise (a single-view stand-in for the rendered views)."""
+    obj = make_object(name)
+    points, faces = trimesh.sample.sample_surface(obj.mesh, 15000, seed=0)
+    T = SE3(R_RACK_OBJECT, np.asarray(centre) - R_RACK_OBJECT @ obj.mesh.bounds.mean(axis=0))
+    world = T.apply(points)
+    normals = obj.mesh.face_normals[faces] @ R_RACK_OBJECT.T
+    front = np.einsum("ij,ij->i", normals, VIEWPOINT - world) > 0
+    return world[front] + rng.normal(scale=0.001, size=world[front].shape)
+
+
+@dataclass
+class ScriptedWorld:
+    """Sees what it was given; a push moves the object ``reach`` of the way asked."""
+
+    object_xy: FloatArray
+    target_xy: FloatArray
+    rack: tuple[str, ...]
+    reach: float = 1.0
+    log: list[str] = field(default_factory=list)
+
+    def see_table(self) -> TablePerception:
+        return TablePerception(
+            self.object_xy.copy(), self.target_xy.copy(), np.zeros((0, 2)), np.zeros(0), 0.72, 0.1
+        )
+
+    def see_object(self) -> FloatArray:
+        return self.object_xy.copy()
+
+    def see_rack(self) -> list[SeenObject]:
+        rng = np.random.default_rng(0)
+        return [
+            SeenObject(
+                f"rack{i}", rack_cloud(n, (0.15, -1.04, 1.3 - 0.2 * i), rng), None, VIEWPOINT
+            )
+            for i, n in enumerate(self.rack)
+        ]
+
+    def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
+        self.log.append("hand")
+        self.object_xy = np.asarray(plan.pushes[-1].object_to, dtype=float)
+        return Outcome(True)
+
+    def grasp(self, tool: PerceivedTool, plan: ToolPlan) -> Outcome:
+        self.log.append(f"grasp {tool.label}")
+        return Outcome(True)
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        self.log.append("push")
+        self.object_xy = object_xy + self.reach * (np.asarray(push.object_to) - object_xy)
+        return Outcome(True)
+
+    def snapshot(self, label: str) -> None:
+        pass
+
+    def object_to_target(self) -> float:
+        return float(np.linalg.norm(self.object_xy - self.target_xy))
+
+    def truth_name(self, label: str) -> str | None:
+        return self.rack[int(label.removeprefix("rack"))]
+
+
+TEMPLATES = {
+    "push": list(example_template_sets()["push-forward"]),
+    "pull": list(example_template_sets()["pull-back"]),
+}
+OPTIONS = TaskOptions(nsim=200, seed=0)
+
+
+def scene(obj: tuple[float, float], target: tuple[float, float], rack: tuple[str, ...]) -> Scene:
+    return Scene("test", np.array(obj), np.array(target), np.zeros((0, 2)), rack)
+
+
+def run(
+    sc: Scene, robot: ToolUseRobot, reach: float = 1.0, **options: object
+) -> tuple[TaskReport, ScriptedWorld]:
+    world = ScriptedWorld(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack, reach)
+    opts = TaskOptions(**{**OPTIONS.__dict__, **options})  # type: ignore[arg-type]
+    return run_task(sc, world, robot, TEMPLATES, opts), world
+
+
+@pytest.fixture(scope="module")
+def robot() -> ToolUseRobot:
+    return ToolUseRobot.load("olivia")
+
+
+S2_TRIAL1 = ((0.89, 0.16), (0.94, -0.09))
+
+
+@pytest.fixture(scope="module")
+def s2(robot: ToolUseRobot) -> tuple[TaskReport, ScriptedWorld]:
+    return run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot)
+
+
+def test_out_of_reach_the_robot_takes_the_l_tool_and_succeeds(s2) -> None:
+    report, world = s2
+    assert report.hand_feasible is False
+    assert report.success and report.failure_stage is None
+    assert report.tool == "l_tool" and world.log[0] == "grasp rack1"
+    assert report.final_distance_m is not None and report.final_distance_m < 0.02
+    assert set(report.stages) >= {"perception", "augmentation", "grasp", "execution"}
+    assert report.to_json()["tool"] == "l_tool"
+
+
+def test_same_seed_same_plan(robot: ToolUseRobot, s2) -> None:
+    again, _ = run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot)
+    assert again.plan is not None and s2[0].plan is not None
+    assert again.plan.to_dict() == s2[0].plan.to_dict()
+
+
+def test_within_the_hands_reach_no_tool_is_used(robot: ToolUseRobot) -> None:
+    report, world = run(scene((0.45, -0.25), (0.55, -0.25), ("l_tool",)), robot)
+    assert report.hand_feasible, report.hand_reason
+    assert report.success and report.tool is None and world.log == ["hand"]
+
+
+def test_unreachable_target_no_tool_can_do_this(robot: ToolUseRobot) -> None:
+    report, world = run(scene((1.25, 0.8), (1.3, 0.9), ("l_tool",)), robot)
+    assert not report.success and report.failure_stage == "augmentation"
+    assert "no tool can do this" in report.reason
+    assert world.log == []
+
+
+def test_without_the_l_tool_another_tool_or_none(robot: ToolUseRobot) -> None:
+    report, _ = run(scene(*S2_TRIAL1, ("mug", "bottle")), robot)
+    assert not report.success and report.failure_stage == "augmentation"
+    assert report.tool is None
+
+
+def test_closed_loop_replans_when_the_object_falls_short(robot: ToolUseRobot) -> None:
+    closed, world = run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot, reach=0.7)
+    assert closed.replans >= 1 and "from where the plan expected it" in closed.replan_reasons[0]
+    assert closed.success, closed.reason
+    assert world.log.count("grasp rack1") == 1  # re-planned with the tool in the hand
+    open_loop, _ = run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot, reach=0.7, closed_loop=False)
+    assert open_loop.replans == 0 and not open_loop.success
+    assert open_loop.failure_stage == "execution"
