@@ -18,7 +18,7 @@ import numpy as np
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.tool_extension import corrected_tool_pose
 from toolcog.kinematics.tool_geometry import grown_cells
-from toolcog.motion.cartesian_tracking import JointPath
+from toolcog.motion.cartesian_tracking import track_motion
 from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Cylinder, Primitive
 from toolcog.perception.rack import SeenObject
@@ -40,6 +40,8 @@ from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
 #: of the table camera's view of it.
 BACK_OFF = 0.03
 LIFT_OFF = 0.08
+#: The bare hand comes down onto a push's start from this high above it [m].
+HAND_ABOVE = 0.1
 #: Moments whose camera pictures the report keeps, and the cameras pictured.
 SNAPSHOT_CAMERAS = ("table", "rack")
 #: Reasons of the Picker that mean no motion was found (rather than a motion that failed).
@@ -116,18 +118,40 @@ class SapienTaskWorld:
         ]
 
     def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
+        """Each push as the tool's: a planned move to above its start, straight down, then
+        the touching frame tracked along the plan's motion (re-solved from where the arm
+        is, so the executed path is continuous)."""
         picker = self.picker
         for k, push in enumerate(plan.pushes):
             picker.hold_fingers(push.q[0][picker.fingers])
-            zeros = np.zeros(len(push.times))
-            path = JointPath(push.times, push.q, zeros, zeros, True)
             planner = picker.planner(obstacles=self._cylinders(obstacles))
-            reason = picker.move_to(path.q[0], planner)
+            start = push.motion.pose_at(0.0)
+            above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, HAND_ABOVE]))
+            down = picker.straight_in(
+                start, above, self.rng, 0.1, picker.robot, plan.frame, valid=planner.is_valid
+            )
+            if down is None:
+                return Outcome(
+                    False, f"push {k + 1}: no collision-free way down to its start", "planning"
+                )
+            reason = picker.move_to(down.q[0], planner)
             if reason:
                 return Outcome(False, f"push {k + 1}: to its start: {reason}", _stage(reason))
+            result = picker.follow(down)
+            if not result.success:
+                return Outcome(False, f"push {k + 1}: going down: {result.message}")
+            fixed = {n: float(down.q[-1][picker.robot.joint_names.index(n)]) for n in picker.held}
+            path = track_motion(
+                picker.robot, plan.frame, push.motion, down.q[-1], fixed_joints=fixed, tol=1e-4
+            )
+            if not path.success:
+                return Outcome(False, f"push {k + 1}: no IK path along it", "planning")
             result = picker.follow(path, allowed={"object"})
             if not result.success:
-                return Outcome(False, f"push {k + 1}: {result.message}", "execution")
+                return Outcome(False, f"push {k + 1}: {result.message}")
+            why = picker.move_by(np.array([0.0, 0.0, LIFT_OFF]), {"object"})
+            if why:
+                return Outcome(False, f"push {k + 1}: backing off: {why}")
         return Outcome(True)
 
     def _rack_obstacles(self, tool: PerceivedTool) -> list[Primitive]:
@@ -187,7 +211,8 @@ class SapienTaskWorld:
         slip = max(report.slip.mm, report.slip_carry.mm)
         if not report.done:
             return Outcome(False, report.reason, _stage(report.reason), slip)
-        why = picker.move_by(np.array([*(-BACK_OFF * direction[:2]), LIFT_OFF]), {self._held})
+        back = np.array([*(-BACK_OFF * direction[:2]), LIFT_OFF])
+        why = picker.move_by(back, {self._held, "object"})
         if why:
             return Outcome(False, f"backing off after the push: {why}", "execution", slip)
         return Outcome(True, slip_mm=slip)

@@ -30,6 +30,7 @@ from toolcog.motion.task_trajectory import timed_from_joint_path
 from toolcog.motion.trajectory import TimedTrajectory, robot_limits
 from toolcog.perception.template import SurfaceTemplate, example_template_sets
 from toolcog.planar.task import Circle, PlanarTask, check_task_geometry
+from toolcog.tooluse.grasp_balance import holdable_grasps
 from toolcog.tooluse.perceive_tools import perceive_tool
 from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
 from toolcog.tooluse.robot_solve import ToolAugmentation, ToolPlan, solve_tool
@@ -110,6 +111,7 @@ def plan_tool_use(
         raise ToolcogError(f"unknown motion {motion!r}; choose one of {', '.join(MOTIONS)}")
     config = robot if isinstance(robot, RobotConfig) else load_robot_config(robot)
     tool = perceive_tool(cloud, world_normals, view, templates or _examples(), "tool")
+    tool = holdable_grasps(tool, config.gripper.force)
     among = ToolUseRobot(config, layout).with_obstacles(task.obstacles)
     result = solve_tool(task, tool, among, motion, nsim=nsim, seed=seed)
     if result.plan is None:

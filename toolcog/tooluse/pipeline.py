@@ -24,6 +24,7 @@ from toolcog.kinematics.poses import FloatArray
 from toolcog.perception.rack import SeenObject
 from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.task import Circle, PlanarTask
+from toolcog.tooluse.grasp_balance import holdable_grasps
 from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
 from toolcog.tooluse.perceive_tools import TablePerception, perceive_rack
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
@@ -272,7 +273,8 @@ def _run(
     rack = stages.run("perception", perceive_rack, seen, templates)
     report.perceived["rack"] = [s.label for s in seen]
     report.perceived["not_tools"] = dict(rack.rejected)
-    tools = list(rack.tools)
+    force = robot.config.gripper.force
+    tools = [holdable_grasps(t, force) for t in rack.tools]
     report.tools = tuple(tools)
     world.snapshot("rack")
     among = robot.with_obstacles(task.obstacles)
