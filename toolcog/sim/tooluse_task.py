@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.tool_extension import corrected_tool_pose
 from toolcog.kinematics.tool_geometry import grown_cells
@@ -38,8 +39,11 @@ from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
 
 #: After a push the held tool goes back and up by this much [m], out of the object's way and
 #: of the table camera's view of it.
-BACK_OFF = 0.03
-LIFT_OFF = 0.08
+BACK_OFF = 0.10
+LIFT_OFF = 0.05
+#: When the object is hidden (by the arm, the held tool), the hand rises this much [m] and
+#: the camera looks again.
+CLEAR_VIEW = 0.2
 #: The bare hand comes down onto a push's start from this high above it [m].
 HAND_ABOVE = 0.1
 #: Moments whose camera pictures the report keeps, and the cameras pictured.
@@ -80,8 +84,15 @@ class SapienTaskWorld:
         return self._table
 
     def see_object(self) -> FloatArray:
-        """The object's centre (2,) [m] as the table camera sees it now."""
-        return see_object(self.tw, self.rng, depth_noise=self.depth_noise)
+        """The object's centre (2,) [m] as the table camera sees it now; when the arm hides
+        it, the hand rises out of the way and the camera looks again."""
+        try:
+            return see_object(self.tw, self.rng, depth_noise=self.depth_noise)
+        except ToolcogError:
+            allowed = {self._held} if self._held else set()
+            if self.picker.move_by(np.array([0.0, 0.0, CLEAR_VIEW]), allowed):
+                raise
+            return see_object(self.tw, self.rng, depth_noise=self.depth_noise)
 
     def see_rack(self) -> Sequence[SeenObject]:
         seen = see_rack_objects(self.tw, self.rng, self.depth_noise)
