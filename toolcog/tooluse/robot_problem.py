@@ -128,6 +128,10 @@ class RobotToolProblem:
         self._sweeps: dict[int, tuple[ToolSweep, BoolArray]] = {}
         self._reach: dict[tuple[int, int], BoolArray] = {}
         self._first: dict[tuple[int, int, int], FloatArray | None] = {}
+        self._start_bounds: dict[tuple[int, int, int], float] = {}
+        self._frames: dict[
+            tuple[int, int, int], tuple[FloatArray, FloatArray, FloatArray, FloatArray]
+        ] = {}
         self.failures: Counter[str] = Counter()
         self.pushes_checked = 0  # pushes that reached the sweep's IK: the real compute
         self.first_samples = 0  # first-sample IKs (bounds and sweeps share them)
@@ -287,7 +291,17 @@ class RobotToolProblem:
         self, go: int, p: int, leg: int
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """The tool's plane frame (z up) and the TCP along the sweep: rotations (3, 3) and
-        positions (K, 3) of each, world frame [m]."""
+        positions (K, 3) of each, world frame [m]. Cached."""
+        key = (go, p, leg)
+        frames = self._frames.get(key)
+        if frames is None:
+            frames = self._compute_frames(go, p, leg)
+            self._frames[key] = frames
+        return frames
+
+    def _compute_frames(
+        self, go: int, p: int, leg: int
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         sweep, _ = self.leg_sweep(leg)
         R_plane = rotation_z(float(sweep.heading[p]))
         t_planes = np.column_stack([sweep.tool_origin[p], np.full(len(sweep.centres), self.z_use)])
@@ -322,12 +336,16 @@ class RobotToolProblem:
         """An upper bound on the push's utility from its first sample alone: 0 when a
         check without IK fails, the rack grasp cannot be taken or the first IK fails, else
         min(1, c1 det(JJ^T)) + c2 there (L_min along the sweep is at most that)."""
-        if not self.cheap_ok(go, p, leg) or self.rack_grasp(go).q is None:
-            return 0.0
-        q = self.first_configuration(go, p, leg)
-        if q is None:
-            return 0.0
-        return min(1.0, self.robot.c1 * self.robot.manipulability(q)) + self.params.c2
+        key = (go, p, leg)
+        bound = self._start_bounds.get(key)
+        if bound is None:
+            bound = 0.0
+            if self.cheap_ok(go, p, leg) and self.rack_grasp(go).q is not None:
+                q = self.first_configuration(go, p, leg)
+                if q is not None:
+                    bound = min(1.0, self.robot.c1 * self.robot.manipulability(q)) + self.params.c2
+            self._start_bounds[key] = bound
+        return bound
 
     def _check_push(self, go: int, p: int, leg: int) -> PushOutcome:
         robot, prm = self.robot, self.params
@@ -396,13 +414,27 @@ class RobotToolProblem:
             return 0.0
         lmin = min(first.lmin, second.lmin)
         a, b = first.T_world_tcp_end, second.T_world_tcp_start
-        dx = float(np.sum((a.translation - b.translation) ** 2))
-        cos = np.clip((np.trace(a.rotation.T @ b.rotation) - 1.0) / 2.0, -1.0, 1.0)
-        dr = float(np.arccos(cos)) ** 2
+        penalty = pose_change(a.rotation, a.translation, b.rotation, b.translation)
         dq = wrap_angle(first.q[-1] - second.q[0])
-        penalty = dx + dr + float(dq @ dq)
+        penalty += float(dq @ dq)
         u = min(1.0, self.robot.c1 * lmin) + self.params.c2
         return float(u * np.exp(-self.params.beta * penalty))
+
+    def via_penalty_bound(self, go: int, route: int, p1: int, p2: int, joints: bool) -> float:
+        """A lower bound on eq. 23's penalty of (go, route, p1, p2): the TCP's pose change at
+        the via point (known without IK), and with ``joints`` the joints' change too, from
+        the full first push and the second push's first-sample IK (both exact)."""
+        first_leg, second_leg = self.routes[route].legs
+        _, _, R1, t1 = self._sweep_frames(go, p1, first_leg)
+        _, _, R2, t2 = self._sweep_frames(go, p2, second_leg)
+        penalty = pose_change(R1, t1[-1], R2, t2[0])
+        if joints:
+            first = self.push(go, p1, first_leg)
+            q2 = self.first_configuration(go, p2, second_leg)
+            if first.feasible and q2 is not None:
+                dq = wrap_angle(first.q[-1] - self.robot.config.planning_from_full(q2))
+                penalty += float(dq @ dq)
+        return penalty
 
     def first_push_bound(self, go: int, route: int, p: int) -> float:
         """The first push's own utility: it bounds any action starting with it (a via
@@ -438,6 +470,12 @@ class RobotToolProblem:
             for v in range(len(self.routes)):
                 out += [(go, v, p1, p2) for p1 in points for p2 in points]
         return out
+
+
+def pose_change(R_a: FloatArray, t_a: FloatArray, R_b: FloatArray, t_b: FloatArray) -> float:
+    """|t_a - t_b|^2 [m^2] + angle(R_a^T R_b)^2 [rad^2]: eq. 23's pose term."""
+    cos = np.clip((np.trace(R_a.T @ R_b) - 1.0) / 2.0, -1.0, 1.0)
+    return float(np.sum((t_a - t_b) ** 2)) + float(np.arccos(cos)) ** 2
 
 
 def _proper_pose(rotation: FloatArray, translation: FloatArray) -> SE3:

@@ -21,6 +21,11 @@ Bounds (:class:`~toolcog.augmentation.mcts.BoundedSpace`), each exact for 0, cho
 - ``"first"``: with a via point, once p1 is chosen, the first push's utility
   (:meth:`RobotToolProblem.first_push_bound`), as the planar space does.
 
+With "start", a complete via action's bound is the smaller of its pushes' bounds times
+eq. 23's penalty factor at a lower bound of the penalty: the TCP's pose change at the via
+point (no IK needed), plus with "first" the joints' change (both exact,
+:meth:`RobotToolProblem.via_penalty_bound`).
+
 Without a bound a prefix has bound infinity (nothing cheaper than the reward is known).
 """
 
@@ -99,19 +104,23 @@ class RobotToolSpace:
         p1, routes = prefix[3], problem.routes
         if self.depth == 4:
             return self._point(go, p1, routes[0].legs[0])
+        if layer < 7 and lookahead:
+            vias = range(len(routes)) if layer == 4 else (prefix[4],)
+            if all(self._first_push(go, p1, v) == 0.0 for v in vias):
+                return 0.0
+            return max((self.bound((*prefix, c)) for c in self.children(prefix)), default=0.0)
         if layer == 4:
             return max(self._first_push(go, p1, v) for v in range(len(routes)))
         v = prefix[4]
         first = self._first_push(go, p1, v)
-        if layer == 5 or first == 0.0:
+        if layer < 7 or first == 0.0:
             return first
-        second = routes[v].legs[1]
-        if layer == 6:
-            if not lookahead:
-                return first
-            points = self._points[(g, prefix[5])]
-            return min(first, max(self._point(go, p, second) for p in points))
-        return min(first, self._point(go, prefix[6], second))
+        p2 = prefix[6]
+        bound = min(first, self._point(go, p2, routes[v].legs[1]))
+        if bound == 0.0 or "start" not in self.bounds:
+            return bound
+        penalty = problem.via_penalty_bound(go, v, p1, p2, joints="first" in self.bounds)
+        return bound * math.exp(-problem.params.beta * penalty)
 
     def _point(self, go: int, p: int, leg: int) -> float:
         """Bound on one push's utility: its first sample ("start"), or 0 / infinity from
