@@ -54,15 +54,15 @@ def main() -> None:
     maps: list[ReachMap] = []
     for direction in HAND_DIRECTIONS:
         t0 = time.perf_counter()
-        reach = hand_reach_map(robot, direction, xs, ys, layout=layout, params=map_params)
+        reach = hand_reach_map(robot, direction, xs, ys, layout, params=map_params)
         maps.append(reach)
         _report(reach, time.perf_counter() - t0)
     t0 = time.perf_counter()
-    tcp = tcp_down_reach_map(robot, xs, ys, 0.78, layout)
+    tcp = tcp_down_reach_map(robot, xs, ys, layout, 0.78)
     maps.append(tcp)
     _report(tcp, time.perf_counter() - t0)
 
-    paper = [load_scene(p) for p in sorted(SCENES.glob("s[234]_*.yaml"))]
+    paper = [load_scene(p, layout=layout) for p in sorted(SCENES.glob("s[234]_*.yaml"))]
     by_hand = _check(robot, layout, paper, "Tables S2-S4")
     near = near_scenes(args.near, seed=0, layout=layout)
     near_by_hand = _check(robot, layout, near, "near placements")

@@ -37,11 +37,16 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig
 from toolcog.kinematics.robot_model import RobotModel
 from toolcog.motion.cartesian_tracking import track_motion
-from toolcog.motion.planning_scene import Cylinder, PlanningScene, tabletop_obstacles, to_coal
+from toolcog.motion.planning_scene import (
+    Cylinder,
+    PlanningScene,
+    TabletopLayout,
+    tabletop_obstacles,
+    to_coal,
+)
 from toolcog.motion.task_controllers import MotionParams, TaskMotion, plan_push
 from toolcog.planar.routes import Leg, plan_routes
 from toolcog.planar.task import PlanarTask
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.scene import OBJECT_HEIGHT, OBSTACLE_HEIGHT, Motion
 
 #: The hand's learnt functionalities (acquisition task names) that do each motion.
@@ -148,7 +153,7 @@ def hand_surfaces(
     return surfaces
 
 
-def task_obstacles(task: PlanarTask, layout: WorldLayout) -> PlanningScene:
+def task_obstacles(task: PlanarTask, layout: TabletopLayout) -> PlanningScene:
     """The floor, table and rack of ``layout`` and the task's obstacles (cylinders
     standing on the table, :data:`~toolcog.tooluse.scene.OBSTACLE_HEIGHT` high)."""
     z = layout.table_z + OBSTACLE_HEIGHT / 2
@@ -164,7 +169,7 @@ class _HandWorld:
     and its arm and torso (everything but the hand) against the object."""
 
     def __init__(
-        self, robot_config: RobotConfig, task: PlanarTask, layout: WorldLayout, margin: float
+        self, robot_config: RobotConfig, task: PlanarTask, layout: TabletopLayout, margin: float
     ) -> None:
         self.robot: RobotModel = with_convex_hulls(robot_config.robot)
         self.checker = CollisionChecker(self.robot, world_margin=margin)
@@ -206,7 +211,7 @@ def plan_by_hand(
     task: PlanarTask,
     robot_config: RobotConfig,
     motion: Motion,
-    layout: WorldLayout | None = None,
+    layout: TabletopLayout,
     params: HandParams | None = None,
     acquisition: AcquisitionConfig | None = None,
 ) -> HandPlan:
@@ -217,11 +222,11 @@ def plan_by_hand(
         task: the planar task (world frame, the object's radius in ``task.object``).
         robot_config: the robot (its planning joints move; home is the start).
         motion: "push" or "pull" (:func:`~toolcog.tooluse.scene.default_motion`).
-        layout: the table and rack (default :class:`WorldLayout`).
+        layout: the table and rack (``toolcog.sim.layout.WorldLayout`` in the simulated
+            world).
         params: parameters of the check.
         acquisition: the acquisition config naming the touching frames (default: its file).
     """
-    layout = layout or WorldLayout()
     params = params or HandParams()
     surfaces = hand_surfaces(robot_config, motion, acquisition)
     legs, routes = plan_routes(task, params.via_distance)
@@ -264,7 +269,7 @@ def _plan_route(
     surface: HandSurface,
     robot_config: RobotConfig,
     world: _HandWorld,
-    layout: WorldLayout,
+    layout: TabletopLayout,
     params: HandParams,
     rng: np.random.Generator,
 ) -> tuple[tuple[HandPush, ...] | None, str]:

@@ -15,7 +15,7 @@ import numpy as np
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.robot_config import RobotConfig
-from toolcog.sim.layout import WorldLayout
+from toolcog.motion.planning_scene import TabletopLayout
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.scene import OBJECT_RADIUS, OBSTACLE_RADIUS, Scene, parse_scene
 
@@ -39,7 +39,7 @@ def random_scenes(
     n: int,
     seed: int,
     robot_config: RobotConfig,
-    layout: WorldLayout | None = None,
+    layout: TabletopLayout,
     rack: tuple[str, ...] = DEFAULT_RACK,
     params: HandParams | None = None,
 ) -> list[Scene]:
@@ -67,7 +67,7 @@ def random_scenes(
 
 
 def near_scenes(
-    n: int, seed: int, layout: WorldLayout | None = None, rack: tuple[str, ...] = DEFAULT_RACK
+    n: int, seed: int, layout: TabletopLayout, rack: tuple[str, ...] = DEFAULT_RACK
 ) -> list[Scene]:
     """``n`` placements with the object and the target in front of the arm within
     x <= 0.6 m (:data:`NEAR_X`, :data:`NEAR_Y`), no obstacle."""
@@ -94,7 +94,7 @@ def _draw(
     ys: tuple[float, float],
     lengths: tuple[float, float],
     rack: tuple[str, ...],
-    layout: WorldLayout | None,
+    layout: TabletopLayout,
 ) -> Scene | None:
     """An object in the box (xs, ys), a target ``lengths`` away in a random direction and
     in the same box; None when the target falls outside it."""
@@ -110,12 +110,10 @@ def _draw(
         "rack": list(rack),
         "seed": index,
     }
-    return parse_scene(data, name, name, layout)
+    return parse_scene(data, name, name, layout=layout)
 
 
-def _with_obstacle(
-    scene: Scene, rng: np.random.Generator, layout: WorldLayout | None
-) -> Scene | None:
+def _with_obstacle(scene: Scene, rng: np.random.Generator, layout: TabletopLayout) -> Scene | None:
     """``scene`` with one obstacle across the middle of its path (within 3 cm of it), or
     None when it would overlap the object or the target."""
     path = scene.target_xy - scene.object_xy
@@ -135,4 +133,4 @@ def _with_obstacle(
         "rack": list(scene.rack),
         "seed": scene.seed,
     }
-    return parse_scene(data, scene.name, scene.name, layout)
+    return parse_scene(data, scene.name, scene.name, layout=layout)

@@ -22,9 +22,8 @@ from toolcog.kinematics.collision import CollisionChecker, with_convex_hulls
 from toolcog.kinematics.ik import IKSolver
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig
-from toolcog.motion.planning_scene import tabletop_obstacles, to_coal
+from toolcog.motion.planning_scene import TabletopLayout, tabletop_obstacles, to_coal
 from toolcog.planar.task import Circle, PlanarTask
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.scene import OBJECT_RADIUS
 
@@ -60,7 +59,7 @@ class ReachMap:
         return float(self.xs[rows.max()]) if len(rows) else float("nan")
 
 
-def table_grid(layout: WorldLayout, step: float, margin: float) -> tuple[FloatArray, FloatArray]:
+def table_grid(layout: TabletopLayout, step: float, margin: float) -> tuple[FloatArray, FloatArray]:
     """Grid points (xs, ys) over the table top, ``margin`` [m] in from its edges."""
     cx, cy = layout.table_center
     depth, width = layout.table_size
@@ -74,14 +73,13 @@ def hand_reach_map(
     direction: str,
     xs: FloatArray,
     ys: FloatArray,
+    layout: TabletopLayout,
     distance: float = 0.1,
-    layout: WorldLayout | None = None,
     params: HandParams | None = None,
 ) -> ReachMap:
     """Where the bare hand can move the object ``distance`` [m] along ``direction`` (a key
     of :data:`HAND_DIRECTIONS`) from each grid point, by the bare-hand check."""
     (dx, dy), motion = HAND_DIRECTIONS[direction]
-    layout = layout or WorldLayout()
     reached = np.zeros((len(xs), len(ys)), dtype=bool)
     for i, x in enumerate(xs):
         for j, y in enumerate(ys):
@@ -100,14 +98,13 @@ def tcp_down_reach_map(
     robot_config: RobotConfig,
     xs: FloatArray,
     ys: FloatArray,
+    layout: TabletopLayout,
     height: float = 0.78,
-    layout: WorldLayout | None = None,
     attempts: int = 8,
     seed: int = 0,
 ) -> ReachMap:
     """Where the TCP reaches pointing straight down at ``height`` [m] (world z), collision
     free against the table and rack: the tool-holding posture."""
-    layout = layout or WorldLayout()
     robot = with_convex_hulls(robot_config.robot)
     checker = CollisionChecker(robot)
     for obstacle in tabletop_obstacles(layout).obstacles:

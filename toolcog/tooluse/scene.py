@@ -12,10 +12,10 @@ disc and the obstacles on the table, and names the library objects hung on the r
     seed: 3                    # optional
 
 World frame of Tables S2-S4: origin at the robot's base joint, x towards the table, y to
-the robot's left; metres. Every object must stand fully on the table top
-(:class:`~toolcog.sim.layout.WorldLayout`), the target must lie on it, and nothing may
-overlap (the object with an obstacle, an obstacle with another, the target with an
-obstacle widened by the object's radius).
+the robot's left; metres. Every object must stand fully on the table top of the layout
+given (``toolcog.sim.layout.WorldLayout`` in the simulated world), the target must lie on
+it, and nothing may overlap (the object with an obstacle, an obstacle with another, the
+target with an obstacle widened by the object's radius).
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ from toolcog.config import did_you_mean, parse_model, read_yaml
 from toolcog.errors import ConfigError, GeometryError
 from toolcog.kinematics.poses import FloatArray
 from toolcog.limits import MAX_SEED
+from toolcog.motion.planning_scene import TabletopLayout
 from toolcog.objects.library import OBJECT_NAMES
 from toolcog.planar.task import Circle, PlanarTask, check_task_geometry
-from toolcog.sim.layout import WorldLayout
 
 #: The object: a cylinder 0.08 m across and 0.1 m high (Sec. 4.6) [m].
 OBJECT_RADIUS = 0.04
@@ -102,7 +102,7 @@ class _SceneFile(BaseModel):
 
 
 def parse_scene(
-    data: object, source: str = "<scene>", name: str = "scene", layout: WorldLayout | None = None
+    data: object, source: str = "<scene>", name: str = "scene", *, layout: TabletopLayout
 ) -> Scene:
     """Validate a parsed scene mapping; ConfigError / GeometryError name the bad field."""
     spec = parse_model(_SceneFile, data, source)
@@ -114,7 +114,6 @@ def parse_scene(
             )
     if len(set(spec.rack)) != len(spec.rack):
         raise ConfigError(f"{source}: field 'rack': an object is named twice")
-    layout = layout or WorldLayout()
     _check_on_table(layout, source, "object", spec.object, OBJECT_RADIUS)
     _check_on_table(layout, source, "target", spec.target, 0.0)
     for i, obstacle in enumerate(spec.obstacles):
@@ -137,10 +136,10 @@ def parse_scene(
     return scene
 
 
-def load_scene(path: str | Path, layout: WorldLayout | None = None) -> Scene:
+def load_scene(path: str | Path, *, layout: TabletopLayout) -> Scene:
     """Load and check a scene YAML file."""
     path = Path(path)
-    return parse_scene(read_yaml(path), str(path), path.stem, layout)
+    return parse_scene(read_yaml(path), str(path), path.stem, layout=layout)
 
 
 def default_motion(task: PlanarTask) -> Motion:
@@ -156,7 +155,9 @@ def default_motion(task: PlanarTask) -> Motion:
     return "pull" if -dx > abs(dy) else "push"
 
 
-def _check_on_table(layout: WorldLayout, source: str, field: str, xy: Point, radius: float) -> None:
+def _check_on_table(
+    layout: TabletopLayout, source: str, field: str, xy: Point, radius: float
+) -> None:
     """A ConfigError unless the disc at ``xy`` of ``radius`` lies on the table top."""
     cx, cy = layout.table_center
     depth, width = layout.table_size
