@@ -169,14 +169,24 @@ def add_free_tool(
     T_world_object: SE3,
     friction: float = TOOL_FRICTION,
     density: float = TOOL_DENSITY,
+    mesh_visual: bool = False,
 ) -> sapien.physx.PhysxRigidDynamicComponent:
-    """Add ``model`` as a dynamic rigid body (gravity on): its mesh as the visual, its
-    convex pieces as the collision shapes, with ``friction`` (static and dynamic) and no
-    restitution; returns its body."""
+    """Add ``model`` as a dynamic rigid body (gravity on): its convex pieces as the
+    collision shapes, with ``friction`` (static and dynamic) and no restitution; returns
+    its body. Seen as its pieces' hulls, or with ``mesh_visual`` as its own mesh (a crook
+    seen open; the pick trial of :mod:`toolcog.sim.pick_trial` is tuned on the hulls)."""
     material = sapien.physx.PhysxMaterial(friction, friction, 0.0)
-    body = add_dynamic_mesh_object(
-        world, model.name, model.mesh, T_world_object, TOOL_COLOUR, material, density
-    )
+    if mesh_visual:
+        body = add_dynamic_mesh_object(
+            world, model.name, model.mesh, T_world_object, TOOL_COLOUR, material, density
+        )
+    else:
+        entity = world.add_convex_object(
+            model.name, convex_pieces(model.mesh), T_world_object, TOOL_COLOUR, density
+        )
+        body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        for shape in body.get_collision_shapes():
+            shape.set_physical_material(material)
     body.set_solver_position_iterations(20)
     body.set_solver_velocity_iterations(4)
     return body

@@ -282,10 +282,12 @@ def _fill_rack(
     for row, (model, z) in enumerate(zip(tools, plan.rows, strict=True)):
         params = PegParams(height=z - layout.rack_z)
         fixtures += add_pegs(world, params)
-        add_free_tool(world, model, peg_pose(model, layout, rng, params, HANG_GAP, balanced=True))
+        pose = peg_pose(model, layout, rng, params, HANG_GAP, balanced=True)
+        add_free_tool(world, model, pose, mesh_visual=True)
         placed[model.name] = ("peg", row)
     for k, model in enumerate(standing):
-        add_free_tool(world, model, shelf_pose(model, layout, k, len(standing), rng))
+        pose = shelf_pose(model, layout, k, len(standing), rng)
+        add_free_tool(world, model, pose, mesh_visual=True)
         placed[model.name] = ("shelf", k)
     for model in models:
         settle(world, model.name)
