@@ -200,3 +200,15 @@ def test_perceive_table_says_what_is_missing() -> None:
     yellow = np.linalg.norm(colours - [1.0, 0.9, 0.1], axis=1) < 0.3
     with pytest.raises(ToolcogError, match="no object"):
         perceive_table(points[~yellow], colours[~yellow])
+
+
+def test_fragments_and_specks_are_no_obstacles() -> None:
+    rng = np.random.default_rng(0)
+    points, colours = _table_scene(rng)
+    # a yellow fragment split off the object, and a grey speck: 25 points each
+    fragment = np.array([0.76, 0.1, 0.79]) + rng.normal(0, 0.002, (25, 3))
+    speck = np.array([0.5, -0.4, 0.76]) + rng.normal(0, 0.002, (25, 3))
+    points = np.vstack([points, fragment, speck])
+    colours = np.vstack([colours, np.tile([1.0, 0.9, 0.1], (25, 1)), np.tile([0.5] * 3, (25, 1))])
+    table = perceive_table(points, colours)
+    assert table.obstacles_xy.shape == (1, 2)

@@ -25,10 +25,14 @@ from toolcog.perception.detect import DetectionResult, DetectParams, detect
 from toolcog.perception.matching import FunctionalityCandidate
 from toolcog.perception.outline2d import dominant_plane_frame
 from toolcog.perception.rack import SeenObject as SeenObject  # what perceive_rack takes
-from toolcog.perception.segmentation import segment_table_scene
+from toolcog.perception.segmentation import colour_match, segment_table_scene
 from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.tool2d import Tool2D
 from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
+
+#: A table cluster of fewer points is noise, not an obstacle (a 4 cm obstacle shows
+#: about 150 to the table camera at 640x480).
+MIN_OBSTACLE_POINTS = 40
 
 #: Template names per motion: push forward and sideways use the same flat contact
 #: (the learnt ``push-forward`` and ``push-sideways``); pulling uses the hooks.
@@ -223,6 +227,8 @@ def perceive_table(
     """The task's object (the yellow cluster), target (the red disc) and obstacles (every
     other cluster above the table) from a tabletop cloud (world frame, z up [m]) and its
     colours (N, 3) RGB (:func:`toolcog.perception.segmentation.segment_table_scene`).
+    Clusters of fewer than MIN_OBSTACLE_POINTS points, or of the object's or the target's
+    colour (a fragment of either, split off by a gap in the view), are no obstacles.
     Raises ToolcogError when the object or the target is not seen."""
     scene = segment_table_scene(
         points, colours, object_colour=object_colour, goal_colour=target_colour
@@ -231,7 +237,13 @@ def perceive_table(
         raise ToolcogError("table perception: no object (object-coloured cluster) on the table")
     if scene.goal is None:
         raise ToolcogError("table perception: no target (target-coloured disc) on the table")
-    obstacles = scene.obstacles
+    obstacles = [
+        o
+        for o in scene.obstacles
+        if len(o.indices) >= MIN_OBSTACLE_POINTS
+        and not colour_match(o.mean_colour[None], np.asarray(object_colour, float), 0.3)[0]
+        and not colour_match(o.mean_colour[None], np.asarray(target_colour, float), 0.3)[0]
+    ]
     xy = np.array([o.position[:2] for o in obstacles]).reshape(-1, 2)
     radii = np.array([_half_width(o.points) for o in obstacles], dtype=float)
     table_z = float(-scene.table.offset / scene.table.normal[2])
