@@ -6,7 +6,9 @@ row once (``toolcog.sim.tooluse_world``). For each order and seed the world is b
 rack seen (``see_rack_objects``) and each tool, in turn in a fresh world, perceived
 (``perceive_tool``: its plane gives the approach, into the board) and picked by the
 robot with ``toolcog.sim.grasp.Picker`` from its perceived grasp
-(``toolcog.tooluse.grasp_sequence.plan_tool_grasp``), the rack's pegs and every seen
+(``toolcog.tooluse.grasp_sequence.plan_tool_grasp``, the fingers sinking half the
+perceived thickness past the seen surface, 1.5 cm short of the board:
+``depth_for_thickness``), the rack's pegs and every seen
 rack object (grown voxel cells of its cloud) as the planner's obstacles. A pick counts
 when the tool came up with the hand and stayed in it (``PickReport.lifted``).
 
@@ -32,9 +34,10 @@ from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Primitive
 from toolcog.perception.template import example_template_sets
 from toolcog.sim.grasp import Picker
+from toolcog.sim.object_scene import board_front_y
 from toolcog.sim.rack_views import see_rack_objects
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
-from toolcog.tooluse.grasp_sequence import GraspParams, plan_tool_grasp
+from toolcog.tooluse.grasp_sequence import GraspParams, depth_for_thickness, plan_tool_grasp
 from toolcog.tooluse.perceive_tools import perceive_tool
 
 
@@ -79,7 +82,9 @@ def main() -> None:
                 obj = seen[mine]
                 tool = perceive_tool(obj.points, obj.normals, obj.viewpoint, templates, obj.label)
                 try:
-                    sequence = plan_tool_grasp(obj.points, tool.approach, GraspParams())
+                    room = float(tool.T_world_plane.translation[1] - board_front_y(tw.world.layout))
+                    params = depth_for_thickness(tool.thickness, GraspParams(), room)
+                    sequence = plan_tool_grasp(obj.points, tool.approach, params)
                 except Exception as exc:  # a benchmark reports, never stops
                     tally[(name, k)].append(False)
                     reasons[(name, k)].append(f"grasp plan: {exc}")
@@ -96,7 +101,8 @@ def main() -> None:
                 if not report.lifted:
                     reasons[(name, k)].append(report.reason)
                 print(
-                    f"order {order} seed {seed}: {name} from row {k}: "
+                    f"order {order} seed {seed}: {name} from row {k} "
+                    f"(depth {100 * params.depth:.1f} cm): "
                     f"{'picked' if report.lifted else 'FAILED ' + report.reason} "
                     f"(rise {100 * report.tool_rise:.1f} cm, slip {report.slip_carry.mm:.1f} mm)",
                     flush=True,

@@ -140,3 +140,16 @@ def test_the_grasp_is_centred_across_the_tool_whatever_the_candidate() -> None:
     candidate = GraspCandidate(np.array([0.2, 0.008, 0.0125]), np.array([1.0, 0.0, 0.0]))
     T = grasp_pose(candidate, cloud, (0, 0, -1), GraspParams())
     assert abs(T.translation[1]) < 1e-3
+
+
+def test_the_grasp_sinks_half_a_thick_tool_in() -> None:
+    from toolcog.tooluse.grasp_sequence import GraspParams, depth_for_thickness
+
+    params = GraspParams()
+    assert depth_for_thickness(0.01, params).depth == params.depth  # thin: as configured
+    assert depth_for_thickness(0.05, params).depth == pytest.approx(0.025)
+    assert depth_for_thickness(0.2, params).depth == pytest.approx(0.03)  # at most 3 cm
+    assert depth_for_thickness(0.05, params).pre_grasp == params.pre_grasp
+    # a flat tool 3 cm from the board behind it: the fingertips stay 1.5 cm short of it
+    assert depth_for_thickness(0.05, params, room=0.03).depth == pytest.approx(0.015)
+    assert depth_for_thickness(0.05, params, room=0.02).depth == params.depth

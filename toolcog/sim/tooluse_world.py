@@ -57,8 +57,9 @@ OBSTACLE_COLOUR = (0.45, 0.45, 0.5, 1.0)
 #: Highest and lowest peg tops of the rack's rows [m] (the arm's reach on the rack).
 ROW_TOP_Z, ROW_BOTTOM_Z = 1.40, 0.95
 #: Clearance between a hanging tool and the next one below it [m] (a tool settling on
-#: its pegs may swing a few centimetres lower than it was put).
-ROW_GAP = 0.07
+#: its pegs may swing a few centimetres lower than it was put; three rows of an L tool,
+#: an umbrella and a hockey stick fit with 6 cm).
+ROW_GAP = 0.06
 #: Clearance between the lowest hanging tool and the shelf's objects [m].
 SHELF_CLEARANCE = 0.04
 #: A hanging tool's top stays this far below the board's top edge [m].

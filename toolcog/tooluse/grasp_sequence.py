@@ -12,6 +12,7 @@ close, lift (``lift`` along ``lift_direction``), retreat (``retreat`` along
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -58,6 +59,23 @@ class GraspParams:
             opening=self.opening,
         )
         require_non_negative("grasp", lift=self.lift, retreat=self.retreat)
+
+
+def depth_for_thickness(
+    thickness: float,
+    params: GraspParams,
+    room: float = np.inf,
+    most: float = 0.03,
+    fingertip: float = 0.015,
+) -> GraspParams:
+    """``params`` with the grasp's depth past the seen surface half the tool's
+    ``thickness`` [m] (at least ``params.depth``, at most ``most``, and ``fingertip`` [m]
+    short of ``room``, the free depth behind the seen surface, e.g. to the rack board):
+    fingers closing across a round section (an umbrella's 6 cm canopy) at its front
+    squeeze it out of the hand; at its widest chord they hold it."""
+    deepest = min(most, room - fingertip)
+    depth = float(np.clip(0.5 * thickness, params.depth, max(deepest, params.depth)))
+    return dataclasses.replace(params, depth=depth)
 
 
 def grasp_rotation(approach: ArrayLike, tool_axis: ArrayLike) -> FloatArray:
