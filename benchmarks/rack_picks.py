@@ -7,7 +7,7 @@ rack seen (``see_rack_objects``) and each tool, in turn in a fresh world, percei
 (``perceive_tool``: its plane gives the approach, into the board) and picked by the
 robot with ``toolcog.sim.grasp.Picker`` from its perceived grasp
 (``toolcog.tooluse.grasp_sequence.plan_tool_grasp``, the fingers sinking half the
-perceived thickness past the seen surface, 1.5 cm short of the board:
+thickness seen at the grasp past the seen surface, 1.5 cm short of the board:
 ``depth_for_thickness``), the rack's pegs and every seen
 rack object (grown voxel cells of its cloud) as the planner's obstacles. A pick counts
 when the tool came up with the hand and stayed in it (``PickReport.lifted``).
@@ -56,6 +56,19 @@ def obstacles(tw: TooluseWorld, clouds: list[np.ndarray]) -> list[Primitive]:
     return pegs + cells
 
 
+def local_depth(points: np.ndarray, T_world_grasp: SE3, tw: TooluseWorld) -> tuple[float, float]:
+    """At the grasp: twice the seen depth of the tool (points within 1.5 cm of the grasp
+    axis; a round section shows its front half) and the room from its seen surface to the
+    rack board, along the approach [m]."""
+    z = T_world_grasp.rotation[:, 2]
+    offset = np.asarray(points) - T_world_grasp.translation
+    along = offset @ z
+    near = np.linalg.norm(offset - along[:, None] * z, axis=1) < 0.015
+    lo, hi = np.percentile(along[near], [2.0, 98.0])
+    surface = T_world_grasp.translation + lo * z
+    return 2.0 * float(hi - lo), float(surface[1] - board_front_y(tw.world.layout))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=2)
@@ -82,8 +95,9 @@ def main() -> None:
                 obj = seen[mine]
                 tool = perceive_tool(obj.points, obj.normals, obj.viewpoint, templates, obj.label)
                 try:
-                    room = float(tool.T_world_plane.translation[1] - board_front_y(tw.world.layout))
-                    params = depth_for_thickness(tool.thickness, GraspParams(), room)
+                    first = plan_tool_grasp(obj.points, tool.approach, GraspParams())
+                    thickness, room = local_depth(obj.points, first.grasp, tw)
+                    params = depth_for_thickness(thickness, GraspParams(), room)
                     sequence = plan_tool_grasp(obj.points, tool.approach, params)
                 except Exception as exc:  # a benchmark reports, never stops
                     tally[(name, k)].append(False)
@@ -104,7 +118,8 @@ def main() -> None:
                     f"order {order} seed {seed}: {name} from row {k} "
                     f"(depth {100 * params.depth:.1f} cm): "
                     f"{'picked' if report.lifted else 'FAILED ' + report.reason} "
-                    f"(rise {100 * report.tool_rise:.1f} cm, slip {report.slip_carry.mm:.1f} mm)",
+                    f"(rise {100 * report.tool_rise:.1f} cm, slip {report.slip_carry.mm:.1f} mm "
+                    f"{report.slip_carry.deg:.1f} deg)",
                     flush=True,
                 )
     print(f"\n{'tool':<14}" + "".join(f"{'row ' + str(k):>10}" for k in range(n)))

@@ -14,9 +14,11 @@ from toolcog.errors import ToolcogError
 from toolcog.objects.fixtures import outside_boxes
 from toolcog.perception.template import example_template_sets
 from toolcog.sim.object_scene import board_front_y
-from toolcog.sim.rack_views import see_rack_objects, see_table
+from toolcog.sim.rack_views import see_rack_objects, see_table, truth_names
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
 from toolcog.tooluse.perceive_tools import perceive_tool
+
+pytestmark = pytest.mark.slow
 
 RACK = ["l_tool", "umbrella", "mug", "bottle"]
 OBJECT_XY, TARGET_XY, OBSTACLES_XY = (0.8, 0.1), (1.05, -0.25), [(0.95, -0.05)]
@@ -67,6 +69,7 @@ def test_one_cluster_per_rack_object_near_its_truth(tw, seen) -> None:
         assert tw.truth.nearest_slot(obj.points.mean(axis=0)).name == slot.name
         assert np.all(outside_boxes(obj.points, tw.fixtures, margin=0.0))
         assert obj.normals is not None and len(obj.normals) == len(obj.points)
+    assert truth_names(tw, seen) == {f"rack{i}": name for i, name in enumerate(RACK)}
 
 
 def _world_region(tw, name: str, task: str):

@@ -7,6 +7,8 @@ workplace. Nothing is read from the simulator's object poses.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from toolcog.perception.rack import SeenObject, perceive_rack_objects
@@ -27,6 +29,15 @@ def see_rack_objects(
     (:func:`toolcog.perception.rack.perceive_rack_objects`)."""
     views = render_rack_views(tw.world, rng, depth_noise)
     return perceive_rack_objects(views, tw.fixtures, shelf_z=tw.world.layout.rack_z)
+
+
+def truth_names(tw: TooluseWorld, seen: Sequence[SeenObject]) -> dict[str, str]:
+    """Label -> library name of the rack object whose bounding-box centre lies nearest
+    each seen object's (the set-up's truth: for reports and tests only)."""
+    return {
+        o.label: tw.truth.nearest_slot(0.5 * (o.points.min(axis=0) + o.points.max(axis=0))).name
+        for o in seen
+    }
 
 
 def see_table(
