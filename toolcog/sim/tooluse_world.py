@@ -57,8 +57,9 @@ OBSTACLE_COLOUR = (0.45, 0.45, 0.5, 1.0)
 #: Highest and lowest peg tops of the rack's rows [m] (the arm's reach on the rack).
 ROW_TOP_Z, ROW_BOTTOM_Z = 1.40, 0.95
 #: Clearance between a hanging tool and the next one below it [m] (a tool settling on
-#: its pegs may swing a few centimetres lower than it was put).
-ROW_GAP = 0.07
+#: its pegs may swing a few centimetres lower than it was put; three rows of an L tool,
+#: an umbrella and a hockey stick fit with 6 cm).
+ROW_GAP = 0.06
 #: Clearance between the lowest hanging tool and the shelf's objects [m].
 SHELF_CLEARANCE = 0.04
 #: A hanging tool's top stays this far below the board's top edge [m].
@@ -282,10 +283,12 @@ def _fill_rack(
     for row, (model, z) in enumerate(zip(tools, plan.rows, strict=True)):
         params = PegParams(height=z - layout.rack_z)
         fixtures += add_pegs(world, params)
-        add_free_tool(world, model, peg_pose(model, layout, rng, params, HANG_GAP, balanced=True))
+        pose = peg_pose(model, layout, rng, params, HANG_GAP, balanced=True)
+        add_free_tool(world, model, pose, mesh_visual=True)
         placed[model.name] = ("peg", row)
     for k, model in enumerate(standing):
-        add_free_tool(world, model, shelf_pose(model, layout, k, len(standing), rng))
+        pose = shelf_pose(model, layout, k, len(standing), rng)
+        add_free_tool(world, model, pose, mesh_visual=True)
         placed[model.name] = ("shelf", k)
     for model in models:
         settle(world, model.name)
