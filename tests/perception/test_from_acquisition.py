@@ -13,8 +13,10 @@ from toolcog.functionality.config import load_acquisition_config
 from toolcog.functionality.learn import acquire
 from toolcog.functionality.template import save_template, template_path
 from toolcog.perception.from_acquisition import (
+    BEND_PATCH,
     PATCH_RADIUS,
     contact_origin,
+    find_bend,
     load_surface_template,
     rotation_z_to,
     splat,
@@ -131,12 +133,21 @@ def test_the_learnt_pull_hooks_round_the_object(learnt_pull):
     assert np.sum(along > 0.9) >= 10 and np.sum(np.abs(along) < 0.6) >= 3
     t = surface_template(learnt_pull)
     assert t.learnt and not t.is_flat()
-    # the bend's frame: the face at the origin faces +z, the wall stands on its -x side
-    face = t.normals[:, 2] > 0.9
-    wall = t.normals[:, 0] > 0.7
-    assert np.mean(np.abs(t.points[face, 2]) < 0.004) > 0.8
-    assert np.sum(wall) > 20 and np.all(t.points[wall, 0] < -0.012)
-    assert np.all(np.abs(t.points[:, 1]) <= 0.0051)  # a cross-section 1 cm wide
+    np.testing.assert_allclose(t.direction, d, atol=1e-9)  # the learnt template's axes
+    # in the bend's frame: the face at the origin faces +z, the wall stands on its -x side
+    bend = find_bend(
+        np.asarray(learnt_pull.points)[touched],
+        np.asarray(learnt_pull.normals)[touched],
+        d,
+        BEND_PATCH["pull-back"],
+    )
+    assert bend is not None
+    local, local_n = t.points @ bend.rotation, t.normals @ bend.rotation
+    face = local_n[:, 2] > 0.9
+    wall = local_n[:, 0] > 0.7
+    assert np.mean(np.abs(local[face, 2]) < 0.004) > 0.8
+    assert np.sum(wall) > 20 and np.all(local[wall, 0] < -0.012)
+    assert np.all(np.abs(local[:, 1]) <= 0.0051)  # a cross-section 1 cm wide
     assert len(t.free) > 0
 
 

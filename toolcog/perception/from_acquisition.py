@@ -202,9 +202,10 @@ def bent_surface_template(
     free_space: bool,
 ) -> SurfaceTemplate:
     """The matcher's template of a feature bent round a wall: the cross-section of ``patch``
-    (see :func:`bend_section`), splatted, in the bend's frame (x the wall's normal, y across,
-    z the task direction, origin on the contact face), with the pull's free space in front
-    of it and its own cross-section continued across its width kept clear."""
+    (see :func:`bend_section`), splatted, with the pull's free space in front of it and its
+    own cross-section continued across its width kept clear (both built in the bend's frame:
+    x the wall's normal, y across, z the task direction); origin on the contact face, axes
+    those of the learnt template."""
     keep = bend_section(points, bend, patch)
     if np.count_nonzero(keep) < 3:
         raise ToolcogError(f"learnt template {task!r}: fewer than 3 voxels in its bend")
@@ -215,9 +216,17 @@ def bent_surface_template(
     surface = SurfaceTemplate(
         dense[inside], dense_n[inside], np.array([0.0, 0.0, 1.0]), task, learnt=True
     )
-    if not free_space:
-        return surface
-    return with_bar_free_space(with_pull_free_space(surface), BEND_BAR_OFFSETS)
+    if free_space:
+        surface = with_bar_free_space(with_pull_free_space(surface), BEND_BAR_OFFSETS)
+    # back to the learnt template's axes (the touching frame), as every learnt template has
+    r = bend.rotation
+    return dataclasses.replace(
+        surface,
+        points=surface.points @ r.T,
+        normals=surface.normals @ r.T,
+        direction=r @ surface.direction,
+        free_points=surface.free @ r.T,
+    )
 
 
 def surface_template(
