@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from toolcog.errors import ConfigError, GeometryError, ToolcogError
-from toolcog.sim.layout import WorldLayout
+from toolcog.layout import WorldLayout
 from toolcog.tooluse.scene import (
     OBJECT_RADIUS,
     OBSTACLE_RADIUS,

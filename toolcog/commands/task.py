@@ -68,13 +68,14 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from toolcog.layout import WorldLayout
     from toolcog.limits import check_output_dir
     from toolcog.tooluse.scene import load_scene
 
     check_nsim(args.nsim, "--nsim")
     if args.seed is not None:
         check_seed(args.seed, "--seed")
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene, layout=WorldLayout())
     folder = check_output_dir("--report", args.report or Path("toolcog-reports") / scene.name)
     seed = args.seed if args.seed is not None else (scene.seed or 0)
     templates = motion_templates(args.templates)

@@ -41,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from toolcog.commands.task import motion_templates, run_scene
+    from toolcog.layout import WorldLayout
     from toolcog.limits import check_output_dir
     from toolcog.tooluse.experiment import summarise, write_summary
     from toolcog.tooluse.placements import near_scenes, random_scenes
@@ -51,12 +52,13 @@ def run(args: argparse.Namespace) -> int:
     check_range("--random", args.random, 0, MAX_RANDOM, "placements")
     check_range("--near", args.near, 0, MAX_RANDOM, "placements")
     out = check_output_dir("--out", args.out)
-    scenes = [load_scene(p) for p in sorted(SCENES.glob("*.yaml"))]
+    layout = WorldLayout()
+    scenes = [load_scene(p, layout=layout) for p in sorted(SCENES.glob("*.yaml"))]
     if args.random:
         from toolcog.kinematics.robot_config import load_robot_config
 
-        scenes += random_scenes(args.random, args.seed, load_robot_config("olivia"))
-    scenes += near_scenes(args.near, args.seed) if args.near else []
+        scenes += random_scenes(args.random, args.seed, load_robot_config("olivia"), layout)
+    scenes += near_scenes(args.near, args.seed, layout) if args.near else []
     if args.only is not None:
         scenes = [s for s in scenes if s.name in set(args.only)]
     templates = motion_templates(args.templates)

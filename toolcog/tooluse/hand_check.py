@@ -222,7 +222,7 @@ def plan_by_hand(
         task: the planar task (world frame, the object's radius in ``task.object``).
         robot_config: the robot (its planning joints move; home is the start).
         motion: "push" or "pull" (:func:`~toolcog.tooluse.scene.default_motion`).
-        layout: the table and rack (``toolcog.sim.layout.WorldLayout`` in the simulated
+        layout: the table and rack (``toolcog.layout.WorldLayout`` in the simulated
             world).
         params: parameters of the check.
         acquisition: the acquisition config naming the touching frames (default: its file).
