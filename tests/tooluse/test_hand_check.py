@@ -11,8 +11,8 @@ import pytest
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.kinematics import forward_kinematics
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
-from toolcog.planar.task import Circle, PlanarTask
 from toolcog.layout import WorldLayout
+from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.placements import NEAR_X, NEAR_Y, TOOL_X, near_scenes, random_scenes
 from toolcog.tooluse.scene import load_scene
