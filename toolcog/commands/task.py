@@ -151,7 +151,7 @@ def run_scene(
 
     progress("building the world")
     world = SapienTaskWorld.build(scene, np.random.default_rng(seed))
-    robot = ToolUseRobot(world.world.robot_config, world.layout)
+    robot = ToolUseRobot(world.world.robot_config, world.layout, fixtures=world.fixtures())
     options = TaskOptions(nsim=nsim, seed=seed, closed_loop=closed_loop, try_hand=try_hand)
     report = run_task(scene, world, robot, templates, options, progress=progress)
     write_report(folder, report, world.snapshots)

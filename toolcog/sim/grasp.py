@@ -266,13 +266,15 @@ class Picker:
         frame: str | None = None,
         restarts: int = 30,
         random_start: bool = False,
+        q_seed: FloatArray | None = None,
     ) -> FloatArray | None:
         """An IK solution (nq,) putting ``frame`` (default the TCP) of ``model`` (default the
         robot's) at ``T_world_frame``, non-arm joints as commanded now; the search starts
         from the arm's commanded joints, or (``random_start``) from random ones; None when
-        none is found."""
+        none is found; ``q_seed`` (nq,) replaces the commanded joints as the start (e.g. a
+        plan's configuration there)."""
         model = model or self.robot
-        q0 = self.world.joint_targets()
+        q0 = self.world.joint_targets() if q_seed is None else np.array(q_seed, dtype=float)
         if random_start:
             q0[self.arm] = rng.uniform(self.config.lower, self.config.upper)
         q0[self.fingers] = self.world.joint_positions()[self.fingers]
@@ -297,13 +299,18 @@ class Picker:
         frame: str | None = None,
         valid: Callable[[FloatArray], bool] | None = None,
         attempts: int = 8,
+        q_seed: FloatArray | None = None,
     ) -> JointPath | None:
         """A straight joint path of ``frame`` from ``T_outside`` in to ``T_target``, found
         from an IK solution at the target tracked back out (so the target is reached on
         the branch it was solved on), whose outside end passes ``valid`` (e.g. the
-        planner's collision check: it is the planner's goal); None after ``attempts``."""
+        planner's collision check: it is the planner's goal); None after ``attempts``. The
+        first attempt starts from ``q_seed`` when given."""
         for attempt in range(attempts):
-            q_target = self.solve(T_target, rng, model, frame, random_start=attempt > 0)
+            seed = q_seed if attempt == 0 else None
+            q_target = self.solve(
+                T_target, rng, model, frame, random_start=attempt > 0, q_seed=seed
+            )
             if q_target is None:
                 continue
             out = self.straight(T_target, T_outside, q_target, speed, model, frame)
@@ -403,18 +410,22 @@ class Picker:
         obstacles: Sequence[Primitive] = (),
         clearance: float = 0.15,
         speed: float = 0.1,
+        q_seed: FloatArray | None = None,
     ) -> PushReport:
         """Push object ``target`` with the held ``tool``: ``held`` is the robot model holding
         it (the tool's ``frame`` on it, eq. 20) and ``attachment`` the same tool for the
         planner. A planned move (the tool attached, ``obstacles`` added) takes the frame to
         ``clearance`` [m] above the motion's start, a straight move down to it, then the
         frame follows ``motion`` (a task controller's), tracked exactly as the hand's own
-        frames are. The slip is measured while carrying and during the push."""
+        frames are. The slip is measured while carrying and during the push. ``q_seed``
+        (nq,): where to start the IK of the push's start (e.g. the plan's joints there)."""
         report = PushReport()
         start = motion.pose_at(0.0)
         above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
         planner = self.planner(attachment, obstacles)
-        down = self.straight_in(start, above, rng, speed, held, frame, valid=planner.is_valid)
+        down = self.straight_in(
+            start, above, rng, speed, held, frame, valid=planner.is_valid, q_seed=q_seed
+        )
         if down is None:
             report.reason = "no collision-free IK path down to the push's start"
             return report

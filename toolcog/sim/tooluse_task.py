@@ -165,17 +165,26 @@ class SapienTaskWorld:
                 return Outcome(False, f"push {k + 1}: backing off: {why}")
         return Outcome(True)
 
-    def _rack_obstacles(self, tool: PerceivedTool) -> list[Primitive]:
-        """The rack's pegs and every seen rack object (grown voxel cells of its cloud)."""
-        pegs: list[Primitive] = [
+    def _seed(self, q_planning: FloatArray) -> FloatArray:
+        """A full configuration with the plan's planning joints, the rest as now."""
+        q = self.world.joint_positions()
+        q[self.picker.arm] = q_planning
+        return q
+
+    def fixtures(self) -> list[Primitive]:
+        """The rack's pegs, known fixtures like the board and the shelf, for planners."""
+        return [
             PlanningBox(f"peg{i}", tuple(2.0 * b.half), SE3.from_translation(b.center))  # type: ignore[arg-type]
             for i, b in enumerate(self.tw.fixtures)
         ]
+
+    def _rack_obstacles(self, tool: PerceivedTool) -> list[Primitive]:
+        """The rack's pegs and every seen rack object (grown voxel cells of its cloud)."""
         cells: list[Primitive] = []
         for label, seen in self._seen.items():
             for i, v in enumerate(grown_cells(seen.points)):
                 cells.append(ConvexMesh(f"seen_{label}_{i}", v, SE3.identity()))
-        return pegs + cells
+        return self.fixtures() + cells
 
     def grasp(self, tool: PerceivedTool, plan: ToolPlan) -> Outcome:
         name = self.truth_name(tool.label)
@@ -218,6 +227,7 @@ class SapienTaskWorld:
             self.rng,
             "object",
             self._cylinders(obstacles),
+            q_seed=self._seed(push.q_start),
         )
         slip = max(report.slip.mm, report.slip_carry.mm)
         if not report.done:

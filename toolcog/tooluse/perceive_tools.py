@@ -25,7 +25,7 @@ from toolcog.perception.detect import DetectionResult, DetectParams, detect
 from toolcog.perception.matching import FunctionalityCandidate
 from toolcog.perception.outline2d import dominant_plane_frame
 from toolcog.perception.rack import SeenObject as SeenObject  # what perceive_rack takes
-from toolcog.perception.segmentation import colour_match, segment_table_scene
+from toolcog.perception.segmentation import colour_match, euclidean_clusters, segment_table_scene
 from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.tool2d import Tool2D
 from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
@@ -257,15 +257,28 @@ def perceive_table(
     )
 
 
+#: Object points stand at least this high above the table plane [m].
+OBJECT_MIN_HEIGHT = 0.008
+
+
 def perceive_object(
     points: ArrayLike, colours: ArrayLike, object_colour: ArrayLike = (1.0, 1.0, 0.0)
 ) -> FloatArray:
-    """The object's centre (2,) [m] (the object-coloured cluster) in a tabletop cloud, as
-    :func:`perceive_table` finds it; raises ToolcogError when it is not seen."""
+    """The object's centre (2,) [m] in a tabletop cloud: the object-coloured cluster of
+    :func:`perceive_table`, or, when it touches something else (an obstacle, the tool)
+    and their cluster is no longer of its colour, the largest cluster of the
+    object-coloured points alone. Raises ToolcogError when it is not seen."""
     scene = segment_table_scene(points, colours, object_colour=object_colour)
-    if scene.object is None:
+    if scene.object is not None:
+        return scene.object.position[:2].copy()
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    c = np.asarray(colours, dtype=float).reshape(-1, 3)
+    above = scene.table.signed_distance(p) > OBJECT_MIN_HEIGHT
+    coloured = np.flatnonzero(above & colour_match(c, np.asarray(object_colour, float), 0.3))
+    clusters = euclidean_clusters(p[coloured])
+    if not clusters:
         raise ToolcogError("table perception: no object (object-coloured cluster) on the table")
-    return scene.object.position[:2].copy()
+    return p[coloured[clusters[0]], :2].mean(axis=0)
 
 
 def _half_width(points: FloatArray) -> float:
