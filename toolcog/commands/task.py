@@ -17,7 +17,7 @@ from typing import Any
 from toolcog.limits import check_nsim, check_seed
 
 #: Where the functionality templates come from.
-TEMPLATE_SOURCES = ("learnt", "example")
+TEMPLATE_SOURCES = ("learnt", "example", "both")
 #: The templates of each motion (acquisition task names).
 MOTION_TASKS = {"push": ("push-forward", "push-sideways"), "pull": ("pull-back",)}
 DEFAULT_NSIM = 800
@@ -55,7 +55,7 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         choices=TEMPLATE_SOURCES,
         default="learnt",
         help="functionality templates: learnt with the robot's own hand (learnt first when "
-        "not cached, about 35 s each) or the synthetic examples",
+        "not cached, about 40 s each), the synthetic examples, or both",
     )
     parser.add_argument(
         "--open-loop", action="store_true", help="execute the plan without looking again"
@@ -101,25 +101,23 @@ def summary_line(outcome: dict[str, Any], folder: Path) -> str:
 
 
 def motion_templates(source: str) -> dict[str, list[Any]]:
-    """The functionality templates of each motion: learnt (acquired now when not cached)
-    or the synthetic examples."""
+    """The functionality templates of each motion: learnt (acquired now when not cached),
+    the synthetic examples, or both (the union: a rack object backed by either)."""
     from toolcog.perception.from_acquisition import load_surface_templates
     from toolcog.perception.template import example_template_sets
 
     examples = example_template_sets()
-
     templates: dict[str, list[Any]] = {}
     for motion, tasks in MOTION_TASKS.items():
         templates[motion] = []
         for task in tasks:
-            if source == "learnt":
+            if source in ("learnt", "both"):
                 from toolcog.commands.learn import learn_or_load
 
                 learn_or_load(task, announce=_say)
                 templates[motion] += load_surface_templates(task)
-            else:
-                if task in examples:  # push-sideways has no synthetic example
-                    templates[motion] += load_surface_templates(f"example:{task}")
+            if source in ("example", "both") and task in examples:  # no push-sideways example
+                templates[motion] += load_surface_templates(f"example:{task}")
     return templates
 
 

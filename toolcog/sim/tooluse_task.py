@@ -66,7 +66,7 @@ class SapienTaskWorld:
         self._table: TablePerception | None = None
         self._seen: dict[str, SeenObject] = {}
         self._held: str | None = None
-        self._T_tcp_plane: SE3 | None = None
+        self._planned: tuple[SE3, SE3] | None = None  # T_tcp_plane, T_tcp_body as planned
 
     @staticmethod
     def build(scene: Scene, rng: np.random.Generator) -> SapienTaskWorld:
@@ -171,6 +171,13 @@ class SapienTaskWorld:
         q[self.picker.arm] = q_planning
         return q
 
+    def in_hand(self) -> SE3:
+        """``T_tcp_plane`` of the held tool now: the plan's, moved as the in-hand pose
+        measurement says the tool moved in the hand since it was planned."""
+        assert self._held is not None and self._planned is not None
+        T_tcp_plane, T_tcp_body = self._planned
+        return corrected_tool_pose(T_tcp_plane, T_tcp_body, self.picker.in_hand(self._held))
+
     def fixtures(self) -> list[Primitive]:
         """The rack's pegs, known fixtures like the board and the shelf, for planners."""
         return [
@@ -195,10 +202,7 @@ class SapienTaskWorld:
         report = self.picker.pick(name, sequence, self.rng, self._rack_obstacles(tool), hold=0.5)
         if not report.lifted:
             return Outcome(False, f"grasp: {report.reason}", _stage(report.reason))
-        T_tcp_body_planned = plan.T_world_tcp_grasp.inverse() @ T_world_body_seen
-        self._T_tcp_plane = corrected_tool_pose(
-            plan.T_tcp_plane, T_tcp_body_planned, self.picker.in_hand(name)
-        )
+        self._planned = (plan.T_tcp_plane, plan.T_world_tcp_grasp.inverse() @ T_world_body_seen)
         self._held = name
         return Outcome(True, slip_mm=report.slip_carry.mm)
 
@@ -210,10 +214,10 @@ class SapienTaskWorld:
         object_xy: FloatArray,
         obstacles: Sequence[Circle],
     ) -> Outcome:
-        if self._held is None or self._T_tcp_plane is None:
+        if self._held is None or self._planned is None:
             return Outcome(False, "no tool in the hand", "execution")
         picker = self.picker
-        held, attachment = held_tool(picker.robot, picker.tcp, self._T_tcp_plane, tool, push)
+        held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
         motion = push_motion(tool, push, object_xy, self.layout.table_z)
         if motion is None:
             return Outcome(True)
@@ -236,4 +240,4 @@ class SapienTaskWorld:
         why = picker.move_by(back, {self._held, "object"})
         if why:
             return Outcome(False, f"backing off after the push: {why}", "execution", slip)
-        return Outcome(True, slip_mm=slip)
+        return Outcome(True, slip_mm=slip, T_tcp_plane=self.in_hand())

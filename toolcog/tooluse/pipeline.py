@@ -20,7 +20,7 @@ from typing import Any, Protocol, TypeVar
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import FloatArray
+from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.perception.rack import SeenObject
 from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.task import Circle, PlanarTask
@@ -43,12 +43,15 @@ STAGES = ("perception", "augmentation", "planning", "grasp", "execution")
 class Outcome:
     """What the world reports after doing something: ``ok``, why not (``reason``), the
     stage a failure belongs to (``planning`` when no motion was found, ``execution`` when
-    the motion did not run through), and the worst slip of a held tool in the hand [mm]."""
+    the motion did not run through), the worst slip of a held tool in the hand [mm], and
+    where the held tool is in the hand afterwards (``T_tcp_plane``, measured; None without
+    a tool)."""
 
     ok: bool
     reason: str = ""
     stage: str = "execution"
     slip_mm: float = 0.0
+    T_tcp_plane: SE3 | None = None
 
 
 class TaskWorld(Protocol):
@@ -377,6 +380,8 @@ def _use_tool(
             motion,
             plan.grasp,
             plan.orientation,
+            done.T_tcp_plane or plan.T_tcp_plane,
+            plan.q_grasp,
             nsim=options.nsim,
             seed=options.seed + report.replans,
         )

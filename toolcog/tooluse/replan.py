@@ -1,9 +1,10 @@
 """Re-planning with the tool already in the hand: the same search as
 :func:`toolcog.tooluse.robot_solve.solve_tool`, its grasp and orientation fixed.
 
-After a push the object may not be where the plan expected it (closed loop, see
-:mod:`toolcog.tooluse.pipeline`). The robot keeps the tool it holds, so only the push points
-(and via route) are searched again, from the object's perceived position.
+After a push the object may not be where the plan expected it, or the tool may have
+slipped in the hand (closed loop, see :mod:`toolcog.tooluse.pipeline`). The robot keeps
+the tool it holds, so only the push points (and via route) are searched again, from the
+object's perceived position and with the tool where the in-hand measurement puts it.
 """
 
 from __future__ import annotations
@@ -14,9 +15,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from toolcog.augmentation.mcts import Action, mcts
+from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
-from toolcog.tooluse.robot_problem import RobotToolProblem
+from toolcog.tooluse.robot_problem import RackGrasp, RobotToolProblem
 from toolcog.tooluse.robot_solve import ToolAugmentation, describe_plan, infeasible_reason
 from toolcog.tooluse.robot_space import RobotToolSpace
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
@@ -39,6 +41,23 @@ class HeldGraspSpace(RobotToolSpace):
         return super().children(prefix)
 
 
+def held_problem(
+    task: PlanarTask,
+    tool: PerceivedTool,
+    robot: ToolUseRobot,
+    motion: Motion,
+    go: int,
+    T_tcp_plane: SE3,
+    q_grasp: FloatArray,
+) -> RobotToolProblem:
+    """The problem of ``tool`` held with grasp ``go`` (taken: no rack check), the tool at
+    ``T_tcp_plane`` in the hand; ``q_grasp`` (n,) the joints it was taken with."""
+    problem = RobotToolProblem(task, tool, robot, motion)
+    T_plane_tcp = T_tcp_plane.inverse()
+    problem._rack[go] = RackGrasp(tool.T_world_plane @ T_plane_tcp, T_plane_tcp, q_grasp)
+    return problem
+
+
 def replan_held(
     task: PlanarTask,
     tool: PerceivedTool,
@@ -46,13 +65,16 @@ def replan_held(
     motion: Motion,
     grasp: int,
     orientation: int,
+    T_tcp_plane: SE3,
+    q_grasp: FloatArray,
     nsim: int = 400,
     seed: int = 0,
 ) -> ToolAugmentation:
-    """The best push points of the held ``tool`` (grasped at ``grasp``, ``orientation``)
-    for ``task``; infeasible with a reason when none works."""
+    """The best push points of the held ``tool`` (grasped at ``grasp``, ``orientation``,
+    now at ``T_tcp_plane`` in the hand) for ``task``; infeasible with a reason when none
+    works."""
     started = time.perf_counter()
-    problem = RobotToolProblem(task, tool, robot, motion)
+    problem = held_problem(task, tool, robot, motion, 2 * grasp + orientation, T_tcp_plane, q_grasp)
     space = HeldGraspSpace(problem, grasp, orientation)
     rewards: dict[tuple[int, ...], float] = {}
     evaluations = 0
