@@ -35,6 +35,7 @@ import numpy as np  # noqa: E402
 
 from toolcog.perception.template import example_template_sets  # noqa: E402
 from toolcog.planar.task import Circle, PlanarTask  # noqa: E402
+from toolcog.sim.layout import WorldLayout  # noqa: E402
 from toolcog.sim.rack_views import see_rack_objects  # noqa: E402
 from toolcog.sim.tooluse_world import tooluse_world  # noqa: E402
 from toolcog.tooluse.perceive_tools import perceive_rack  # noqa: E402
@@ -116,7 +117,7 @@ def main() -> None:
             f"  {t.label} ({t.truth_name}): {t.tool2d.n_push} push points ({masks} functional),"
             f" {t.tool2d.n_grasp} grasps, thickness {t.thickness:.3f} m"
         )
-    base = ToolUseRobot.load("olivia")
+    base = ToolUseRobot.load("olivia", WorldLayout())
     print(
         f"\nMCTS (Nsim {args.nsim}, {args.seeds} seeds, default bounds) against exhaustive, "
         "one core, olivia (10 planning joints)"

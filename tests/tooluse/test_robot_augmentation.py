@@ -11,6 +11,7 @@ from toolcog.motion.task_controllers import touch_rotation
 from toolcog.planar.geometry2d import points_in_polygons
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.planar.tool2d import Tool2D
+from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.robot_problem import RobotToolProblem
 from toolcog.tooluse.robot_solve import NO_TOOL, choose_tool, solve_tool
@@ -46,7 +47,7 @@ def task(obj: tuple[float, float], target: tuple[float, float]) -> PlanarTask:
 
 @pytest.fixture(scope="module")
 def robot() -> ToolUseRobot:
-    return ToolUseRobot.load("olivia")
+    return ToolUseRobot.load("olivia", WorldLayout())
 
 
 @pytest.fixture(scope="module")

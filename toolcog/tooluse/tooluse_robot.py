@@ -31,12 +31,12 @@ from toolcog.motion.planning_scene import (
     Cylinder,
     PlanningScene,
     Primitive,
+    TabletopLayout,
     pedestal,
     tabletop_obstacles,
     to_coal,
 )
 from toolcog.planar.task import Circle
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.robot_params import ToolUseParams
 
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
@@ -115,7 +115,8 @@ class ToolUseRobot:
 
     Args:
         config: the robot; joint limits come from its model, never from here.
-        layout: the table and rack (default: :class:`~toolcog.sim.layout.WorldLayout`).
+        layout: the table and rack (e.g. :class:`toolcog.sim.layout.WorldLayout`; any
+            :class:`~toolcog.motion.planning_scene.TabletopLayout`).
         obstacles: the task's obstacles, cylinders of ``params.obstacle_height`` standing
             on the table.
         params: margins, IK settings.
@@ -125,7 +126,7 @@ class ToolUseRobot:
     def __init__(
         self,
         config: RobotConfig,
-        layout: WorldLayout | None = None,
+        layout: TabletopLayout,
         obstacles: Sequence[Circle] = (),
         params: ToolUseParams | None = None,
         fixtures: Sequence[Primitive] = (),
@@ -134,7 +135,7 @@ class ToolUseRobot:
     ) -> None:
         self.config = config
         self.fixtures = tuple(fixtures)
-        self.layout = layout or WorldLayout()
+        self.layout = layout
         self.params = params or ToolUseParams()
         self.obstacles = tuple(obstacles)
         prm = self.params
@@ -193,8 +194,8 @@ class ToolUseRobot:
 
     @staticmethod
     def load(
-        name: str = "olivia",
-        layout: WorldLayout | None = None,
+        name: str,
+        layout: TabletopLayout,
         obstacles: Sequence[Circle] = (),
         params: ToolUseParams | None = None,
         fixtures: Sequence[Primitive] = (),
