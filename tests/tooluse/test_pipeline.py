@@ -12,6 +12,7 @@ import pytest
 import trimesh
 
 from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.layout import WorldLayout
 from toolcog.objects.library import make_object
 from toolcog.perception.rack import SeenObject
 from toolcog.perception.template import example_template_sets
@@ -119,7 +120,7 @@ def run(
 
 @pytest.fixture(scope="module")
 def robot() -> ToolUseRobot:
-    return ToolUseRobot.load("olivia")
+    return ToolUseRobot.load("olivia", WorldLayout())
 
 
 S2_TRIAL1 = ((0.89, 0.16), (0.94, -0.09))

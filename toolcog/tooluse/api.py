@@ -112,7 +112,7 @@ def plan_tool_use(
     config = robot if isinstance(robot, RobotConfig) else load_robot_config(robot)
     tool = perceive_tool(cloud, world_normals, view, templates or _examples(), "tool")
     tool = holdable_grasps(tool, config.gripper.force)
-    among = ToolUseRobot(config, layout).with_obstacles(task.obstacles)
+    among = ToolUseRobot(config, layout or WorldLayout()).with_obstacles(task.obstacles)
     result = solve_tool(task, tool, among, motion, nsim=nsim, seed=seed)
     if result.plan is None:
         return ToolUse(False, result.reason, tool=tool, augmentation=result)

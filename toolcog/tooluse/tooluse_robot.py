@@ -26,7 +26,6 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
 from toolcog.kinematics.robot_model import RobotModel
 from toolcog.kinematics.tool_extension import descends_from
-from toolcog.layout import WorldLayout
 from toolcog.motion.planning import scene_checker
 from toolcog.motion.planning_scene import (
     Cylinder,
