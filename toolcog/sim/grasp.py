@@ -112,6 +112,7 @@ class Picker:
         self.executor = Executor(self.drive)
         self.limits = robot_limits(config)
         self.squeezing = False
+        self.straight_in_failures: list[str] = []  # why each attempt of straight_in failed
         self.finger_hold: FloatArray | None = None  # fingers held at these positions
         self.tracking_error = 0.0
         self._watch: list[tuple[str, SE3, FloatArray]] = []  # (tool, T_tcp_tool ref, point)
@@ -306,15 +307,21 @@ class Picker:
         the branch it was solved on), whose outside end passes ``valid`` (e.g. the
         planner's collision check: it is the planner's goal); None after ``attempts``. The
         first attempt starts from ``q_seed`` when given."""
+        failures: list[str] = []
         for attempt in range(attempts):
             seed = q_seed if attempt == 0 else None
             q_target = self.solve(
                 T_target, rng, model, frame, random_start=attempt > 0, q_seed=seed
             )
             if q_target is None:
+                failures.append("no IK")
                 continue
             out = self.straight(T_target, T_outside, q_target, speed, model, frame)
-            if not out.success or (valid is not None and not valid(out.q[-1])):
+            if not out.success:
+                failures.append("no straight path")
+                continue
+            if valid is not None and not valid(out.q[-1]):
+                failures.append("outside end in collision")
                 continue
             return JointPath(
                 out.times,
@@ -323,6 +330,7 @@ class Picker:
                 out.rotation_error[::-1],
                 True,
             )
+        self.straight_in_failures = failures
         return None
 
     def move_by(
@@ -427,7 +435,8 @@ class Picker:
             start, above, rng, speed, held, frame, valid=planner.is_valid, q_seed=q_seed
         )
         if down is None:
-            report.reason = "no collision-free IK path down to the push's start"
+            why = ", ".join(sorted(set(self.straight_in_failures)))
+            report.reason = f"no collision-free IK path down to the push's start ({why})"
             return report
         self.watch(tool)
         report.reason = self.move_to(down.q[0], planner, allowed={tool})

@@ -295,6 +295,8 @@ def infeasible_reason(problem: RobotToolProblem) -> str:
     if problem.n_go == 0:
         return "no grasp candidate on the tool"
     if not problem.failures:
+        if any(problem.candidates(go).any() for go in range(problem.n_go)):
+            return "every candidate push fails at its first pose (out of reach or in collision)"
         return "no candidate push point outside the hand"
     counts = ", ".join(f"{why} ({n})" for why, n in problem.failures.most_common())
     return f"no feasible push: {counts}"
