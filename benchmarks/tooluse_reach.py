@@ -7,6 +7,7 @@ of each map, then the bare-hand check on the 12 scene files of Tables S2-S4 (tar
 by hand) and on 10 near placements (target: all by hand). Writes the maps as a PNG.
 
 Run: OMP_NUM_THREADS=1 python benchmarks/tooluse_reach.py [--step 0.1] [--out reach.png]
+(about 35 min on one core at the default 10 cm grid: 800 bare-hand checks)
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ def _check(robot: object, layout: WorldLayout, scenes: list[Scene], label: str) 
 
 
 def _figure(maps: list[ReachMap], paper: list[Scene], near: list[Scene], out: Path) -> None:
-    fig, axes = plt.subplots(1, len(maps), figsize=(3.2 * len(maps), 5.2), sharey=True)
+    fig, axes = plt.subplots(1, len(maps), figsize=(3.2 * len(maps), 2.8), sharey=True)
     for ax, reach in zip(axes, maps, strict=True):
         step = float(reach.xs[1] - reach.xs[0]) if len(reach.xs) > 1 else 0.1
         extent = (
