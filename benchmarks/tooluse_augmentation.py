@@ -33,9 +33,9 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from toolcog.layout import WorldLayout  # noqa: E402
 from toolcog.perception.template import example_template_sets  # noqa: E402
 from toolcog.planar.task import Circle, PlanarTask  # noqa: E402
-from toolcog.sim.layout import WorldLayout  # noqa: E402
 from toolcog.sim.rack_views import see_rack_objects  # noqa: E402
 from toolcog.sim.tooluse_world import tooluse_world  # noqa: E402
 from toolcog.tooluse.perceive_tools import perceive_rack  # noqa: E402

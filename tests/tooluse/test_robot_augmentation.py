@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from toolcog.kinematics.poses import SE3
+from toolcog.layout import WorldLayout
 from toolcog.motion.task_controllers import touch_rotation
 from toolcog.planar.geometry2d import points_in_polygons
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.planar.tool2d import Tool2D
-from toolcog.sim.layout import WorldLayout
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.robot_problem import RobotToolProblem
 from toolcog.tooluse.robot_solve import NO_TOOL, choose_tool, solve_tool
