@@ -57,14 +57,13 @@ def obstacles(tw: TooluseWorld, clouds: list[np.ndarray]) -> list[Primitive]:
 
 
 def local_depth(points: np.ndarray, T_world_grasp: SE3, tw: TooluseWorld) -> tuple[float, float]:
-    """At the grasp: twice the seen depth of the tool (points within 1.5 cm of the grasp
-    axis; a round section shows its front half) and the room from its seen surface to the
-    rack board, along the approach [m]."""
-    z = T_world_grasp.rotation[:, 2]
+    """At the grasp: twice the seen depth of the tool along the approach (the points within
+    1.5 cm of the grasp along the tool and within the gripper's opening across it; a round
+    section shows its front half) and the room from its seen surface to the rack board [m]."""
+    x, y, z = T_world_grasp.rotation.T
     offset = np.asarray(points) - T_world_grasp.translation
-    along = offset @ z
-    near = np.linalg.norm(offset - along[:, None] * z, axis=1) < 0.015
-    lo, hi = np.percentile(along[near], [2.0, 98.0])
+    slab = (np.abs(offset @ x) < 0.015) & (np.abs(offset @ y) < 0.5 * GraspParams().opening)
+    lo, hi = np.percentile(offset[slab] @ z, [2.0, 98.0])
     surface = T_world_grasp.translation + lo * z
     return 2.0 * float(hi - lo), float(surface[1] - board_front_y(tw.world.layout))
 
