@@ -78,7 +78,9 @@ def test_a_pull_near_the_robot_is_done_by_hand(olivia: RobotConfig) -> None:
     task = PlanarTask("pull", Circle(np.array([0.58, -0.2]), 0.04), np.array([0.45, -0.2]))
     plan = plan_by_hand(task, olivia, "pull", LAYOUT)
     assert plan.feasible, plan.reason
-    assert plan.functionality == "pull-back" and plan.frame == "palm_side"
+    # The learnt hook (palm_hook) turns the hand back towards the robot and does not reach
+    # here; the side of the palm drags the object back.
+    assert plan.functionality == "push-sideways" and plan.frame == "palm_side"
     _follows_the_touching_frame(olivia, plan.frame, plan.pushes)
 
 

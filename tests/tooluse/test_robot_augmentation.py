@@ -173,9 +173,9 @@ def test_first_sample_bound_is_admissible(robot: ToolUseRobot) -> None:
 def test_mcts_equals_exhaustive_round_an_obstacle(robot: ToolUseRobot) -> None:
     t = PlanarTask(
         "via",
-        Circle(np.array([0.80, 0.25]), 0.04),
+        Circle(np.array([0.80, -0.25]), 0.04),
         np.array([1.05, 0.0]),
-        (Circle(np.array([0.93, 0.125]), 0.02),),
+        (Circle(np.array([0.93, -0.125]), 0.02),),
     )
     held = robot.with_obstacles(t.obstacles)
     exhaustive = solve_tool(t, small_tool(), held, "push", "exhaustive")

@@ -52,7 +52,9 @@ from toolcog.tooluse.scene import OBJECT_HEIGHT, OBSTACLE_HEIGHT, Motion
 #: The hand's learnt functionalities (acquisition task names) that do each motion.
 HAND_TASKS: dict[str, tuple[str, ...]] = {
     "push": ("push-forward", "push-sideways"),
-    "pull": ("pull-back",),
+    # the learnt hook (palm_hook) first; the side of the palm drags an object back too,
+    # and reaches where the hook posture (the hand turned back towards the robot) cannot
+    "pull": ("pull-back", "push-sideways"),
 }
 
 
