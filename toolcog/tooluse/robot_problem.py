@@ -189,7 +189,13 @@ class RobotToolProblem:
         T_plane_tcp = tool.T_world_plane.inverse() @ T_world_tcp
         approach = T_world_tcp.rotation[:, 2]
         rng = np.random.default_rng(1000 + go)
-        q: FloatArray | None = robot.config.home.copy()
+        start = robot.config.home.copy()
+        gripper = robot.config.gripper
+        # The hand comes in with its fingers open: check them where they will be.
+        start[np.asarray(gripper.q_indices, dtype=int)] = gripper.joint_positions(
+            gripper.open_width
+        )
+        q: FloatArray | None = start
         for s in np.linspace(1.0, 0.0, 4):  # pre-grasp, then in to the grasp
             assert q is not None
             target = SE3(
