@@ -142,7 +142,7 @@ class Picker:
     ) -> str:
         """Plan (OMPL), time (jerk-limited, re-checked densely) and execute a free-space move
         of the planning joints to those of ``q_goal`` (nq,). Returns "" or why not."""
-        q_start = self.world.joint_positions()
+        q_start = self._measured_in_limits()
         plan = planner.plan(q_start, np.asarray(q_goal, dtype=float)[self.arm])
         if not plan.success:
             return f"planning: {plan.reason}"
@@ -158,6 +158,17 @@ class Picker:
             return "timing: no timed motion passes the dense re-check"
         result = self.run(trajectory, allowed)
         return "" if result.success else f"execution: {result.message}"
+
+    def _measured_in_limits(self, tolerance: float = 0.02) -> FloatArray:
+        """The measured joints, the arm's brought inside its limits when the drives' tracking
+        left them just past one (by at most ``tolerance`` [rad or m]: a joint held at its
+        limit overshoots it by a hair)."""
+        q = self.world.joint_positions()
+        lower, upper = self.config.lower, self.config.upper
+        arm = q[self.arm]
+        near = (arm >= lower - tolerance) & (arm <= upper + tolerance)
+        q[self.arm] = np.where(near, np.clip(arm, lower, upper), arm)
+        return q
 
     def _command(self, q_arm: FloatArray) -> None:
         targets = self.world.joint_targets()
