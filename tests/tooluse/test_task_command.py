@@ -43,13 +43,14 @@ def test_a_bad_scene_is_one_line_and_exit_2(tmp_path: Path, text: str, says: str
 
 
 @pytest.mark.slow
-def test_table_s2_trial_1_in_sapien(tmp_path: Path) -> None:
-    """The robot cannot reach, takes the L tool from the rack and pushes the object onto
-    the target; the report folder holds the outcome, the plan, heat maps and snapshots."""
+def test_table_s3_trial_1_in_sapien(tmp_path: Path) -> None:
+    """Table S3 trial 1 (round an obstacle): the robot cannot reach, takes the L tool from
+    the rack and pushes the object onto the target; the report folder holds the outcome,
+    the plan, heat maps and snapshots."""
     report = tmp_path / "report"
     done = toolcog(
         "task",
-        "config/scenes/s2_trial1.yaml",
+        "config/scenes/s3_trial1.yaml",
         "--templates",
         "example",
         "--nsim",
