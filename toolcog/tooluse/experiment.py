@@ -63,7 +63,7 @@ def markdown_table(results: Sequence[dict[str, Any]], summary: dict[str, Any]) -
     for r in results:
         d = r["final_distance_m"]
         lines.append(
-            f"| {r['scene']} | {'yes' if r['success'] else 'no'} | {r['tool'] or 'hand'} | "
+            f"| {r['scene']} | {'yes' if r['success'] else 'no'} | {_used(r)} | "
             f"{r.get('motion') or ''} | {r['failure_stage'] or ''} | "
             f"{'' if d is None else f'{d:.3f}'} | {r.get('replans', 0)} | {r['elapsed_s']:.1f} |"
         )
@@ -74,6 +74,13 @@ def markdown_table(results: Sequence[dict[str, Any]], summary: dict[str, Any]) -
             f"| {name} | {s['successes']}/{s['scenes']} | {failures} | {s['mean_elapsed_s']:.1f} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _used(result: dict[str, Any]) -> str:
+    """What did the task: the tool's library name, the bare hand, or nothing."""
+    if result["tool"]:
+        return str(result["tool"])
+    return "hand" if result.get("hand_feasible") else "-"
 
 
 def write_summary(
