@@ -217,11 +217,11 @@ class SapienTaskWorld:
         if self._held is None or self._planned is None:
             return Outcome(False, "no tool in the hand", "execution")
         picker = self.picker
-        held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
         motion = push_motion(tool, push, object_xy, self.layout.table_z)
         if motion is None:
             return Outcome(True)
         direction = motion.rotation[:, 2]
+        held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
         report = picker.push(
             self._held,
             held,

@@ -21,8 +21,9 @@ from toolcog.tooluse.scene import OBJECT_HEIGHT, OBJECT_RADIUS
 
 #: The touching frame of the held tool on the kinematics.
 TOUCH_FRAME = "tool_touch"
-#: A push with a held tool: 6 cm/s, the tool kept 1.5 cm clear of the table.
-TOOL_PUSH = MotionParams(speed=0.06, table_clearance=0.015)
+#: A push with a held tool: 6 cm/s, starting 5 mm from the object (the plan checked the
+#: reach at the contact itself), the tool kept 1.5 cm clear of the table.
+TOOL_PUSH = MotionParams(speed=0.06, approach_clearance=0.005, table_clearance=0.015)
 
 
 def tool_points_in_plane(tool: PerceivedTool) -> FloatArray:
