@@ -19,6 +19,8 @@ from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.robot_solve import ToolPush
 from toolcog.tooluse.scene import OBJECT_HEIGHT, OBJECT_RADIUS
 
+#: Tool points this close to the contact along the push [m] are the face that meets the object.
+CONTACT_DEPTH = 0.01
 #: The touching frame of the held tool on the kinematics.
 TOUCH_FRAME = "tool_touch"
 #: A push with a held tool: 6 cm/s, starting 5 mm from the object (the plan checked the
@@ -61,9 +63,10 @@ def push_motion(
     direction = np.array([*(travel / distance), 0.0])
     centre = np.array([*start, table_z + OBJECT_HEIGHT / 2])
     body = push.T_plane_touch.inverse().apply(tool_points_in_plane(tool))
-    # The part of the tool in the object's lateral span is what meets it (the plan checked
-    # that no other part does): it decides how far the touching frame goes.
-    body = body[np.abs(body[:, 1]) < OBJECT_RADIUS]
+    # What meets the object is the tool round the contact point (the plan checked that no
+    # other part does; a shaft or a hook's tip may run on past the object, beside it or
+    # beyond it): it decides how far the touching frame goes, and how high.
+    body = body[(np.abs(body[:, 1]) < OBJECT_RADIUS) & (np.abs(body[:, 2]) < CONTACT_DEPTH)]
     if len(body) == 0:
         raise ToolcogError(f"{tool.label}: no tool point at the push's contact")
     return plan_push(
