@@ -101,10 +101,10 @@ def test_down_while_a_supervisor_starts_says_so(tmp_path: Path) -> None:
         os.close(lock)
 
 
-def test_up_that_fails_says_why_in_one_line_and_leaves_nothing(tmp_path: Path) -> None:
+def test_up_that_fails_says_why_in_one_line(tmp_path: Path) -> None:
     """A service that dies at start (never restarted): `up` exits 1 with one stderr line
-    naming the service and its last log line (this run's, not an earlier run's), and the
-    supervisor it started is gone."""
+    naming the service and its last log line (this run's, not an earlier run's); `down`
+    then leaves nothing."""
     config = {
         "services": {
             "broken": {
@@ -125,8 +125,9 @@ def test_up_that_fails_says_why_in_one_line_and_leaves_nothing(tmp_path: Path) -
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1, done.stderr
         assert "broken" in lines[0] and "boom: no config" in lines[0], lines[0]
-        assert "stale line" not in lines[0]
+        assert "stale line" not in lines[0] and "toolcog down" in lines[0]
         pid = run_dir.supervisor_pid()
+        assert toolcog("down", "--run-dir", str(stack.run_dir)).returncode == 0
         assert pid is None or wait_gone([pid]) == []
         assert not run_dir.is_locked()
     finally:

@@ -101,7 +101,8 @@ def test_restart_policy(
     )  # fmt: skip
     supervisor = json.loads((run_dir / "state.json").read_text())["pid"]
     try:
-        assert done.returncode == 1 and "failed to start: ['flaky']" in done.stderr
+        assert done.returncode == 1 and "failed to start: flaky: " in done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1, done.stderr
         state = json.loads(toolcog("status", "--run-dir", str(run_dir), "--json").stdout)
         flaky = state["services"][0]
         assert (flaky["state"], flaky["starts"], flaky["restarts"], flaky["last_exit"]) == expected

@@ -109,9 +109,10 @@ def run_up(args: argparse.Namespace) -> int:
         print(str(error), file=sys.stderr)
         return 1
     if not result.ok:
-        # A stack that did not come up is stopped: nothing is left running, one line says why.
-        control.down(run_dir, timeout_s=30.0)
-        print(f"toolcog up: {result.message}", file=sys.stderr)
+        # One line says why. A supervisor whose services failed stays up so that `status`
+        # shows their states and restarts; the line says how to stop it.
+        tail = "" if result.state is None else "; 'toolcog status' shows them, 'toolcog down' stops"
+        print(f"toolcog up: {result.message}{tail}", file=sys.stderr)
         return 1
     print(result.message)
     if result.state is not None:
