@@ -38,7 +38,7 @@ from toolcog.tooluse.scene import OBSTACLE_HEIGHT, Scene
 from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
 
 #: After a push the held tool goes back and up by this much [m], out of the object's way and
-#: of the table camera's view of it.
+#: of the table camera's view of it (after a pull, only up).
 BACK_OFF = 0.10
 LIFT_OFF = 0.05
 #: When the object is hidden (by the arm, the held tool), the hand rises this much [m] and
@@ -236,8 +236,10 @@ class SapienTaskWorld:
         slip = max(report.slip.mm, report.slip_carry.mm)
         if not report.done:
             return Outcome(False, report.reason, _stage(report.reason), slip)
-        back = np.array([*(-BACK_OFF * direction[:2]), LIFT_OFF])
-        why = picker.move_by(back, {self._held, "object"})
+        # A push's tool backs off the object; a pull's hook would run back into it, and the
+        # hand holding the shaft beside it too: it only rises.
+        back = -BACK_OFF * direction[:2] if plan.motion == "push" else np.zeros(2)
+        why = picker.move_by(np.array([*back, LIFT_OFF]), {self._held, "object"})
         if why:
             return Outcome(False, f"backing off after the push: {why}", "execution", slip)
         return Outcome(True, slip_mm=slip, T_tcp_plane=self.in_hand())
