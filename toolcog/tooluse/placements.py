@@ -16,6 +16,7 @@ import numpy as np
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.robot_config import RobotConfig
 from toolcog.motion.planning_scene import TabletopLayout
+from toolcog.planar.routes import plan_routes
 from toolcog.tooluse.hand_check import HandParams, plan_by_hand
 from toolcog.tooluse.scene import OBJECT_RADIUS, OBSTACLE_RADIUS, Scene, parse_scene
 
@@ -44,7 +45,8 @@ def random_scenes(
     params: HandParams | None = None,
 ) -> list[Scene]:
     """``n`` placements the hand cannot do (the bare-hand check fails) and a tool can reach,
-    each with no obstacle or one (half of them, seeded) near the middle of the path."""
+    each with no obstacle or one (half of them, seeded) near the middle of the path, with a
+    route round it (eq. 22's via points clear of it)."""
     rng = np.random.default_rng(seed)
     scenes: list[Scene] = []
     for k in range(n):
@@ -55,7 +57,7 @@ def random_scenes(
             obstacle = rng.random() < 0.5
             if obstacle:
                 scene = _with_obstacle(scene, rng, layout)
-                if scene is None:
+                if scene is None or not has_route(scene, params):
                     continue
             plan = plan_by_hand(scene.planar_task(), robot_config, scene.motion, layout, params)
             if not plan.feasible:
@@ -64,6 +66,13 @@ def random_scenes(
         else:
             raise ToolcogError(f"no placement out of the hand's reach in {MAX_DRAWS} draws")
     return scenes
+
+
+def has_route(scene: Scene, params: HandParams | None = None) -> bool:
+    """Whether the object has a route to the target clear of the obstacles (straight, or
+    through a via point of eq. 22)."""
+    _, routes = plan_routes(scene.planar_task(), (params or HandParams()).via_distance)
+    return bool(routes)
 
 
 def near_scenes(
