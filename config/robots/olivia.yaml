@@ -29,8 +29,7 @@ gripper:
   open_width: 0.08             # between the finger pads [m]
   closed_width: 0.0
   joint_per_width: 0.5         # each finger moves half the opening
-  force: 140.0                 # [N] (Franka Hand: 70 N continuous, 140 N at most: a held tool
-                               # must not turn in the fingers under a push)
+  force: 70.0                  # [N] (Franka Hand: 70 N continuous)
 
 limits:
   # velocity: from the URDF (torso 0.2 m/s, 1.0 and 0.8 rad/s; arm 2.175 / 2.61 rad/s)
