@@ -61,5 +61,7 @@ def test_bad_input_names_the_problem(cloud: np.ndarray) -> None:
     bad[3] = np.nan
     with pytest.raises(ToolcogError, match=r"NaN|finite"):
         plan_tool_use(bad, *S2_TRIAL1, viewpoint=VIEWPOINT)
+    with pytest.raises(ToolcogError, match="object_xy is 1e"):
+        plan_tool_use(cloud, (1e6, 0.0), S2_TRIAL1[1], viewpoint=VIEWPOINT)
     with pytest.raises(ToolcogError, match="motion"):
         plan_tool_use(cloud, *S2_TRIAL1, viewpoint=VIEWPOINT, motion="lift")  # type: ignore[arg-type]

@@ -25,6 +25,7 @@ from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
 from toolcog.layout import WorldLayout
+from toolcog.limits import check_workspace_point
 from toolcog.motion.cartesian_tracking import track_motion
 from toolcog.motion.task_trajectory import timed_from_joint_path
 from toolcog.motion.trajectory import TimedTrajectory, robot_limits
@@ -129,6 +130,11 @@ def _task(object_xy: ArrayLike, target_xy: ArrayLike, obstacles_xy: ArrayLike) -
     )
     if not (np.all(np.isfinite(task.object.centre)) and np.all(np.isfinite(task.target))):
         raise ToolcogError("object and target positions must be finite [x, y] [m]")
+    # Before any work: the reach of a push grows with how far its points lie.
+    check_workspace_point("object_xy", task.object.centre)
+    check_workspace_point("target_xy", task.target)
+    for i, o in enumerate(task.obstacles):
+        check_workspace_point(f"obstacles_xy.{i}", o.centre)
     check_task_geometry(task, "task")
     return task
 

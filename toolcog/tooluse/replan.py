@@ -19,7 +19,7 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.robot_problem import RackGrasp, RobotToolProblem
-from toolcog.tooluse.robot_solve import ToolAugmentation, describe_plan, infeasible_reason
+from toolcog.tooluse.robot_solve import ToolAugmentation, augmentation_result
 from toolcog.tooluse.robot_space import RobotToolSpace
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
@@ -77,7 +77,7 @@ def replan_held(
     problem = held_problem(task, tool, robot, motion, 2 * grasp + orientation, T_tcp_plane, q_grasp)
     space = HeldGraspSpace(problem, grasp, orientation)
     rewards: dict[tuple[int, ...], float] = {}
-    evaluations = 0
+    evaluations = bounded = 0
     if not space.empty:
         result = mcts(
             space,
@@ -88,20 +88,5 @@ def replan_held(
             greedy_rollouts=True,
         )
         rewards = {space.to_problem_action(a): r for a, r in result.rewards.items()}
-        evaluations = result.evaluations
-    feasible = {a: u for a, u in rewards.items() if u > 0.0}
-    best = max(feasible, key=lambda a: (feasible[a], [-i for i in a]), default=None)
-    plan = describe_plan(problem, best, feasible[best]) if best is not None else None
-    return ToolAugmentation(
-        tool=tool.label,
-        method="mcts",
-        nsim=nsim,
-        seed=seed,
-        feasible=plan is not None,
-        plan=plan,
-        n_solutions=len(feasible),
-        evaluations=evaluations,
-        elapsed_s=time.perf_counter() - started,
-        reason="" if plan is not None else infeasible_reason(problem),
-        utilities=rewards,
-    )
+        evaluations, bounded = result.evaluations, result.bounds
+    return augmentation_result(problem, "mcts", nsim, seed, rewards, evaluations, bounded, started)

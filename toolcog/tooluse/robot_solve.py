@@ -216,11 +216,28 @@ def solve_tool(
     else:
         utilities = {a: problem.utility(a) for a in problem.actions()}
         evaluations, bounded = len(utilities), 0
+    return augmentation_result(
+        problem, method, nsim, seed, utilities, evaluations, bounded, started
+    )
+
+
+def augmentation_result(
+    problem: RobotToolProblem,
+    method: str,
+    nsim: int,
+    seed: int,
+    utilities: dict[tuple[int, ...], float],
+    evaluations: int,
+    bounded: int,
+    started: float,
+) -> ToolAugmentation:
+    """The search's answer: the best evaluated action's plan (ties: the lowest indices), or
+    infeasible with the reason its checks saw; ``started`` the search's perf_counter."""
     feasible = {a: u for a, u in utilities.items() if u > 0.0}
     best = max(feasible, key=lambda a: (feasible[a], [-i for i in a]), default=None)
     plan = describe_plan(problem, best, feasible[best]) if best is not None else None
     return ToolAugmentation(
-        tool=tool.label,
+        tool=problem.tool.label,
         method=method,
         nsim=nsim if method == "mcts" else None,
         seed=seed if method == "mcts" else None,
