@@ -29,7 +29,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.sim.grasp import Picker
+from toolcog.sim.grasp import world_picker
 from toolcog.sim.pick_trial import pick_trial, push_with_held_tool
 
 
@@ -49,7 +49,7 @@ def run_grasp(n: int = 20, seed: int = 0, push: bool = True) -> dict[str, object
             rows.append(row)
             print(f"seed {k}: {row['reason']}")
             continue
-        picker = Picker(trial.world)
+        picker = world_picker(trial.world)
         report = picker.pick(trial.tool.name, trial.sequence, rng, trial.obstacles(), hold=2.0)
         row |= {
             "lifted": report.lifted,

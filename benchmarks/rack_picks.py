@@ -5,7 +5,7 @@ in rows from the top in each cyclic order of the list, so that every tool hangs 
 row once (``toolcog.sim.tooluse_world``). For each order and seed the world is built, the
 rack seen (``see_rack_objects``) and each tool, in turn in a fresh world, perceived
 (``perceive_tool``: its plane gives the approach, into the board) and picked by the
-robot with ``toolcog.sim.grasp.Picker`` from its perceived grasp
+robot with ``toolcog.motion.picker.Picker`` from its perceived grasp
 (``toolcog.tooluse.grasp_sequence.plan_tool_grasp``, the fingers sinking half the
 thickness seen at the grasp past the seen surface, 1.5 cm short of the board:
 ``depth_for_thickness``), the rack's pegs and every seen
@@ -33,7 +33,7 @@ from toolcog.kinematics.tool_geometry import grown_cells
 from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Primitive
 from toolcog.perception.template import example_template_sets
-from toolcog.sim.grasp import Picker
+from toolcog.sim.grasp import world_picker
 from toolcog.sim.object_scene import board_front_y
 from toolcog.sim.rack_views import see_rack_objects
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
@@ -102,7 +102,7 @@ def main() -> None:
                     tally[(name, k)].append(False)
                     reasons[(name, k)].append(f"grasp plan: {exc}")
                     continue
-                picker = Picker(tw.world)
+                picker = world_picker(tw.world)
                 report = picker.pick(
                     name,
                     sequence,

@@ -8,7 +8,9 @@ The rule (README, "Layout"):
   motion, perception, objects, messages, sim, the top-level helpers such as config.py and
   errors.py, and any package added later) and never does, nor imports the command line.
 - ``toolcog.functionality`` never imports ``toolcog.sim``: acquisition runs its trials
-  through ``toolcog.functionality.trial``, which the SAPIEN scene implements.
+  through ``toolcog.functionality.trial``, which the SAPIEN scene implements. Nor do
+  ``toolcog.motion`` and ``toolcog.tooluse``: they reach a robot through
+  ``toolcog.motion.robot_io.RobotIO``, which the simulated robot implements.
 - The arrows between toolcog's subpackages (and ``toolcog_services``) run one way: no cycle.
 
 "Import" means any import statement anywhere in a file (module level, inside a function or
@@ -35,7 +37,11 @@ SERVICES = ("toolcog_services", "services", "zenoh")
 #: Never imported by the library: the services and the command line.
 LIBRARY_NEVER = SERVICES + COMMAND_LINE
 #: Further packages a library package never imports.
-NEVER = {"toolcog.functionality": ("toolcog.sim",)}
+NEVER = {
+    "toolcog.functionality": ("toolcog.sim",),
+    "toolcog.motion": ("toolcog.sim",),
+    "toolcog.tooluse": ("toolcog.sim",),
+}
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import sapien
 
-from toolcog.sim.grasp import Picker
+from toolcog.sim.grasp import world_picker
 from toolcog.sim.pick_trial import pick_trial, push_with_held_tool
 
 #: Slip bounds while carrying [mm at the grasp point, degrees].
@@ -24,7 +24,7 @@ def test_robot_picks_the_tool_and_holds_it_up(robot: str, place: str) -> None:
     body = world.objects[name].find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
     assert not body.kinematic and not body.disable_gravity  # a free body: gravity, contact
     rest = world.object_pose(name).translation
-    picker = Picker(world)
+    picker = world_picker(world)
     report = picker.pick(name, trial.sequence, rng, trial.obstacles(), hold=2.0)
     assert report.lifted, report.reason
     assert world.object_pose(name).translation[2] - rest[2] > 0.04  # up off its support
@@ -37,6 +37,6 @@ def test_robot_picks_the_tool_and_holds_it_up(robot: str, place: str) -> None:
     assert pushed.slip.mm < MAX_SLIP_MM and pushed.slip.deg < MAX_SLIP_DEG
     # only the fingers hold it: opened, they let it drop
     in_hand = picker.in_hand(name)
-    picker.open_gripper()
-    picker.wait(0.4)
+    picker.io.open_gripper()
+    picker.io.wait(0.4)
     assert picker.slip(name, in_hand).mm > 15.0  # fell out of the hand (onto the table)

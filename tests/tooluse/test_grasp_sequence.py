@@ -9,6 +9,7 @@ import pytest
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.motion.slip import in_hand_pose, slip_between
+from toolcog.motion.task_controllers import straight_move
 from toolcog.perception.detect import GraspCandidate
 from toolcog.tooluse.grasp_sequence import (
     GraspParams,
@@ -17,7 +18,6 @@ from toolcog.tooluse.grasp_sequence import (
     grasp_rotation,
     plan_grasp_sequence,
     plan_tool_grasp,
-    straight_move,
 )
 
 

@@ -207,3 +207,15 @@ def plan_lift(support_point: ArrayLike, distance: float, params: MotionParams) -
     start = np.asarray(support_point, dtype=float)
     end = start + np.array([0.0, 0.0, distance])
     return TaskMotion(rotation, start, end, params.hold, distance / params.speed, params.settle)
+
+
+def straight_move(T_start: SE3, T_end: SE3, speed: float, settle: float = 0.0) -> TaskMotion:
+    """A straight line of the TCP from ``T_start`` to ``T_end`` (same orientation) at mean
+    ``speed`` [m/s], minimum-jerk in time, still for ``settle`` [s] after it."""
+    if not np.allclose(T_start.rotation, T_end.rotation, atol=1e-9):
+        raise ToolcogError("a straight move keeps the orientation: start and end differ")
+    if not speed > 0:
+        raise ToolcogError(f"move speed must be positive, got {speed}")
+    length = float(np.linalg.norm(T_end.translation - T_start.translation))
+    move = max(length / speed, 0.05)
+    return TaskMotion(T_start.rotation, T_start.translation, T_end.translation, 0.0, move, settle)

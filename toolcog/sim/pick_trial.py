@@ -28,7 +28,7 @@ from toolcog.motion.task_controllers import MotionParams, plan_push
 from toolcog.motion.tool_frames import cloud_in_tool_frame, end_push_frame
 from toolcog.objects.fixtures import Box
 from toolcog.objects.library import ObjectModel, make_object
-from toolcog.sim.grasp import Picker, PickReport, PushReport
+from toolcog.sim.grasp import Picker, PickReport, PushReport, world_picker
 from toolcog.sim.object_scene import rack_cameras, table_cameras
 from toolcog.sim.tool_perception import SeenTool, see_rack_tool, see_table_tool
 from toolcog.sim.tool_rack import hang_on_pegs, lay_on_table
@@ -92,7 +92,7 @@ def pick_trial(
 
 def run_pick(trial: PickTrial, rng: np.random.Generator, hold: float = 2.0) -> PickReport:
     """The robot of ``trial.world`` picks the tool and holds it up for ``hold`` [s]."""
-    picker = Picker(trial.world)
+    picker = world_picker(trial.world)
     return picker.pick(trial.tool.name, trial.sequence, rng, trial.obstacles(), hold=hold)
 
 

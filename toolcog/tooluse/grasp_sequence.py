@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray, unit_vector
-from toolcog.motion.task_controllers import TaskMotion
+from toolcog.motion.picker import GraspSequence as GraspSequence
 from toolcog.perception.detect import GraspCandidate
 from toolcog.perception.tool_grasps import grasp_candidates, local_axis
 from toolcog.validation import require_non_negative, require_positive
@@ -132,16 +132,6 @@ def grasp_pose(
     return SE3(R, centre + (surface + params.depth) * z)
 
 
-@dataclass(frozen=True)
-class GraspSequence:
-    """The gripper's key poses, ``T_world_tcp`` each: pre_grasp, grasp, lifted, retreated."""
-
-    pre_grasp: SE3
-    grasp: SE3
-    lifted: SE3
-    retreated: SE3
-
-
 def plan_grasp_sequence(
     T_world_grasp: SE3,
     params: GraspParams,
@@ -179,15 +169,3 @@ def plan_tool_grasp(
     candidate = choose_candidate(candidates, points)
     T_world_grasp = grasp_pose(candidate, points, approach, params)
     return plan_grasp_sequence(T_world_grasp, params, lift_direction, retreat_direction)
-
-
-def straight_move(T_start: SE3, T_end: SE3, speed: float, settle: float = 0.0) -> TaskMotion:
-    """A straight line of the TCP from ``T_start`` to ``T_end`` (same orientation) at mean
-    ``speed`` [m/s], minimum-jerk in time, still for ``settle`` [s] after it."""
-    if not np.allclose(T_start.rotation, T_end.rotation, atol=1e-9):
-        raise ToolcogError("a straight move keeps the orientation: start and end differ")
-    if not speed > 0:
-        raise ToolcogError(f"move speed must be positive, got {speed}")
-    length = float(np.linalg.norm(T_end.translation - T_start.translation))
-    move = max(length / speed, 0.05)
-    return TaskMotion(T_start.rotation, T_start.translation, T_end.translation, 0.0, move, settle)

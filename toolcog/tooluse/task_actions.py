@@ -1,0 +1,193 @@
+"""The doing half of the Sec. 4.6 task: push by hand, take a tool from the rack, push with
+it, through a :class:`~toolcog.motion.picker.Picker` over any
+:class:`~toolcog.motion.robot_io.RobotIO`.
+
+Free moves are planned (OMPL) among the known fixtures, the perceived obstacles (standing
+cylinders) and, for a grasp, every seen rack object (grown voxel cells of its cloud); each
+push's touching frame is IK-tracked along the plan's task motion, re-solved from where the
+arm is. The held tool's pose in the hand is the plan's, moved as the in-hand pose
+measurement (:meth:`RobotIO.object_pose` of the held body) says the tool moved since it was
+planned. World frame [m].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.tool_extension import corrected_tool_pose
+from toolcog.kinematics.tool_geometry import grown_cells
+from toolcog.layout import WorldLayout
+from toolcog.motion.cartesian_tracking import track_motion
+from toolcog.motion.picker import Picker
+from toolcog.motion.planning_scene import ConvexMesh, Cylinder, Primitive
+from toolcog.perception.rack import SeenObject
+from toolcog.planar.task import Circle
+from toolcog.tooluse.grasp_sequence import GraspParams, plan_grasp_sequence
+from toolcog.tooluse.hand_check import HandPlan
+from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.pipeline import Outcome
+from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
+from toolcog.tooluse.scene import OBSTACLE_HEIGHT
+from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
+
+#: After a push the held tool goes back and up by this much [m], out of the object's way and
+#: of the table camera's view of it (after a pull, only up).
+BACK_OFF = 0.10
+LIFT_OFF = 0.05
+#: The bare hand comes down onto a push's start from this high above it [m].
+HAND_ABOVE = 0.1
+#: The body the task pushes (its name to the robot's contact sensing).
+OBJECT = "object"
+#: Reasons of the Picker that mean no motion was found (rather than a motion that failed).
+_PLANNING_REASONS = ("planning", "timing", "no collision-free", "the push has no IK path")
+
+
+def _stage(reason: str) -> str:
+    return "planning" if reason.startswith(_PLANNING_REASONS) else "execution"
+
+
+class TaskActions:
+    """The pipeline's hands: ``picker`` moves the robot in ``layout``; ``rng`` draws the IK
+    restarts; ``fixtures`` are the rack's pegs as planning boxes (known, like the board and
+    the shelf); ``body_of(label)`` names the body of a seen rack object (the name the
+    robot's contact sensing and in-hand pose measurement know it by), None when unknown."""
+
+    def __init__(
+        self,
+        picker: Picker,
+        layout: WorldLayout,
+        rng: np.random.Generator,
+        fixtures: Sequence[Primitive],
+        body_of: Callable[[str], str | None],
+    ) -> None:
+        self.picker, self.layout, self.rng = picker, layout, rng
+        self.fixtures, self.body_of = list(fixtures), body_of
+        self.held: str | None = None  # the body in the hand
+        self._planned: tuple[SE3, SE3] | None = None  # T_tcp_plane, T_tcp_body as planned
+
+    def _cylinders(self, obstacles: Sequence[Circle]) -> list[Primitive]:
+        """Perceived obstacles as standing cylinders for the planner."""
+        z = self.layout.table_z + OBSTACLE_HEIGHT / 2
+        return [
+            Cylinder(
+                f"seen_obstacle{i}", o.radius, OBSTACLE_HEIGHT, SE3.from_translation([*o.centre, z])
+            )
+            for i, o in enumerate(obstacles)
+        ]
+
+    def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
+        """Each push as the tool's: a planned move to above its start, straight down, then
+        the touching frame tracked along the plan's motion (re-solved from where the arm
+        is, so the executed path is continuous)."""
+        picker = self.picker
+        for k, push in enumerate(plan.pushes):
+            picker.io.hold_fingers(push.q[0][picker.fingers])
+            planner = picker.planner(obstacles=self._cylinders(obstacles))
+            start = push.motion.pose_at(0.0)
+            above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, HAND_ABOVE]))
+            down = picker.straight_in(
+                start, above, self.rng, 0.1, picker.robot, plan.frame, valid=planner.is_valid
+            )
+            if down is None:
+                return Outcome(
+                    False, f"push {k + 1}: no collision-free way down to its start", "planning"
+                )
+            reason = picker.move_to(down.q[0], planner)
+            if reason:
+                return Outcome(False, f"push {k + 1}: to its start: {reason}", _stage(reason))
+            result = picker.follow(down)
+            if not result.success:
+                return Outcome(False, f"push {k + 1}: going down: {result.message}")
+            fixed = {n: float(down.q[-1][picker.robot.joint_names.index(n)]) for n in picker.held}
+            path = track_motion(
+                picker.robot, plan.frame, push.motion, down.q[-1], fixed_joints=fixed, tol=1e-4
+            )
+            if not path.success:
+                return Outcome(False, f"push {k + 1}: no IK path along it", "planning")
+            result = picker.follow(path, allowed={OBJECT})
+            if not result.success:
+                return Outcome(False, f"push {k + 1}: {result.message}")
+            why = picker.move_by(np.array([0.0, 0.0, LIFT_OFF]), {OBJECT})
+            if why:
+                return Outcome(False, f"push {k + 1}: backing off: {why}")
+        return Outcome(True)
+
+    def _seed(self, q_planning: FloatArray) -> FloatArray:
+        """A full configuration with the plan's planning joints, the rest as now."""
+        q = self.picker.io.joint_positions()
+        q[self.picker.arm] = q_planning
+        return q
+
+    def in_hand(self) -> SE3:
+        """``T_tcp_plane`` of the held tool now: the plan's, moved as the in-hand pose
+        measurement says the tool moved in the hand since it was planned."""
+        assert self.held is not None and self._planned is not None
+        T_tcp_plane, T_tcp_body = self._planned
+        return corrected_tool_pose(T_tcp_plane, T_tcp_body, self.picker.in_hand(self.held))
+
+    def _rack_obstacles(self, seen: Sequence[SeenObject]) -> list[Primitive]:
+        """The rack's pegs and every seen rack object (grown voxel cells of its cloud)."""
+        cells: list[Primitive] = []
+        for s in seen:
+            for i, v in enumerate(grown_cells(s.points)):
+                cells.append(ConvexMesh(f"seen_{s.label}_{i}", v, SE3.identity()))
+        return self.fixtures + cells
+
+    def grasp(self, tool: PerceivedTool, plan: ToolPlan, seen: Sequence[SeenObject]) -> Outcome:
+        """Take ``tool`` from the rack with the plan's grasp, every object ``seen`` on the
+        rack (the tool included) an obstacle of the way there, and hold it."""
+        name = self.body_of(tool.label)
+        if name is None:
+            return Outcome(False, f"{tool.label} was not seen on the rack", "perception")
+        picker = self.picker
+        T_world_body_seen = picker.io.object_pose(name)  # the in-hand measurement's reference
+        sequence = plan_grasp_sequence(plan.T_world_tcp_grasp, GraspParams())
+        report = picker.pick(name, sequence, self.rng, self._rack_obstacles(seen), hold=0.5)
+        if not report.lifted:
+            return Outcome(False, f"grasp: {report.reason}", _stage(report.reason))
+        self._planned = (plan.T_tcp_plane, plan.T_world_tcp_grasp.inverse() @ T_world_body_seen)
+        self.held = name
+        return Outcome(True, slip_mm=report.slip_carry.mm)
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        """One push of ``plan`` with the held tool among ``obstacles``, the object seen at
+        ``object_xy`` (2,) [m]; then the tool backs off (a pull's only rises)."""
+        if self.held is None or self._planned is None:
+            return Outcome(False, "no tool in the hand", "execution")
+        picker = self.picker
+        motion = push_motion(tool, push, object_xy, self.layout.table_z)
+        if motion is None:
+            return Outcome(True)
+        direction = motion.rotation[:, 2]
+        held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
+        report = picker.push(
+            self.held,
+            held,
+            attachment,
+            TOUCH_FRAME,
+            motion,
+            self.rng,
+            OBJECT,
+            self._cylinders(obstacles),
+            q_seed=self._seed(push.q_start),
+        )
+        slip = max(report.slip.mm, report.slip_carry.mm)
+        if not report.done:
+            return Outcome(False, report.reason, _stage(report.reason), slip)
+        # A push's tool backs off the object; a pull's hook would run back into it, and the
+        # hand holding the shaft beside it too: it only rises.
+        back = -BACK_OFF * direction[:2] if plan.motion == "push" else np.zeros(2)
+        why = picker.move_by(np.array([*back, LIFT_OFF]), {self.held, OBJECT})
+        if why:
+            return Outcome(False, f"backing off after the push: {why}", "execution", slip)
+        return Outcome(True, slip_mm=slip, T_tcp_plane=self.in_hand())
