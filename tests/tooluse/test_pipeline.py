@@ -22,6 +22,7 @@ from toolcog.tooluse.hand_check import HandPlan
 from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome, TaskOptions, TaskReport, run_task
+from toolcog.tooluse.planner import LocalPlanner
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 from toolcog.tooluse.scene import Scene
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
@@ -115,7 +116,7 @@ def run(
 ) -> tuple[TaskReport, ScriptedWorld]:
     world = ScriptedWorld(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack, reach)
     opts = TaskOptions(**{**OPTIONS.__dict__, **options})  # type: ignore[arg-type]
-    return run_task(sc, world, robot, TEMPLATES, opts), world
+    return run_task(sc, world, LocalPlanner(robot, TEMPLATES), opts), world
 
 
 @pytest.fixture(scope="module")

@@ -139,6 +139,7 @@ def run_scene(
 
     from toolcog.sim.tooluse_task import SapienTaskWorld
     from toolcog.tooluse.pipeline import TaskOptions, run_task
+    from toolcog.tooluse.planner import LocalPlanner
     from toolcog.tooluse.report import write_report
     from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
@@ -151,7 +152,7 @@ def run_scene(
     world = SapienTaskWorld.build(scene, np.random.default_rng(seed))
     robot = ToolUseRobot(world.world.robot_config, world.layout, fixtures=world.fixtures())
     options = TaskOptions(nsim=nsim, seed=seed, closed_loop=closed_loop, try_hand=try_hand)
-    report = run_task(scene, world, robot, templates, options, progress=progress)
+    report = run_task(scene, world, LocalPlanner(robot, templates), options, progress=progress)
     write_report(folder, report, world.snapshots)
     progress("done" if report.success else f"failed ({report.failure_stage}): {report.reason}")
     return report.to_json()

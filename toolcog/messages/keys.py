@@ -79,3 +79,88 @@ class Keys:
     def augmentation_health(self) -> str:
         """Queryable answered by every live instance with its metadata."""
         return f"{self.root}/augmentation/health"
+
+    def health(self, service: str) -> str:
+        """Queryable answered by every live instance of ``service`` with its Health."""
+        return f"{self.root}/{check_chunk(service, 'service')}/health"
+
+    # -- the full-robot augmentation (beside the planar solve) ------------------------------
+    @property
+    def augmentation_robot_solve(self) -> str:
+        """Queryable: perceived tools and a table task in, the tool choice out."""
+        return f"{self.root}/augmentation/robot/solve"
+
+    def augmentation_robot_part(self, instance: str) -> str:
+        """Queryable of one instance: its share (one tool) of a robot solve."""
+        return f"{self.root}/augmentation/robot/part/{check_chunk(instance, 'instance')}"
+
+    @property
+    def augmentation_robot_hand(self) -> str:
+        """Queryable: the bare hand's plan of a table task."""
+        return f"{self.root}/augmentation/robot/hand"
+
+    @property
+    def augmentation_robot_replan(self) -> str:
+        """Queryable: a re-plan with the tool already in the hand."""
+        return f"{self.root}/augmentation/robot/replan"
+
+    # -- sim --------------------------------------------------------------------------------
+    @property
+    def sim_scene(self) -> str:
+        """Queryable: load a scene (or, with an empty payload, describe the current one)."""
+        return f"{self.root}/sim/scene"
+
+    @property
+    def sim_joint_states(self) -> str:
+        """The robot's joint states, published at the configured rate."""
+        return f"{self.root}/sim/joint_states"
+
+    def sim_camera(self, camera: str) -> str:
+        """One camera's RGBD frames."""
+        return f"{self.root}/sim/camera/{check_chunk(camera, 'camera')}"
+
+    @property
+    def sim_camera_pattern(self) -> str:
+        """Every camera's frames."""
+        return f"{self.root}/sim/camera/*"
+
+    def sim_robot(self, op: str) -> str:
+        """Queryable of one robot operation (execute a trajectory, close the gripper, ...)."""
+        return f"{self.root}/sim/robot/{check_chunk(op, 'operation')}"
+
+    @property
+    def sim_truth(self) -> str:
+        """Queryable: the simulator's truth, for tests and reports only."""
+        return f"{self.root}/sim/truth"
+
+    # -- perception ---------------------------------------------------------------------------
+    @property
+    def perception_table(self) -> str:
+        """Queryable: the object, target and obstacles as the table camera sees them."""
+        return f"{self.root}/perception/table"
+
+    @property
+    def perception_object(self) -> str:
+        """Queryable: the object's position as the table camera sees it now."""
+        return f"{self.root}/perception/object"
+
+    @property
+    def perception_rack(self) -> str:
+        """Queryable: every object on the rack, and the tools among them with candidates."""
+        return f"{self.root}/perception/rack"
+
+    @property
+    def perception_found(self) -> str:
+        """What perception found, published after each answer."""
+        return f"{self.root}/perception/found"
+
+    # -- executor ---------------------------------------------------------------------------
+    @property
+    def executor_do(self) -> str:
+        """Queryable: one action of the task (by hand, grasp a tool, push with it)."""
+        return f"{self.root}/executor/do"
+
+    @property
+    def executor_status(self) -> str:
+        """The executor's progress and outcomes."""
+        return f"{self.root}/executor/status"

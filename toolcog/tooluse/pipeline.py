@@ -22,16 +22,13 @@ import numpy as np
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.perception.rack import SeenObject
-from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.task import Circle, PlanarTask
-from toolcog.tooluse.grasp_balance import holdable_grasps
-from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
-from toolcog.tooluse.perceive_tools import TablePerception, perceive_rack
+from toolcog.tooluse.hand_check import HandPlan
+from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
-from toolcog.tooluse.replan import replan_held
-from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush, choose_tool
+from toolcog.tooluse.planner import TaskPlanner
+from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush
 from toolcog.tooluse.scene import OBJECT_RADIUS, Scene, default_motion
-from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
 T = TypeVar("T")
 
@@ -216,19 +213,19 @@ def task_from_view(view: TablePerception, name: str = "perceived") -> PlanarTask
 def run_task(
     scene: Scene,
     world: TaskWorld,
-    robot: ToolUseRobot,
-    templates: dict[str, list[SurfaceTemplate]],
+    planner: TaskPlanner,
     options: TaskOptions | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> TaskReport:
-    """Run ``scene`` in ``world`` with ``robot``; ``templates`` per motion ("push",
-    "pull") are the functionality templates the rack objects are matched against."""
+    """Run ``scene`` in ``world``, thinking with ``planner`` (in this process:
+    :class:`toolcog.tooluse.planner.LocalPlanner`; in the service stack, the perception and
+    augmentation services)."""
     options = options or TaskOptions()
     started = time.perf_counter()
     report = TaskReport(scene=scene.name)
     stages = _Stages(report, progress)
     try:
-        _run(scene, world, robot, templates, options, report, stages)
+        _run(scene, world, planner, options, report, stages)
     finally:
         report.final_distance_m = float(world.object_to_target())
         report.success = report.failure_stage is None and (
@@ -243,8 +240,7 @@ def run_task(
 def _run(
     scene: Scene,
     world: TaskWorld,
-    robot: ToolUseRobot,
-    templates: dict[str, list[SurfaceTemplate]],
+    planner: TaskPlanner,
     options: TaskOptions,
     report: TaskReport,
     stages: _Stages,
@@ -261,7 +257,7 @@ def _run(
     report.motion = motion
 
     if options.try_hand:
-        hand = stages.run("augmentation", plan_by_hand, task, robot.config, motion, robot.layout)
+        hand = stages.run("augmentation", planner.by_hand, task, motion)
         report.hand_plan, report.hand_feasible = hand, hand.feasible
         report.hand_reason = hand.reason
     if report.hand_plan is not None and report.hand_plan.feasible:
@@ -273,23 +269,14 @@ def _run(
         return
 
     seen = stages.run("perception", world.see_rack)
-    rack = stages.run("perception", perceive_rack, seen, templates)
+    rack = stages.run("perception", planner.rack_tools, seen)
     report.perceived["rack"] = [s.label for s in seen]
     report.perceived["not_tools"] = dict(rack.rejected)
-    force = robot.config.gripper.force
-    tools = [holdable_grasps(t, force) for t in rack.tools]
+    tools = list(rack.tools)
     report.tools = tuple(tools)
     world.snapshot("rack")
-    among = robot.with_obstacles(task.obstacles)
     choice: ToolChoice = stages.run(
-        "augmentation",
-        choose_tool,
-        task,
-        tools,
-        among,
-        motion,
-        nsim=options.nsim,
-        seed=options.seed,
+        "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed
     )
     report.choice = choice
     if choice.best is None or choice.best.plan is None:
@@ -305,7 +292,7 @@ def _run(
     if not taken.ok:
         report.fail("grasp" if taken.stage == "execution" else taken.stage, taken.reason)
         return
-    _use_tool(task, tool, plan, world, among, motion, options, report, stages)
+    _use_tool(task, tool, plan, world, planner, motion, options, report, stages)
     world.snapshot("end")
 
 
@@ -314,7 +301,7 @@ def _use_tool(
     tool: PerceivedTool,
     plan: ToolPlan,
     world: TaskWorld,
-    robot: ToolUseRobot,
+    planner: TaskPlanner,
     motion: Motion,
     options: TaskOptions,
     report: TaskReport,
@@ -373,17 +360,16 @@ def _use_tool(
         now = PlanarTask(task.name, Circle(object_xy, OBJECT_RADIUS), task.target, task.obstacles)
         again = stages.run(
             "augmentation",
-            replan_held,
+            planner.replan,
             now,
             tool,
-            robot.with_obstacles(now.obstacles),
             motion,
             plan.grasp,
             plan.orientation,
             done.T_tcp_plane or plan.T_tcp_plane,
             plan.q_grasp,
-            nsim=options.nsim,
-            seed=options.seed + report.replans,
+            options.nsim,
+            options.seed + report.replans,
         )
         if again.plan is None:
             report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
