@@ -5,8 +5,11 @@ The supervisor's router authenticates every session by user name and password (Z
 role, inside the stack's namespace ``toolcog/<namespace>/``; everything else is denied:
 
 - ``service``: the stack's own processes (and remote workers): everything.
-- ``client``: ask the request keys (``augmentation/solve``, every ``*/health``), subscribe
-  to any key, see liveliness; never publish, answer a query or declare a token.
+- ``client``: ask the request keys (``augmentation/solve``, every ``*/health``, and what a
+  task coordinator asks: the scene, perception, the full-robot augmentation, the executor's
+  actions and the sim's truth), subscribe to any key, see liveliness; never publish, answer a
+  query or declare a token. The robot's joint commands (``sim/robot/*``) and another
+  instance's share of a request are the stack's own: only its services send them.
 - ``reader``: subscribe to any key and see liveliness only.
 
 ``prepare_access`` writes one credentials file per user (``<user>.json``, mode 0600) and the
@@ -47,7 +50,19 @@ ALL_MESSAGES = [
 RECEIVED = [m for m in ALL_MESSAGES if m not in ("query", "liveliness_query")]
 READ = ["declare_subscriber", "liveliness_query", "declare_liveliness_subscriber"]
 # The keys a client may ask, below toolcog/<namespace>/.
-REQUEST_KEYS = ["augmentation/solve", "*/health"]
+REQUEST_KEYS = [
+    "augmentation/solve",
+    "*/health",
+    "augmentation/robot/solve",
+    "augmentation/robot/hand",
+    "augmentation/robot/replan",
+    "perception/table",
+    "perception/object",
+    "perception/rack",
+    "executor/do",
+    "sim/scene",
+    "sim/truth",
+]
 
 
 def access_folder(run_dir: Path) -> Path:

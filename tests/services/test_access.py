@@ -62,7 +62,13 @@ def test_each_role_gets_its_rules_inside_the_namespace_and_all_else_is_denied() 
     assert "query" not in allowed("client", "egress")  # a client is never asked
     asking = [rules[r] for r in policies["client"] if "query" in rules[r]["messages"]]
     asked = {k for rule in asking if "ingress" in rule["flows"] for k in rule["key_exprs"]}
-    assert asked == {"toolcog/lab/augmentation/solve", "toolcog/lab/*/health"}
+    assert {"toolcog/lab/augmentation/solve", "toolcog/lab/*/health"} <= asked
+    assert "toolcog/lab/executor/do" in asked  # a coordinator asks for actions ...
+    # ... but never streams joint commands or asks another instance's share itself
+    assert not any(
+        k.startswith(("toolcog/lab/sim/robot", "toolcog/lab/augmentation/part")) for k in asked
+    )
+    assert not any("robot/part" in k for k in asked)
 
 
 @pytest.mark.parametrize(
