@@ -227,10 +227,11 @@ def write_stack(
     users: dict[str, str] | None = None,
     **restart: Any,
 ) -> Path:
-    """The shipped stack file with ``instances``, extra service ``env``, access ``users``
-    and restart options changed."""
+    """The shipped stack file's augmentation service alone, with ``instances``, extra service
+    ``env``, access ``users`` and restart options changed."""
     data = load(ROOT / "config" / "stack.yaml")
     service = data["services"]["augmentation"]
+    data["services"] = {"augmentation": service}  # the planar runtime alone: no simulator
     service["instances"] = instances
     service["env"].update(env or {})
     data["access"]["users"] = users or {}
