@@ -89,6 +89,11 @@ class WorldLayout:
         return self.table_boxes() + self.rack_boxes()
 
 
+def board_front_y(layout: WorldLayout) -> float:
+    """World y [m] of the rack board's front face (the board stands on the shelf's -y edge)."""
+    return layout.rack_center[1] - 0.5 * layout.rack_size[1]
+
+
 @dataclass(frozen=True)
 class PlacedObject:
     """An object of the scene: its shape, start pose (world) and colour (RGBA)."""

@@ -11,12 +11,24 @@ import pytest
 
 from tests.tooluse.test_perceive_tools import functional_near
 from toolcog.errors import ToolcogError
+from toolcog.messages import decode, encode
+from toolcog.messages.sensors import RgbdFrame
 from toolcog.objects.fixtures import outside_boxes
+from toolcog.perception.camera_frames import (
+    CameraFrame,
+    ViewCloud,
+    frame_message,
+    message_frame,
+    with_depth_noise,
+)
+from toolcog.perception.rack import SeenObject, perceive_rack_objects
+from toolcog.perception.regions import rack_camera_names, rack_region, table_region
 from toolcog.perception.template import example_template_sets
-from toolcog.sim.object_scene import board_front_y
+from toolcog.sim.object_scene import board_front_y, capture_frame, capture_rack_frames
 from toolcog.sim.rack_views import see_rack_objects, see_table, truth_names
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
-from toolcog.tooluse.perceive_tools import perceive_tool
+from toolcog.tooluse.camera_views import object_in, rack_objects_in, table_in
+from toolcog.tooluse.perceive_tools import perceive_object, perceive_table, perceive_tool
 
 pytestmark = pytest.mark.slow
 
@@ -108,3 +120,69 @@ def test_bad_rack_lists_are_refused_before_building() -> None:
         tooluse_world((3.0, 0.0), TARGET_XY, [], ["mug"], rng)
     with pytest.raises(ToolcogError, match="do not fit"):
         tooluse_world(OBJECT_XY, TARGET_XY, [], ["rake", "umbrella", "cane", "bottle"], rng)
+
+
+# --- frames and clouds apart: the frames over the bus are seen as in one process --------
+
+
+def _over_the_bus(frame: CameraFrame) -> CameraFrame:
+    return message_frame(decode(encode(frame_message(frame, 3, 1.5)), RgbdFrame))
+
+
+def _pre_split_view(frame: CameraFrame, rng: np.random.Generator) -> ViewCloud:
+    """The cloud as the simulator made it before frames and clouds were split: the noise
+    put on each back-projected point along its ray, in float64."""
+    points, rgb = frame.point_cloud(rng, 0.001)
+    return ViewCloud(points, rgb / 255.0, frame.T_world_camera.translation)
+
+
+def _alike(a: list[SeenObject], b: list[SeenObject]) -> None:
+    """The same objects, up to the few border points open3d's parallel DBSCAN assigns
+    differently from run to run (even on the same cloud)."""
+    assert [o.label for o in a] == [o.label for o in b]
+    for x, y in zip(a, b, strict=True):
+        assert abs(len(x.points) - len(y.points)) <= 0.002 * len(y.points), x.label
+        assert np.allclose(x.points.mean(axis=0), y.points.mean(axis=0), atol=1e-4), x.label
+        assert np.array_equal(x.viewpoint, y.viewpoint)
+
+
+def test_rack_frames_over_the_bus_give_the_in_process_objects(tw, seen) -> None:
+    layout = tw.world.layout
+    frames = [_over_the_bus(f) for f in capture_rack_frames(tw.world, np.random.default_rng(1))]
+    assert [f.name for f in frames] == rack_camera_names(list(tw.world.cameras))
+    split = rack_objects_in(frames, tw.fixtures, layout)
+    _alike(split, seen)
+    # against the pre-split arithmetic on the same rendered frames
+    clean = [tw.world.capture(f.name) for f in frames]
+    rng = np.random.default_rng(1)
+    views = [rack_region(_pre_split_view(f, rng), layout) for f in clean]
+    _alike(split, perceive_rack_objects(views, tw.fixtures, shelf_z=layout.rack_z))
+
+
+def test_a_table_frame_over_the_bus_gives_the_in_process_table(tw) -> None:
+    layout = tw.world.layout
+    frame = capture_frame(tw.world, "table", np.random.default_rng(2))
+    assert np.array_equal(_over_the_bus(frame).depth, frame.depth)
+    split = table_in(_over_the_bus(frame), layout)
+    here = see_table(tw, np.random.default_rng(2))
+    cloud = table_region(
+        _pre_split_view(tw.world.capture("table"), np.random.default_rng(2)), layout
+    )
+    before = perceive_table(cloud.points, cloud.colours)
+    for other in (here, before):
+        for field in ("object_xy", "target_xy", "obstacles_xy", "obstacle_radii"):
+            assert np.allclose(getattr(split, field), getattr(other, field), atol=1e-4), field
+    xy = object_in(_over_the_bus(frame), layout)
+    assert np.allclose(xy, perceive_object(cloud.points, cloud.colours), atol=1e-4)
+
+
+def test_depth_noise_is_drawn_like_the_pre_split_cloud(tw) -> None:
+    frame = tw.world.capture("table")
+    noisy = with_depth_noise(frame, np.random.default_rng(4), 0.002)
+    assert noisy.depth.dtype == np.float32 and np.array_equal(noisy.depth > 0, frame.depth > 0)
+    moved = (noisy.depth - frame.depth)[frame.depth > 0]
+    assert 0.0015 < float(np.std(moved)) < 0.0025
+    points, _ = frame.point_cloud(np.random.default_rng(4), 0.002)
+    assert np.allclose(noisy.point_cloud()[0], points, atol=1e-5)
+    with pytest.raises(ToolcogError, match="sigma"):
+        with_depth_noise(frame, np.random.default_rng(4), -1.0)

@@ -3,7 +3,8 @@
 Conventions: a camera *body* frame (SAPIEN's) has x forward along the view axis, y left,
 z up. ``CameraFrame.T_world_camera`` is the *optical* frame (OpenCV: x right, y down,
 z forward), which goes with the pinhole intrinsics ``K`` (the model, and the back-projection
-of depth to points, are :mod:`toolcog.kinematics.pinhole`'s).
+of depth to points, are :mod:`toolcog.kinematics.pinhole`'s). The frame itself,
+:class:`~toolcog.perception.camera_frames.CameraFrame`, is plain data.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from numpy.typing import ArrayLike
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.pinhole import Pinhole, look_at_optical
-from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.kinematics.poses import SE3
+from toolcog.perception.camera_frames import CameraFrame
 
 # Optical axes (x right, y down, z forward) expressed in the body frame (x fwd, y left, z up).
 R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
@@ -60,49 +62,6 @@ class CameraSpec:
 def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> SE3:
     """Body pose (x forward, y left, z up) of a camera at ``eye`` looking at ``target``."""
     return look_at_optical(eye, target, up) @ SE3(R_BODY_OPTICAL.T, np.zeros(3))
-
-
-@dataclass(frozen=True)
-class CameraFrame:
-    """One RGBD frame.
-
-    Fields:
-        name: camera name.
-        rgb: (H, W, 3) uint8 colour image.
-        depth: (H, W) float32 depth along the optical axis [m]; 0 where nothing was seen.
-        K: (3, 3) pinhole intrinsics [px].
-        T_world_camera: optical frame in the world.
-    """
-
-    name: str
-    rgb: np.ndarray
-    depth: np.ndarray
-    K: FloatArray
-    T_world_camera: SE3
-
-    @property
-    def pinhole(self) -> Pinhole:
-        """The camera's intrinsics and image size."""
-        height, width = self.depth.shape
-        return Pinhole.from_matrix(self.K, width, height)
-
-    def point_cloud(
-        self, rng: np.random.Generator | None = None, depth_noise: float = 0.0
-    ) -> tuple[FloatArray, np.ndarray]:
-        """Points (n, 3) in the world frame [m] and their colours (n, 3) uint8.
-
-        Args:
-            rng: generator for the depth noise (needed when ``depth_noise`` > 0).
-            depth_noise: standard deviation of Gaussian noise added to the depth [m].
-        """
-        points, v, u = self.pinhole.depth_to_points(self.depth)
-        if depth_noise > 0:
-            if rng is None:
-                raise ToolcogError("depth noise needs a random generator")
-            noise = rng.normal(0.0, depth_noise, size=self.depth.shape)[v, u]
-            # a point moves along its pixel's ray, in proportion to its depth
-            points = points * ((points[:, 2] + noise) / points[:, 2])[:, None]
-        return self.T_world_camera.apply(points), self.rgb[v, u]
 
 
 def capture(camera: sapien.render.RenderCameraComponent) -> CameraFrame:

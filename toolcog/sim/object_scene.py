@@ -20,10 +20,17 @@ import trimesh
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_x, rotation_y, rotation_z
-from toolcog.layout import PlacedObject, WorldLayout
+from toolcog.layout import PlacedObject, WorldLayout, board_front_y
 from toolcog.objects.convex_pieces import convex_pieces
 from toolcog.objects.library import FunctionalRegion, ObjectModel
-from toolcog.sim.cameras import CameraFrame, CameraSpec, look_at
+from toolcog.perception.camera_frames import (
+    CameraFrame,
+    ViewCloud,
+    frame_cloud,
+    with_depth_noise,
+)
+from toolcog.perception.regions import rack_camera_names, rack_region
+from toolcog.sim.cameras import CameraSpec, look_at
 from toolcog.sim.world import World
 
 TOOL_COLOUR = (0.25, 0.45, 0.8, 1.0)
@@ -48,11 +55,6 @@ class PlacedMesh:
         """The object's true functional regions in the world frame."""
         T = self.T_world_object
         return tuple(r.transformed(T.rotation, T.translation) for r in self.model.regions)
-
-
-def board_front_y(layout: WorldLayout) -> float:
-    """World y [m] of the rack board's front face (the board stands on the shelf's -y edge)."""
-    return layout.rack_center[1] - 0.5 * layout.rack_size[1]
 
 
 def rack_cameras(
@@ -237,41 +239,19 @@ def add_dynamic_mesh_object(
     return body
 
 
-@dataclass(frozen=True)
-class RenderedCloud:
-    """A camera's view as a world-frame cloud: points (N, 3) [m], colours (N, 3) RGB in
-    [0, 1], and the camera's optical centre (3,) [m] (the viewpoint for normals)."""
-
-    points: FloatArray
-    colours: FloatArray
-    viewpoint: FloatArray
+def capture_frame(
+    world: World, camera: str, rng: np.random.Generator, depth_noise: float = 0.001
+) -> CameraFrame:
+    """Render ``camera`` as the depth sensor delivers it: Gaussian noise of ``depth_noise``
+    [m] on each seen pixel's depth (:func:`~toolcog.perception.camera_frames.with_depth_noise`)."""
+    return with_depth_noise(world.capture(camera), rng, depth_noise)
 
 
 def render_cloud(
     world: World, camera: str, rng: np.random.Generator, depth_noise: float = 0.001
-) -> RenderedCloud:
-    """Render ``camera`` and back-project its depth (Gaussian noise ``depth_noise`` [m])."""
-    frame: CameraFrame = world.capture(camera)
-    points, rgb = frame.point_cloud(rng, depth_noise)
-    return RenderedCloud(points, rgb.astype(float) / 255.0, frame.T_world_camera.translation)
-
-
-def rack_region(cloud: RenderedCloud, layout: WorldLayout, margin: float = 0.15) -> RenderedCloud:
-    """The points in the rack's volume (above the shelf, over the board's width with
-    ``margin`` [m] to spare, from behind the board to the shelf's front edge): the camera's
-    region of interest, without the floor, the shelf top and whatever stands beyond."""
-    p = cloud.points
-    rx, ry = layout.rack_center
-    half_x = 0.5 * layout.rack_size[0] + margin
-    y_back = board_front_y(layout) - 0.05
-    y_front = ry + 0.5 * layout.rack_size[1]
-    keep = (
-        (np.abs(p[:, 0] - rx) < half_x)
-        & (p[:, 1] > y_back)
-        & (p[:, 1] < y_front)
-        & (p[:, 2] > layout.rack_z + 0.01)
-    )
-    return RenderedCloud(p[keep], cloud.colours[keep], cloud.viewpoint)
+) -> ViewCloud:
+    """Render ``camera`` (:func:`capture_frame`) and back-project its depth into the world."""
+    return frame_cloud(capture_frame(world, camera, rng, depth_noise))
 
 
 def rack_scene(
@@ -293,15 +273,24 @@ def hang_on_rack(world: World, model: ObjectModel, rng: np.random.Generator) -> 
     return placed
 
 
-def render_rack_views(
+def capture_rack_frames(
     world: World, rng: np.random.Generator, depth_noise: float = 0.001
-) -> list[RenderedCloud]:
-    """Every rack camera's view (``rack``, ``rack-low``; see :func:`rack_cameras`) cut to
-    the rack's volume, world frame."""
-    names = [name for name in world.cameras if name.startswith("rack")]
+) -> list[CameraFrame]:
+    """Every rack camera's frame (``rack``, ``rack-low``, ...; see :func:`rack_cameras`),
+    in the world's camera order (:func:`capture_frame`)."""
+    names = rack_camera_names(list(world.cameras))
     if not names:
         raise ToolcogError("the world has no rack camera")
-    return [rack_region(render_cloud(world, n, rng, depth_noise), world.layout) for n in names]
+    return [capture_frame(world, n, rng, depth_noise) for n in names]
+
+
+def render_rack_views(
+    world: World, rng: np.random.Generator, depth_noise: float = 0.001
+) -> list[ViewCloud]:
+    """Every rack camera's view (:func:`capture_rack_frames`) cut to the rack's volume,
+    world frame."""
+    frames = capture_rack_frames(world, rng, depth_noise)
+    return [rack_region(frame_cloud(f), world.layout) for f in frames]
 
 
 def render_rack_object(
@@ -310,7 +299,7 @@ def render_rack_object(
     depth_noise: float = 0.001,
     layout: WorldLayout | None = None,
     cameras: tuple[CameraSpec, ...] | None = None,
-) -> tuple[list[RenderedCloud], PlacedMesh]:
+) -> tuple[list[ViewCloud], PlacedMesh]:
     """``model`` hung on the rack and seen by the rack cameras: each view's cloud of the
     rack region (world frame) and where the object was placed."""
     layout = layout or WorldLayout()
