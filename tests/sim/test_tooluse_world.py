@@ -13,14 +13,9 @@ from tests.tooluse.test_perceive_tools import functional_near
 from toolcog.errors import ToolcogError
 from toolcog.messages import decode, encode
 from toolcog.messages.sensors import RgbdFrame
+from toolcog.messages.sim import frame_message, message_frame
 from toolcog.objects.fixtures import outside_boxes
-from toolcog.perception.camera_frames import (
-    CameraFrame,
-    ViewCloud,
-    frame_message,
-    message_frame,
-    with_depth_noise,
-)
+from toolcog.perception.camera_frames import CameraFrame, ViewCloud, with_depth_noise
 from toolcog.perception.rack import SeenObject, perceive_rack_objects
 from toolcog.perception.regions import rack_camera_names, rack_region, table_region
 from toolcog.perception.template import example_template_sets

@@ -1,7 +1,8 @@
 """RGBD camera frames as plain data, the depth sensor's noise, and frames to world clouds.
 
 A :class:`CameraFrame` is what a camera delivers (a simulated one in :mod:`toolcog.sim`, a
-real one, or one off the bus as an :class:`~toolcog.messages.sensors.RgbdFrame`): colour,
+real one, or one off the bus: :mod:`toolcog.messages.sim` converts an
+:class:`~toolcog.messages.sensors.RgbdFrame`): colour,
 depth along the optical axis [m], the pinhole intrinsics ``K`` and the optical frame's
 pose ``T_world_camera`` (OpenCV: x right, y down, z forward; model and back-projection as
 :mod:`toolcog.kinematics.pinhole`). Pure numpy: no renderer.
@@ -16,7 +17,6 @@ import numpy as np
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.pinhole import Pinhole
 from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.messages.sensors import RgbdFrame
 
 
 @dataclass(frozen=True)
@@ -93,33 +93,3 @@ def frame_cloud(frame: CameraFrame) -> ViewCloud:
     """``frame``'s depth back-projected into the world, with its pixels' colours."""
     points, rgb = frame.point_cloud()
     return ViewCloud(points, rgb.astype(float) / 255.0, frame.T_world_camera.translation)
-
-
-def frame_message(frame: CameraFrame, seq: int, stamp_s: float) -> RgbdFrame:
-    """``frame`` as the bus's :class:`RgbdFrame` (its ``seq``-th, taken at ``stamp_s`` [s]
-    of the simulation clock); unseen pixels travel as NaN depth."""
-    depth = np.where(frame.depth > 0, frame.depth, np.nan).astype(np.float32)
-    return RgbdFrame(
-        camera=frame.name,
-        stamp_s=stamp_s,
-        seq=seq,
-        rgb=np.ascontiguousarray(frame.rgb, dtype=np.uint8),
-        depth=depth,
-        K=np.asarray(frame.K, dtype=float),
-        T_world_camera=frame.T_world_camera.as_matrix(),
-    )
-
-
-def message_frame(message: RgbdFrame) -> CameraFrame:
-    """The :class:`CameraFrame` an :class:`RgbdFrame` carries (NaN or non-positive depth:
-    nothing seen); ToolcogError for a pose that is not a rigid transform."""
-    depth = np.asarray(message.depth, dtype=np.float32)
-    depth = np.where(np.isfinite(depth) & (depth > 0), depth, np.float32(0.0))
-    m = np.asarray(message.T_world_camera, dtype=float)
-    try:
-        if not np.allclose(m[3], [0.0, 0.0, 0.0, 1.0]):
-            raise ValueError("its last row is not [0, 0, 0, 1]")
-        T = SE3.from_matrix(m)
-    except ValueError as exc:
-        raise ToolcogError(f"frame of camera {message.camera!r}: T_world_camera: {exc}") from exc
-    return CameraFrame(message.camera, message.rgb, depth, np.asarray(message.K, float), T)
