@@ -128,14 +128,27 @@ class RemoteRobotIO:
     Args:
         timeout_s: longest wait for any answer [s], plus, for a command, ``slowdown`` times
             the simulated time it commands.
+        on_command: called with the operation and the simulated time it commands [s]
+            before each command that moves the robot (e.g. to report progress).
     """
 
-    def __init__(self, bus: Bus, keys: Keys, timeout_s: float = 10.0, slowdown: float = 5.0):
+    #: The operations that move the robot.
+    COMMANDS = frozenset({"execute", "wait", "open_gripper", "hold_fingers", "close_gripper"})
+
+    def __init__(
+        self,
+        bus: Bus,
+        keys: Keys,
+        timeout_s: float = 10.0,
+        slowdown: float = 5.0,
+        on_command: Callable[[str, float], None] | None = None,
+    ):
         if not (timeout_s > 0 and slowdown >= 0):
             raise ToolcogError(
                 f"timeout_s must be > 0 and slowdown >= 0, got {timeout_s}, {slowdown}"
             )
         self.bus, self.keys, self.timeout_s, self.slowdown = bus, keys, timeout_s, slowdown
+        self.on_command = on_command
         #: op -> (queries, total round-trip wall time [s]) (for benchmarks).
         self.round_trips: dict[str, tuple[int, float]] = {}
         info = self._ask("info", RobotQuery(), RobotInfo)
@@ -143,6 +156,8 @@ class RemoteRobotIO:
         self._control_period = info.control_period_s
 
     def _ask(self, op: str, request: Message, reply: type[R], commanded_s: float = 0.0) -> R:
+        if op in self.COMMANDS and self.on_command is not None:
+            self.on_command(op, commanded_s)
         timeout = self.timeout_s + self.slowdown * commanded_s
         started = time.perf_counter()
         replies = self.bus.query(self.keys.sim_robot(op), encode(request), timeout_s=timeout)
