@@ -161,14 +161,14 @@ class RemoteRobotIO:
         timeout = self.timeout_s + self.slowdown * commanded_s
         started = time.perf_counter()
         replies = self.bus.query(self.keys.sim_robot(op), encode(request), timeout_s=timeout)
+        waited = time.perf_counter() - started
         count, total = self.round_trips.get(op, (0, 0.0))
-        self.round_trips[op] = (count + 1, total + time.perf_counter() - started)
-        if not replies:
-            raise RobotIOError(f"the sim did not answer robot/{op} within {timeout:.1f} s")
+        self.round_trips[op] = (count + 1, total + waited)
+        if not replies or replies[0].timed_out:
+            why = f"within {timeout:.1f} s" if waited >= 0.9 * timeout else "(no sim serves it)"
+            raise RobotIOError(f"the sim did not answer robot/{op} {why}")
         answer = replies[0]
         if not answer.ok:
-            if answer.timed_out:
-                raise RobotIOError(f"the sim did not answer robot/{op} within {timeout:.1f} s")
             raise RobotIOError(f"robot/{op} failed: {_reason(answer.payload)}")
         try:
             return decode(answer.payload, reply)

@@ -226,7 +226,7 @@ class ExecutorService:
         timeout = self.timeouts.query_s
         replies = self.bus.query(key, payload, timeout_s=timeout)
         if not replies or replies[0].timed_out:
-            raise SimUnavailable(f"no answer on {key} within {timeout:g} s")
+            raise SimUnavailable(f"no answer on {key} (waited {timeout:g} s at most)")
         reply = replies[0]
         if not reply.ok:
             try:
