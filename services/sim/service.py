@@ -48,6 +48,7 @@ from toolcog.messages.sim import (
 )
 from toolcog.messages.tree import to_tree
 from toolcog.perception.camera_frames import CameraFrame
+from toolcog.perception.regions import rack_camera_names
 from toolcog.sim.object_scene import capture_frame
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
 from toolcog.sim.world import WorldLayout
@@ -338,7 +339,10 @@ class SimService:
         with self.lock:
             loaded = self.loaded
             if loaded is not None and self._busy == 0:
-                self._publish_frames(loaded, list(loaded.tw.world.cameras))
+                # the table camera first: the object is looked at after every push
+                names = list(loaded.tw.world.cameras)
+                racks = rack_camera_names(names)
+                self._publish_frames(loaded, [n for n in names if n not in racks] + racks)
             self._frames_due = False
 
     def _idle_tick(self, tick: float) -> None:
