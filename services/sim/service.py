@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import re
-import sys
 import threading
 import time
 from collections.abc import Mapping
@@ -54,6 +53,7 @@ from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
 from toolcog.sim.world import WorldLayout
 from toolcog.tooluse.scene import Scene, parse_scene
 from toolcog_services.node import Rejected, ServiceNode
+from toolcog_services.robot_io_remote import serve_robot_io
 from toolcog_services.sim.scene_robot import SceneRobotIO, SteppedRobotIO
 
 SERVICE = "sim"
@@ -370,20 +370,7 @@ def truth_of(loaded: Loaded, request: TruthRequest) -> Truth:
     )
 
 
-def mount_robot_io(node: ServiceNode, io: SceneRobotIO, lock: threading.Lock) -> bool:
-    """The one place the robot's operations are served: helper H1's
-    ``toolcog_services.robot_io_remote.serve_robot_io(node, io, lock)`` answers
-    ``…/sim/robot/<op>``, taking ``lock`` around each operation. False (and a line on the
-    log) while that module is not there."""
-    import importlib
-
-    try:
-        remote = importlib.import_module("toolcog_services.robot_io_remote")
-    except ImportError:
-        print(
-            "sim: no robot-io server (toolcog_services.robot_io_remote): robot ops not served",
-            file=sys.stderr,
-        )
-        return False
-    remote.serve_robot_io(node, io, lock)
-    return True
+def mount_robot_io(node: ServiceNode, io: SceneRobotIO, lock: threading.Lock) -> None:
+    """The one place the robot's operations are served: ``…/sim/robot/<op>`` answered by
+    :func:`toolcog_services.robot_io_remote.serve_robot_io`, each under ``lock``."""
+    serve_robot_io(node, io, lock)

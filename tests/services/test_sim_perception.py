@@ -46,6 +46,7 @@ from toolcog.tooluse.camera_views import rack_objects_in, table_in
 from toolcog_services.local_bus import LocalBus
 from toolcog_services.node import ServiceNode
 from toolcog_services.perception.service import PerceptionService
+from toolcog_services.robot_io_remote import RemoteRobotIO
 from toolcog_services.sim.service import SimRates, SimService
 
 pytestmark = pytest.mark.slow
@@ -72,14 +73,13 @@ class Stack:
         return reply
 
     def after_a_command(self, key: str, request: PerceptionRequest) -> Any:
-        """Query ``key`` on a thread, then let the robot hold still a moment (a command):
-        its frames answer the query."""
+        """Query ``key`` on a thread, then let the robot hold still a moment (a command
+        over the bus, as the executor sends them): its frames answer the query."""
         replies: list[Any] = []
         asking = threading.Thread(target=lambda: replies.append(self.ask(key, encode(request))))
         asking.start()
         time.sleep(0.2)  # the query has arrived
-        with self.sim.lock:
-            self.sim.robot_io.wait(0.05)
+        RemoteRobotIO(self.bus, self.keys).wait(0.05)
         asking.join(timeout=120.0)
         return replies[0]
 
@@ -238,3 +238,21 @@ def test_bad_input_is_reported_and_both_keep_serving(stack: Stack) -> None:
     assert len(stack.errors["perception"]) == before + 1
     # the loaded scene is still there and served
     assert decode(stack.ask(keys.sim_scene, b"").payload, SceneInfo).scene_id == stack.info.scene_id
+
+
+def test_after_a_command_over_the_bus_every_camera_sends_a_frame_table_first(stack: Stack) -> None:
+    keys = stack.keys
+    robot = RemoteRobotIO(stack.bus, keys)
+    assert list(robot.joint_names) == stack.info.joint_names
+    start = len(stack.bus.published)
+    robot.wait(0.05)
+    deadline = time.monotonic() + 30.0
+    cameras = [c.name for c in stack.info.cameras]
+    while time.monotonic() < deadline:
+        sent = [
+            k for k, _ in stack.bus.published[start:] if k.startswith(f"{keys.root}/sim/camera/")
+        ]
+        if len(sent) >= len(cameras):
+            break
+        time.sleep(0.05)
+    assert sent[: len(cameras)] == [keys.sim_camera(n) for n in ["table", *cameras[:3]]]
