@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import re
-import sys
 import threading
 import time
 from collections.abc import Mapping
@@ -48,11 +47,13 @@ from toolcog.messages.sim import (
 )
 from toolcog.messages.tree import to_tree
 from toolcog.perception.camera_frames import CameraFrame
+from toolcog.perception.regions import rack_camera_names
 from toolcog.sim.object_scene import capture_frame
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
 from toolcog.sim.world import WorldLayout
 from toolcog.tooluse.scene import Scene, parse_scene
 from toolcog_services.node import Rejected, ServiceNode
+from toolcog_services.robot_io_remote import serve_robot_io
 from toolcog_services.sim.scene_robot import SceneRobotIO, SteppedRobotIO
 
 SERVICE = "sim"
@@ -338,7 +339,10 @@ class SimService:
         with self.lock:
             loaded = self.loaded
             if loaded is not None and self._busy == 0:
-                self._publish_frames(loaded, list(loaded.tw.world.cameras))
+                # the table camera first: the object is looked at after every push
+                names = list(loaded.tw.world.cameras)
+                racks = rack_camera_names(names)
+                self._publish_frames(loaded, [n for n in names if n not in racks] + racks)
             self._frames_due = False
 
     def _idle_tick(self, tick: float) -> None:
@@ -366,20 +370,7 @@ def truth_of(loaded: Loaded, request: TruthRequest) -> Truth:
     )
 
 
-def mount_robot_io(node: ServiceNode, io: SceneRobotIO, lock: threading.Lock) -> bool:
-    """The one place the robot's operations are served: helper H1's
-    ``toolcog_services.robot_io_remote.serve_robot_io(node, io, lock)`` answers
-    ``…/sim/robot/<op>``, taking ``lock`` around each operation. False (and a line on the
-    log) while that module is not there."""
-    import importlib
-
-    try:
-        remote = importlib.import_module("toolcog_services.robot_io_remote")
-    except ImportError:
-        print(
-            "sim: no robot-io server (toolcog_services.robot_io_remote): robot ops not served",
-            file=sys.stderr,
-        )
-        return False
-    remote.serve_robot_io(node, io, lock)
-    return True
+def mount_robot_io(node: ServiceNode, io: SceneRobotIO, lock: threading.Lock) -> None:
+    """The one place the robot's operations are served: ``…/sim/robot/<op>`` answered by
+    :func:`toolcog_services.robot_io_remote.serve_robot_io`, each under ``lock``."""
+    serve_robot_io(node, io, lock)
