@@ -11,7 +11,7 @@ from toolcog.config import read_mapping
 from toolcog.errors import ConfigError, ToolcogError
 from toolcog.messages import Keys, MessageError, decode, encode
 from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
-from toolcog.messages.codec import describe_errors
+from toolcog.messages.codec import M, describe_errors
 from toolcog.messages.common import ErrorReport
 from toolcog_services.bus import Bus
 
@@ -45,26 +45,32 @@ def request_plan(bus: Bus, keys: Keys, request: SolveRequest, *, timeout_s: floa
     """
     if request.timeout_s is None:
         request = request.model_copy(update={"timeout_s": timeout_s})
+    return ask(bus, keys.augmentation_solve, encode(request), Plan, timeout_s=timeout_s)
+
+
+def ask(bus: Bus, key: str, payload: bytes, reply_type: type[M], *, timeout_s: float) -> M:
+    """The ``reply_type`` answer of the augmentation instance serving ``key``, or
+    ToolcogError with the one-line reason (no instance, no answer in time, rejected)."""
     start = time.monotonic()
-    replies = bus.query(keys.augmentation_solve, encode(request), timeout_s=timeout_s)
+    replies = bus.query(key, payload, timeout_s=timeout_s)
     if not replies:
         raise ToolcogError(
-            f"no augmentation instance serves {keys.augmentation_solve} (no answer after "
+            f"no augmentation instance serves {key} (no answer after "
             f"{time.monotonic() - start:.1f} s; is the stack up? see 'toolcog status')"
         )
     reply = replies[0]
     if reply.timed_out:
         raise ToolcogError(
-            f"no answer on {keys.augmentation_solve} within {timeout_s} s (instance busy? "
+            f"no answer on {key} within {timeout_s} s (instance busy? "
             "see 'toolcog status'; a larger --timeout waits longer)"
         )
     if reply.transport:
         text = reply.payload.decode(errors="replace")[:200]
-        raise ToolcogError(f"the query on {keys.augmentation_solve} failed in transport: {text}")
+        raise ToolcogError(f"the query on {key} failed in transport: {text}")
     try:
         if not reply.ok:
             report = decode(reply.payload, ErrorReport)
             raise ToolcogError(f"augmentation rejected the request: {report.reason}")
-        return decode(reply.payload, Plan)
+        return decode(reply.payload, reply_type)
     except MessageError as error:
         raise ToolcogError(f"unreadable answer from augmentation: {error}") from error

@@ -7,6 +7,8 @@ Inputs (all queryables):
   the plan one instance would give.
 - ``…/augmentation/part/<instance>``: a SolvePart (one tool) from a coordinating instance.
 - ``…/augmentation/health``: empty or a HealthRequest; answered with Health by every instance.
+- ``…/augmentation/robot/…``: the full-robot augmentation of the tool-use pipeline
+  (``toolcog_services.augmentation.robot_service``), split across instances the same way.
 
 A bad input is answered with an ErrorReport, published on ``…/error/augmentation``, and the
 loop goes on. Work is bounded (``RequestBounds``): a request has at most ``max_tools`` tools,
@@ -22,7 +24,6 @@ from __future__ import annotations
 
 import functools
 import os
-import queue
 import socket
 import sys
 import threading
@@ -45,7 +46,9 @@ from toolcog.messages.common import ErrorReport, Health, HealthRequest
 from toolcog.planar.solve import METHODS
 from toolcog.planar.task import PlanarTask
 from toolcog_services.augmentation.merge import merge
+from toolcog_services.augmentation.robot_service import RobotAugmentation
 from toolcog_services.augmentation.solver import ToolCache, parse_request_task, solve_tool
+from toolcog_services.augmentation.work import Deadline, Rejected, Work, ask_peer, share_out
 from toolcog_services.bus import Bus, Closeable, Query, QueryHandler
 from toolcog_services.fair_turns import FairTurns
 
@@ -77,52 +80,6 @@ class RequestBounds:
 
 class DuplicateInstance(ToolcogError):
     """Another live instance already uses this instance name."""
-
-
-class _Deadline:
-    """When a request's asker gives up (``timeout_s`` after it reached this instance), and
-    how long the request has held a worker (``held_s``), against its ``budget_s``."""
-
-    def __init__(
-        self, arrived: float, timeout_s: float | None, request_id: str, budget_s: float
-    ) -> None:
-        self.arrived = arrived
-        self.timeout_s = timeout_s
-        self.request_id = request_id
-        self.budget_s = budget_s
-        self.held_s = 0.0
-
-    def remaining(self) -> float | None:
-        """Seconds left [s] (<= 0 when expired), None without a deadline."""
-        if self.timeout_s is None:
-            return None
-        return self.timeout_s - (time.monotonic() - self.arrived)
-
-    def check(self) -> None:
-        """Raise Rejected if the deadline has passed or the budget is spent."""
-        left = self.remaining()
-        if left is not None and left <= 0:
-            raise Rejected(
-                f"request expired: it reached this instance {time.monotonic() - self.arrived:.3g}"
-                f" s ago, past its timeout_s of {self.timeout_s:g} s; not solved",
-                self.request_id,
-            )
-        if self.held_s >= self.budget_s:
-            raise Rejected(
-                f"request over budget: it held a worker for {self.held_s:.3g} s, and one request "
-                f"may hold one for {self.budget_s:g} s; not finished (ask with fewer tools or a "
-                "smaller nsim)",
-                self.request_id,
-            )
-
-
-class Rejected(Exception):
-    """An input that cannot be served; ``reason`` goes back to the asker."""
-
-    def __init__(self, reason: str, request_id: str | None = None) -> None:
-        super().__init__(reason)
-        self.reason = reason
-        self.request_id = request_id
 
 
 class AugmentationService:
@@ -159,6 +116,11 @@ class AugmentationService:
         self._turns = FairTurns(self.bounds.workers)
         self._declared: list[Closeable] = []
         self._tools = ToolCache()
+        self.robot = RobotAugmentation(self)
+
+    def log(self, text: str) -> None:
+        """One line to this instance's log."""
+        self._log(text)
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -173,11 +135,12 @@ class AugmentationService:
         if self.check_name:
             self._check_name_free()
         self._declared += [
-            self.bus.answer(self.keys.augmentation_solve, self._admit(self._solve), complete=True),
+            self.bus.answer(self.keys.augmentation_solve, self.admit(self._solve), complete=True),
             self.bus.answer(
-                self.keys.augmentation_part(self.instance), self._admit(self._part), complete=True
+                self.keys.augmentation_part(self.instance), self.admit(self._part), complete=True
             ),
             self.bus.answer(self.keys.augmentation_health, self._on_health),
+            *self.robot.declare(),
         ]
         self._declared.append(self.bus.declare_alive(self.keys.alive(SERVICE, self.instance)))
 
@@ -224,6 +187,7 @@ class AugmentationService:
                 self.keys.augmentation_solve,
                 self.keys.augmentation_part(self.instance),
                 self.keys.augmentation_health,
+                *self.robot.answers,
             ],
             publishes=[self.keys.augmentation_plan, self.keys.error(SERVICE)],
             methods=list(METHODS),
@@ -275,7 +239,7 @@ class AugmentationService:
                 self._handled += 1
         query.reply(answer)
 
-    def _admit(self, work: Callable[..., bytes]) -> QueryHandler:
+    def admit(self, work: Callable[..., bytes]) -> QueryHandler:
         """A handler that serves each query with ``work`` on a thread of its own, or refuses
         it as busy when ``max_pending`` requests are already in."""
 
@@ -312,9 +276,9 @@ class AugmentationService:
             with self._counter_lock:
                 self._pending.discard(threading.current_thread())
 
-    def _deadline(self, arrived: float, problem: SolveRequest | SolvePart) -> _Deadline:
+    def _deadline(self, arrived: float, problem: SolveRequest | SolvePart) -> Deadline:
         """The request's deadline and budget; rejects one with more tools than allowed."""
-        deadline = _Deadline(arrived, problem.timeout_s, problem.request_id, self.bounds.budget_s)
+        deadline = Deadline(arrived, problem.timeout_s, problem.request_id, self.bounds.budget_s)
         if len(problem.tools) > self.bounds.max_tools:
             raise Rejected(
                 f"{len(problem.tools)} tools in one request; this instance takes at most "
@@ -331,7 +295,7 @@ class AugmentationService:
         task: PlanarTask,
         index: int,
         spec: ToolSpec,
-        deadline: _Deadline,
+        deadline: Deadline,
     ) -> ToolResult:
         """Tool ``spec`` (at ``index`` in the request) with the problem's method, nsim, seed,
         in a turn at a worker, shared after each slice and counted against the budget."""
@@ -414,17 +378,13 @@ class AugmentationService:
             raise Rejected(str(error), request.request_id) from error
         n_tools = len(request.tools)
         peers = self.live_instances()[1:] if request.split and n_tools > 1 else []
-        work = _Work(n_tools)
-        threads = [
-            threading.Thread(target=self._feed_peer, args=(request, peer, work, deadline))
-            for peer in peers[: n_tools - 1]
-        ]
-        for thread in threads:
-            thread.start()
-        self._solve_here(request, task, work, deadline)
-        for thread in threads:
-            thread.join()
-        self._solve_here(request, task, work, deadline)  # tools a failed peer handed back
+        work: Work[ToolResult] = Work(n_tools)
+        share_out(
+            work,
+            peers,
+            lambda peer, index: self._ask_part(request, peer, index, deadline),
+            lambda index: self._solve_here(request, task, index, deadline),
+        )
         if work.error is not None:
             raise Rejected(work.error, request.request_id)
         results = [work.solved[i] for i in range(n_tools)]
@@ -442,33 +402,13 @@ class AugmentationService:
         return payload
 
     def _solve_here(
-        self, request: SolveRequest, task: PlanarTask, work: _Work, deadline: _Deadline
-    ) -> None:
-        while (index := work.next()) is not None:
-            try:
-                deadline.check()
-                work.solved[index] = self._solve_one(
-                    request, task, index, request.tools[index], deadline
-                )
-            except Rejected as error:
-                work.fail(error.reason)
-                return
-            except ToolcogError as error:
-                work.fail(str(error))
-                return
-
-    def _feed_peer(
-        self, request: SolveRequest, peer: str, work: _Work, deadline: _Deadline
-    ) -> None:
-        while (index := work.next()) is not None:
-            result = self._ask_part(request, peer, index, deadline)
-            if result is None:  # hand the tool back and stop using this peer
-                work.give_back(index)
-                return
-            work.solved[index] = result
+        self, request: SolveRequest, task: PlanarTask, index: int, deadline: Deadline
+    ) -> ToolResult:
+        deadline.check()
+        return self._solve_one(request, task, index, request.tools[index], deadline)
 
     def _ask_part(
-        self, request: SolveRequest, peer: str, index: int, deadline: _Deadline
+        self, request: SolveRequest, peer: str, index: int, deadline: Deadline
     ) -> ToolResult | None:
         """Tool ``index`` of ``request`` solved by ``peer``, or None if that failed."""
         left = deadline.remaining()
@@ -485,46 +425,7 @@ class AugmentationService:
             timeout_s=left,
         )
         timeout_s = self.part_timeout_s if left is None else min(self.part_timeout_s, left)
-        try:
-            replies = self.bus.query(
-                self.keys.augmentation_part(peer), encode(part), timeout_s=timeout_s
-            )
-            ok = [r for r in replies if r.ok]
-            if not ok:
-                reasons = [r.payload[:200] for r in replies] or "no answer"
-                self._log(f"augmentation[{self.instance}]: part on {peer} failed: {reasons}")
-                return None
-            reply = decode(ok[0].payload, PartReply)
-        except Exception as error:  # any failure falls back to solving here
-            self._log(f"augmentation[{self.instance}]: part on {peer} failed: {error}")
-            return None
-        if [r.index for r in reply.results] != [index]:
-            self._log(f"augmentation[{self.instance}]: {peer} answered other tools")
-            return None
-        return reply.results[0]
-
-
-class _Work:
-    """The tools of one request still to solve, shared by the coordinator and its feeders."""
-
-    def __init__(self, n_tools: int) -> None:
-        self._pending: queue.SimpleQueue[int] = queue.SimpleQueue()
-        for index in range(n_tools):
-            self._pending.put(index)
-        self.solved: dict[int, ToolResult] = {}
-        self.error: str | None = None
-
-    def next(self) -> int | None:
-        """The next tool to solve, or None when none is left or the request failed."""
-        if self.error is not None:
-            return None
-        try:
-            return self._pending.get_nowait()
-        except queue.Empty:
-            return None
-
-    def give_back(self, index: int) -> None:
-        self._pending.put(index)
-
-    def fail(self, reason: str) -> None:
-        self.error = reason
+        key = self.keys.augmentation_part(peer)
+        return ask_peer(
+            self.bus, key, encode(part), PartReply, index, timeout_s, self._log, self.instance
+        )

@@ -267,9 +267,16 @@ def choose_tool(
     progress: Callable[[int], None] | None = None,
 ) -> ToolChoice:
     """Search every tool; the highest utility wins (ties: the first in ``tools``)."""
-    results = tuple(
-        solve_tool(task, t, robot, motion, method, nsim, seed, params, progress) for t in tools
+    return choice_of(
+        [solve_tool(task, t, robot, motion, method, nsim, seed, params, progress) for t in tools]
     )
+
+
+def choice_of(searches: Sequence[ToolAugmentation]) -> ToolChoice:
+    """The choice among the tools' searches, in tool order (wherever each search ran):
+    the highest utility wins (ties: the first), or "no tool can do this" with each
+    tool's reason."""
+    results = tuple(searches)
     feasible = [r for r in results if r.feasible]
     if not feasible:
         why = "; ".join(f"{r.tool}: {r.reason}" for r in results) or "no tool on the rack"

@@ -1,0 +1,334 @@
+"""The full-robot augmentation, mounted in an augmentation instance beside the planar solve.
+
+Inputs (queryables, each request on a thread of its own, bounded as the planar ones):
+- ``…/augmentation/robot/solve``: a RobotSolveRequest, answered with a RobotChoiceReply
+  (the ToolChoice of :func:`~toolcog.tooluse.robot_solve.choose_tool`). Its tools go one
+  at a time to the live instances as they come free (this one included), each searched
+  with the request's method, nsim and seed, and are merged in tool order into the choice
+  one instance gives.
+- ``…/augmentation/robot/part/<instance>``: a RobotSolvePart (one tool) from a coordinator.
+- ``…/augmentation/robot/hand``: a HandRequest, answered with a HandReply.
+- ``…/augmentation/robot/replan``: a ReplanRequest, answered with a ReplanReply.
+
+Every plan answered is also published as a RobotPlan on ``…/augmentation/plan``. A bad
+input is answered with an ErrorReport (also on ``…/error/augmentation``) and the instance
+keeps serving.
+
+One robot search runs at a time in an instance (its own FairTurns with one worker, shared
+after each MCTS simulation): a kept robot's Pinocchio data and IK solver serve one search
+at a time, so more robot throughput comes from more instances, which the split uses.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3
+from toolcog.messages import MessageError, decode, encode
+from toolcog.messages.codec import Message
+from toolcog.messages.tooluse import (
+    HandReply,
+    HandRequest,
+    ReplanReply,
+    ReplanRequest,
+    RobotChoiceReply,
+    RobotPartReply,
+    RobotPlan,
+    RobotSolvePart,
+    RobotSolveRequest,
+    RobotToolResult,
+)
+from toolcog.messages.tree import from_tree, to_tree
+from toolcog.planar.task import PlanarTask
+from toolcog.tooluse.hand_check import plan_by_hand
+from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.replan import replan_held
+from toolcog.tooluse.robot_solve import ToolAugmentation, choice_of
+from toolcog_services.augmentation.robot_solver import (
+    RobotCache,
+    RobotWorld,
+    parse_joints,
+    parse_task,
+    search_tool,
+    world_of,
+)
+from toolcog_services.augmentation.work import Deadline, Rejected, Work, ask_peer, share_out
+from toolcog_services.bus import Closeable, Query
+from toolcog_services.fair_turns import FairTurns
+
+if TYPE_CHECKING:
+    from toolcog_services.augmentation.service import AugmentationService
+
+M = TypeVar("M", bound=Message)
+T = TypeVar("T")
+
+
+class RobotAugmentation:
+    """The robot keys of one augmentation instance (``service``: its bus, keys, bounds,
+    admission and rejection)."""
+
+    def __init__(self, service: AugmentationService, cache: RobotCache | None = None) -> None:
+        self.service = service
+        self.keys = service.keys
+        self.cache = cache or RobotCache()
+        self._turns = FairTurns(1)
+
+    @property
+    def answers(self) -> list[str]:
+        keys = self.keys
+        return [
+            keys.augmentation_robot_solve,
+            keys.augmentation_robot_part(self.service.instance),
+            keys.augmentation_robot_hand,
+            keys.augmentation_robot_replan,
+        ]
+
+    def declare(self) -> list[Closeable]:
+        """Declare the robot queryables on the service's bus."""
+        handlers = [self._solve, self._part, self._hand, self._replan]
+        bus, admit = self.service.bus, self.service.admit
+        return [
+            bus.answer(key, admit(work), complete=True)
+            for key, work in zip(self.answers, handlers, strict=True)
+        ]
+
+    # -- reading requests ------------------------------------------------------------------
+
+    def _read(self, query: Query, cls: type[M]) -> M:
+        try:
+            return decode(query.payload, cls)
+        except MessageError as error:
+            raise Rejected(str(error)) from error
+
+    def _deadline(self, arrived: float, request: Any, n_tools: int = 1) -> Deadline:
+        bounds = self.service.bounds
+        deadline = Deadline(arrived, request.timeout_s, request.request_id, bounds.budget_s)
+        if n_tools > bounds.max_tools:
+            raise Rejected(
+                f"{n_tools} tools in one request; this instance takes at most "
+                f"{bounds.max_tools} (send them in several requests)",
+                request.request_id,
+            )
+        deadline.check()
+        return deadline
+
+    @staticmethod
+    def _parsed(request_id: str, parse: Callable[[], T]) -> T:
+        """``parse()``, a ToolcogError (a bad tree or value) rejected with its reason."""
+        try:
+            return parse()
+        except ToolcogError as error:
+            raise Rejected(str(error), request_id) from error
+
+    def _publish(
+        self,
+        request_id: str,
+        kind: str,
+        feasible: bool,
+        reason: str,
+        tool: str | None,
+        plan: Any,
+        start: float,
+    ) -> None:
+        message = RobotPlan(
+            request_id=request_id,
+            kind=kind,  # type: ignore[arg-type]
+            instance=self.service.instance,
+            feasible=feasible,
+            reason=reason,
+            tool=tool,
+            plan=None if plan is None else to_tree(plan),
+            elapsed_s=time.perf_counter() - start,
+        )
+        self.service.bus.publish(self.keys.augmentation_plan, encode(message))
+
+    # -- the searches ----------------------------------------------------------------------
+
+    def _search(
+        self,
+        request: RobotSolveRequest | RobotSolvePart,
+        world: RobotWorld,
+        task: PlanarTask,
+        index: int,
+        deadline: Deadline,
+    ) -> RobotToolResult:
+        """Tool ``index`` of ``request`` searched here, in a turn shared after each
+        simulation and counted against the request's budget."""
+        held_before = deadline.held_s
+
+        def checkpoint(simulations: int) -> None:
+            turn.share()
+            deadline.held_s = held_before + turn.held_s
+            deadline.check()  # raises mid-search: the asker gave up, or the budget is spent
+
+        position = request.indices.index(index) if isinstance(request, RobotSolvePart) else index
+        with self._turns.turn() as turn:
+            try:
+                deadline.check()
+                tool = self.cache.tool(request.tools[position], f"tools[{position}]")
+                return search_tool(
+                    task,
+                    index,
+                    tool,
+                    self.cache.among(world, task),
+                    motion=request.motion,
+                    method=request.method,
+                    nsim=request.nsim,
+                    seed=request.seed,
+                    instance=self.service.instance,
+                    progress=checkpoint,
+                )
+            finally:
+                deadline.held_s = held_before + turn.held_s
+
+    def _solve(self, query: Query, arrived: float) -> bytes:
+        start = time.perf_counter()
+        request = self._read(query, RobotSolveRequest)
+        deadline = self._deadline(arrived, request, len(request.tools))
+        rid = request.request_id
+        task = self._parsed(rid, lambda: parse_task(request.task))
+        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
+        n_tools = len(request.tools)
+        peers = self.service.live_instances()[1:] if request.split and n_tools > 1 else []
+        work: Work[RobotToolResult] = Work(n_tools)
+        share_out(
+            work,
+            peers,
+            lambda peer, index: self._ask_part(request, peer, index, deadline),
+            lambda index: self._search(request, world, task, index, deadline),
+        )
+        if work.error is not None:
+            raise Rejected(work.error, rid)
+        results = [work.solved[i] for i in range(n_tools)]
+        searches: list[ToolAugmentation] = self._parsed(
+            rid,
+            lambda: [
+                from_tree(ToolAugmentation, r.augmentation, f"results[{r.index}]") for r in results
+            ],
+        )
+        choice = choice_of(searches)
+        reply = RobotChoiceReply(
+            request_id=rid,
+            choice=to_tree(choice),
+            solved_by=[r.instance for r in results],
+            solve_s=[r.solve_s for r in results],
+            coordinator=self.service.instance,
+            elapsed_s=time.perf_counter() - start,
+        )
+        best = choice.best
+        self._publish(
+            rid,
+            "choice",
+            best is not None,
+            choice.reason,
+            None if best is None else best.tool,
+            None if best is None else best.plan,
+            start,
+        )
+        return encode(reply)
+
+    def _ask_part(
+        self, request: RobotSolveRequest, peer: str, index: int, deadline: Deadline
+    ) -> RobotToolResult | None:
+        """Tool ``index`` of ``request`` searched by ``peer``, or None if that failed."""
+        left = deadline.remaining()
+        if left is not None and left <= 0:
+            return None  # searched here: that rejects it as expired
+        fields = request.model_dump(exclude={"tools", "split", "timeout_s"})
+        part = RobotSolvePart(
+            **fields, tools=[request.tools[index]], indices=[index], timeout_s=left
+        )
+        part_timeout = self.service.part_timeout_s
+        timeout_s = part_timeout if left is None else min(part_timeout, left)
+        key = self.keys.augmentation_robot_part(peer)
+        log, instance = self.service.log, self.service.instance
+        result: RobotToolResult | None = ask_peer(
+            self.service.bus, key, encode(part), RobotPartReply, index, timeout_s, log, instance
+        )
+        return result
+
+    def _part(self, query: Query, arrived: float) -> bytes:
+        start = time.perf_counter()
+        part = self._read(query, RobotSolvePart)
+        deadline = self._deadline(arrived, part, len(part.tools))
+        rid = part.request_id
+        task = self._parsed(rid, lambda: parse_task(part.task))
+        world = self._parsed(rid, lambda: world_of(part.robot, part.layout, part.fixtures))
+        results = []
+        for index in part.indices:
+            try:
+                results.append(self._search(part, world, task, index, deadline))
+            except ToolcogError as error:
+                raise Rejected(str(error), rid) from error
+        reply = RobotPartReply(
+            request_id=rid,
+            instance=self.service.instance,
+            results=results,
+            elapsed_s=time.perf_counter() - start,
+        )
+        return encode(reply)
+
+    def _hand(self, query: Query, arrived: float) -> bytes:
+        start = time.perf_counter()
+        request = self._read(query, HandRequest)
+        deadline = self._deadline(arrived, request)
+        rid = request.request_id
+        task = self._parsed(rid, lambda: parse_task(request.task))
+        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
+        with self._turns.turn():
+            deadline.check()
+            config = self._parsed(rid, lambda: self.cache.config(world.robot))
+            plan = plan_by_hand(task, config, request.motion, world.layout)
+        reply = HandReply(
+            request_id=rid,
+            plan=to_tree(plan),
+            instance=self.service.instance,
+            elapsed_s=time.perf_counter() - start,
+        )
+        self._publish(rid, "hand", plan.feasible, plan.reason, None, plan, start)
+        return encode(reply)
+
+    def _replan(self, query: Query, arrived: float) -> bytes:
+        start = time.perf_counter()
+        request = self._read(query, ReplanRequest)
+        deadline = self._deadline(arrived, request)
+        rid = request.request_id
+        task = self._parsed(rid, lambda: parse_task(request.task))
+        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
+        T_tcp_plane: SE3 = self._parsed(
+            rid, lambda: from_tree(SE3, request.T_tcp_plane, "T_tcp_plane")
+        )
+        with self._turns.turn():
+            deadline.check()
+            tool: PerceivedTool = self._parsed(rid, lambda: self.cache.tool(request.tool))
+            if request.grasp >= tool.tool2d.n_grasp:
+                raise Rejected(
+                    f"grasp {request.grasp} is not a grasp candidate of {tool.label!r} "
+                    f"(it has {tool.tool2d.n_grasp})",
+                    rid,
+                )
+            robot = self._parsed(rid, lambda: self.cache.among(world, task))
+            q_grasp = self._parsed(rid, lambda: parse_joints(request.q_grasp, robot.n))
+            found = replan_held(
+                task,
+                tool,
+                robot,
+                request.motion,
+                request.grasp,
+                request.orientation,
+                T_tcp_plane,
+                q_grasp,
+                nsim=request.nsim,
+                seed=request.seed,
+            )
+        reply = ReplanReply(
+            request_id=rid,
+            augmentation=to_tree(found),
+            instance=self.service.instance,
+            elapsed_s=time.perf_counter() - start,
+        )
+        self._publish(rid, "replan", found.feasible, found.reason, found.tool, found.plan, start)
+        return encode(reply)

@@ -1,0 +1,236 @@
+"""The full-robot augmentation through the service on the in-process bus (olivia, real
+Pinocchio/Coal searches): the answers equal the library's, one instance or two, and bad
+input is refused with the reason while the instance keeps serving."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from typing import Any
+
+import numpy as np
+import pytest
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.poses import SE3
+from toolcog.kinematics.robot_config import load_robot_config
+from toolcog.layout import WorldLayout
+from toolcog.messages import Keys, decode, encode
+from toolcog.messages.common import ErrorReport
+from toolcog.messages.tooluse import HandRequest, RobotPlan, RobotSolveRequest
+from toolcog.messages.tree import to_tree
+from toolcog.motion.planning_scene import Box
+from toolcog.planar.geometry2d import points_in_polygons
+from toolcog.planar.task import Circle, PlanarTask
+from toolcog.planar.tool2d import Tool2D
+from toolcog.tooluse.hand_check import plan_by_hand
+from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.replan import replan_held
+from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice, choose_tool
+from toolcog.tooluse.tooluse_robot import ToolUseRobot
+from toolcog_services.augmentation.robot_client import ServicePlanner
+from toolcog_services.augmentation.service import AugmentationService
+from toolcog_services.local_bus import LocalBus
+
+KEYS = Keys("robot")
+NSIM = 30  # small: the tooluse tests check the search, these the service around it
+#: Table S2's first placement, world frame [m].
+TASK = PlanarTask("s2", Circle(np.array([0.89, 0.16]), 0.04), np.array([0.94, -0.09]))
+#: a rack peg, as SapienTaskWorld.fixtures() gives them
+PEG = Box("peg0", (0.02, 0.1, 0.02), SE3.from_translation([0.5, -1.05, 1.3]))
+
+#: The L (config/objects/l_tool.yaml: 40 cm handle, 12 cm blade, 3 cm wide) and a T
+#: (35 cm shaft, 16 cm bar), outlines in their plane frames [m].
+L_OUTLINE = np.array(
+    [[-0.2, 0.0], [0.2, 0.0], [0.2, 0.12], [0.17, 0.12], [0.17, 0.03], [-0.2, 0.03]]
+)
+T_OUTLINE = np.array(
+    [
+        [-0.175, -0.015],
+        [0.145, -0.015],
+        [0.145, -0.08],
+        [0.175, -0.08],
+        [0.175, 0.08],
+        [0.145, 0.08],
+        [0.145, 0.015],
+        [-0.175, 0.015],
+    ]
+)
+
+
+def hung_tool(label: str, outline: np.ndarray, x: float, every: int = 1) -> PerceivedTool:
+    """A tool hung on the rack at ``x`` as perception hands it over: its plane parallel to
+    the board (z towards the robot), its seen face a 5 mm grid, push points every
+    ``every``-th one usable for pushing."""
+    tool2d = Tool2D.from_outline(outline, label)
+    R = np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    T_world_plane = SE3(R, np.array([x, -1.0, 1.2]))
+    lo, hi = outline.min(axis=0), outline.max(axis=0)
+    xs, ys = np.meshgrid(np.arange(lo[0], hi[0], 0.005), np.arange(lo[1], hi[1], 0.005))
+    grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    grid = grid[points_in_polygons(grid, outline)]
+    points = T_world_plane.apply(np.column_stack([grid, np.zeros(len(grid))]))
+    mask = np.arange(tool2d.n_push) % every == 0
+    return PerceivedTool(label, points, T_world_plane, tool2d, {"push": mask}, thickness=0.025)
+
+
+TOOLS = [hung_tool("rack0", L_OUTLINE, 0.15), hung_tool("rack1", T_OUTLINE, -0.1, every=2)]
+
+
+def same_search(a: ToolAugmentation, b: ToolAugmentation) -> bool:
+    """Equal but for the wall time."""
+    da, db = a.to_dict(), b.to_dict()
+    da.pop("elapsed_s"), db.pop("elapsed_s")
+    return json.dumps(da) == json.dumps(db) and a.utilities == b.utilities
+
+
+def same_choice(a: ToolChoice, b: ToolChoice) -> bool:
+    return (
+        len(a.results) == len(b.results)
+        and all(same_search(x, y) for x, y in zip(a.results, b.results, strict=True))
+        and a.reason == b.reason
+        and (a.best is None) == (b.best is None)
+        and (a.best is None or b.best is None or same_search(a.best, b.best))
+    )
+
+
+@pytest.fixture(scope="module")
+def robot() -> ToolUseRobot:
+    return ToolUseRobot(load_robot_config("olivia"), WorldLayout(), fixtures=[PEG])
+
+
+@pytest.fixture(scope="module")
+def direct(robot: ToolUseRobot) -> ToolChoice:
+    """The library's choice in this process, as LocalPlanner asks it."""
+    return choose_tool(TASK, TOOLS, robot.with_obstacles(TASK.obstacles), "push", nsim=NSIM)
+
+
+class Stack:
+    """Augmentation instances on one LocalBus, and what they publish."""
+
+    def __init__(self, *names: str) -> None:
+        self.bus = LocalBus()
+        self.services = [
+            AugmentationService(self.bus, KEYS, n, part_timeout_s=120, log=lambda _: None)
+            for n in names
+        ]
+        for service in self.services:
+            service.start()
+        self.planner = ServicePlanner(self.bus, KEYS, "olivia", [PEG], timeout_s=300)
+
+    def published(self, key: str, cls: type[Any]) -> list[Any]:
+        return [decode(p, cls) for k, p in self.bus.published if k == key]
+
+    def stop(self) -> None:
+        for service in self.services:
+            service.stop()
+
+
+@pytest.fixture(scope="module")
+def one() -> Any:
+    stack = Stack("solo")
+    yield stack
+    stack.stop()
+
+
+def test_choice_through_the_service_is_the_librarys(one: Stack, direct: ToolChoice) -> None:
+    choice = one.planner.choose(TASK, TOOLS, "push", NSIM, 0)
+    assert same_choice(choice, direct)
+    assert choice.best is not None and choice.best.plan is not None
+    reply = one.planner.last_choice
+    assert reply is not None and reply.solved_by == ["solo", "solo"]
+    [plan] = [p for p in one.published(KEYS.augmentation_plan, RobotPlan) if p.kind == "choice"]
+    assert plan.feasible and plan.tool == choice.best.tool and plan.plan is not None
+    # the robot was built once for this world, and is kept for the next task
+    assert one.services[0].robot.cache.builds == 1
+    again = one.planner.choose(TASK, TOOLS[:1], "push", NSIM, 0)
+    assert same_search(again.results[0], direct.results[0])
+    assert one.services[0].robot.cache.builds == 1
+
+
+def test_two_instances_give_the_choice_one_gives(direct: ToolChoice) -> None:
+    stack = Stack("a", "b")
+    try:
+        choice = stack.planner.choose(TASK, TOOLS, "push", NSIM, 0)
+        reply = stack.planner.last_choice
+    finally:
+        stack.stop()
+    assert reply is not None and sorted(reply.solved_by) == ["a", "b"]  # one tool each
+    assert same_choice(choice, direct)
+
+
+def test_hand_and_replan_are_the_librarys(
+    one: Stack, robot: ToolUseRobot, direct: ToolChoice
+) -> None:
+    hand = one.planner.by_hand(TASK, "push")
+    local = plan_by_hand(TASK, robot.config, "push", robot.layout)
+    assert (hand.feasible, hand.reason, hand.frame) == (local.feasible, local.reason, local.frame)
+    assert direct.best is not None and direct.best.plan is not None
+    plan = direct.best.plan
+    tool = next(t for t in TOOLS if t.label == plan.tool)
+    moved = PlanarTask("now", Circle(np.array([0.9, 0.1]), 0.04), TASK.target)
+    slipped = plan.T_tcp_plane @ SE3.from_translation([0.004, 0.0, 0.0])
+    args = (moved, tool)
+    held = (plan.grasp, plan.orientation, slipped, plan.q_grasp)
+    via = one.planner.replan(*args, "push", *held, NSIM, 1)
+    here = replan_held(*args, robot.with_obstacles(()), "push", *held, nsim=NSIM, seed=1)
+    assert same_search(via, here) and via.plan is not None
+    kinds = [p.kind for p in one.published(KEYS.augmentation_plan, RobotPlan)]
+    assert "hand" in kinds and "replan" in kinds
+
+
+def _solve_request(**change: Any) -> bytes:
+    fields: dict[str, Any] = {
+        "task": to_tree(TASK),
+        "tools": [to_tree(TOOLS[0])],
+        "motion": "push",
+        "nsim": 5,
+    }
+    return encode(RobotSolveRequest(**{**fields, **change}))
+
+
+def _bad_tool_tree(**change: Any) -> dict[str, Any]:
+    return to_tree(dataclasses.replace(TOOLS[0], **change))
+
+
+@pytest.mark.parametrize(
+    ("payload", "why"),
+    [
+        (b"not a message", "does not start with"),
+        (_solve_request(robot="no_such_robot"), "no_such_robot"),
+        (_solve_request(tools=[{"label": "x", "points": 3}]), "tools[0]"),
+        (
+            _solve_request(tools=[_bad_tool_tree(functional={"push": np.ones(3, dtype=bool)})]),
+            "functional",
+        ),
+        (_solve_request(tools=[_bad_tool_tree(points=np.zeros((4, 2)))]), "points"),
+        (_solve_request(task={**to_tree(TASK), "target": [1.0]}), "task.target"),
+    ],
+)
+def test_bad_input_is_refused_and_the_instance_serves_on(
+    one: Stack, payload: bytes, why: str
+) -> None:
+    [reply] = one.bus.query(KEYS.augmentation_robot_solve, payload, timeout_s=60)
+    assert not reply.ok
+    report = decode(reply.payload, ErrorReport)
+    assert why in report.reason and report.key == KEYS.augmentation_robot_solve
+    published = one.published(KEYS.error("augmentation"), ErrorReport)
+    assert published[-1].reason == report.reason
+    # the same instance answers the next (good) request
+    good = HandRequest(task=to_tree(TASK), motion="push")
+    [after] = one.bus.query(KEYS.augmentation_robot_hand, encode(good), timeout_s=60)
+    assert after.ok
+
+
+def test_a_replan_with_a_grasp_the_tool_lacks_is_refused(one: Stack) -> None:
+    tool = TOOLS[0]
+    with pytest.raises(ToolcogError, match="not a grasp candidate"):
+        one.planner.replan(
+            TASK, tool, "push", tool.tool2d.n_grasp, 0, SE3.identity(), np.zeros(9), NSIM, 0
+        )
+
+
+def test_no_instance_is_a_one_line_error() -> None:
+    planner = ServicePlanner(LocalBus(), KEYS, "olivia", [], timeout_s=0.5)
+    with pytest.raises(ToolcogError, match="no augmentation instance serves"):
+        planner.by_hand(TASK, "push")
