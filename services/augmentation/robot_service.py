@@ -21,14 +21,15 @@ at a time, so more robot throughput comes from more instances, which the split u
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, TypeVar
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.messages import MessageError, decode, encode
-from toolcog.messages.codec import Message
 from toolcog.messages.tooluse import (
     HandReply,
     HandRequest,
@@ -43,7 +44,7 @@ from toolcog.messages.tooluse import (
 )
 from toolcog.messages.tree import from_tree, to_tree
 from toolcog.planar.task import PlanarTask
-from toolcog.tooluse.hand_check import plan_by_hand
+from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.replan import replan_held
 from toolcog.tooluse.robot_solve import ToolAugmentation, choice_of
@@ -62,7 +63,7 @@ from toolcog_services.fair_turns import FairTurns
 if TYPE_CHECKING:
     from toolcog_services.augmentation.service import AugmentationService
 
-M = TypeVar("M", bound=Message)
+P = TypeVar("P", RobotSolveRequest, RobotSolvePart, HandRequest, ReplanRequest)
 T = TypeVar("T")
 
 
@@ -97,23 +98,27 @@ class RobotAugmentation:
 
     # -- reading requests ------------------------------------------------------------------
 
-    def _read(self, query: Query, cls: type[M]) -> M:
+    def _begin(self, query: Query, cls: type[P], arrived: float) -> _Asked[P]:
+        """The request of ``query`` as a ``cls``, its deadline (checked), its task and world;
+        Rejected with the reason when any of them is bad."""
         try:
-            return decode(query.payload, cls)
+            request = decode(query.payload, cls)
         except MessageError as error:
             raise Rejected(str(error)) from error
-
-    def _deadline(self, arrived: float, request: Any, n_tools: int = 1) -> Deadline:
         bounds = self.service.bounds
-        deadline = Deadline(arrived, request.timeout_s, request.request_id, bounds.budget_s)
+        rid = request.request_id
+        n_tools = len(getattr(request, "tools", ()))
         if n_tools > bounds.max_tools:
             raise Rejected(
                 f"{n_tools} tools in one request; this instance takes at most "
                 f"{bounds.max_tools} (send them in several requests)",
-                request.request_id,
+                rid,
             )
+        deadline = Deadline(arrived, request.timeout_s, rid, bounds.budget_s)
         deadline.check()
-        return deadline
+        task = self._parsed(rid, lambda: parse_task(request.task))
+        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
+        return _Asked(request, deadline, task, world, time.perf_counter())
 
     @staticmethod
     def _parsed(request_id: str, parse: Callable[[], T]) -> T:
@@ -125,80 +130,65 @@ class RobotAugmentation:
 
     def _publish(
         self,
-        request_id: str,
+        asked: _Asked[Any],
         kind: str,
         feasible: bool,
         reason: str,
         tool: str | None,
         plan: Any,
-        start: float,
     ) -> None:
         message = RobotPlan(
-            request_id=request_id,
+            request_id=asked.request.request_id,
             kind=kind,  # type: ignore[arg-type]
             instance=self.service.instance,
             feasible=feasible,
             reason=reason,
             tool=tool,
             plan=None if plan is None else to_tree(plan),
-            elapsed_s=time.perf_counter() - start,
+            elapsed_s=asked.elapsed_s(),
         )
         self.service.bus.publish(self.keys.augmentation_plan, encode(message))
 
-    # -- the searches ----------------------------------------------------------------------
+    # -- the answers -----------------------------------------------------------------------
 
     def _search(
-        self,
-        request: RobotSolveRequest | RobotSolvePart,
-        world: RobotWorld,
-        task: PlanarTask,
-        index: int,
-        deadline: Deadline,
+        self, asked: _Asked[RobotSolveRequest] | _Asked[RobotSolvePart], index: int
     ) -> RobotToolResult:
-        """Tool ``index`` of ``request`` searched here, in a turn shared after each
+        """Tool ``index`` of the request searched here, in a turn shared after each
         simulation and counted against the request's budget."""
-        held_before = deadline.held_s
-
-        def checkpoint(simulations: int) -> None:
-            turn.share()
-            deadline.held_s = held_before + turn.held_s
-            deadline.check()  # raises mid-search: the asker gave up, or the budget is spent
-
+        request = asked.request
         position = request.indices.index(index) if isinstance(request, RobotSolvePart) else index
-        with self._turns.turn() as turn:
-            try:
-                deadline.check()
-                tool = self.cache.tool(request.tools[position], f"tools[{position}]")
-                return search_tool(
-                    task,
-                    index,
-                    tool,
-                    self.cache.among(world, task),
-                    motion=request.motion,
-                    method=request.method,
-                    nsim=request.nsim,
-                    seed=request.seed,
-                    instance=self.service.instance,
-                    progress=checkpoint,
-                )
-            finally:
-                deadline.held_s = held_before + turn.held_s
+
+        def search(checkpoint: Callable[[int], None]) -> RobotToolResult:
+            tool = self.cache.tool(request.tools[position], f"tools[{position}]")
+            return search_tool(
+                asked.task,
+                index,
+                tool,
+                self.cache.among(asked.world, asked.task),
+                motion=request.motion,
+                method=request.method,
+                nsim=request.nsim,
+                seed=request.seed,
+                instance=self.service.instance,
+                progress=checkpoint,
+            )
+
+        return asked.deadline.in_turn(self._turns, search)
 
     def _solve(self, query: Query, arrived: float) -> bytes:
-        start = time.perf_counter()
-        request = self._read(query, RobotSolveRequest)
-        deadline = self._deadline(arrived, request, len(request.tools))
-        rid = request.request_id
-        task = self._parsed(rid, lambda: parse_task(request.task))
-        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
+        """A RobotSolveRequest: its tools go one at a time to whichever instance is free (a
+        peer that fails hands its tool back), merged in tool order."""
+        asked = self._begin(query, RobotSolveRequest, arrived)
+        request, rid = asked.request, asked.request.request_id
         n_tools = len(request.tools)
         peers = self.service.live_instances()[1:] if request.split and n_tools > 1 else []
         work: Work[RobotToolResult] = Work(n_tools)
         share_out(
             work,
             peers,
-            lambda peer, index: self._ask_part(request, peer, index, deadline),
-            lambda index: self._search(request, world, task, index, deadline),
+            lambda peer, index: self._ask_part(asked, peer, index),
+            lambda index: self._search(asked, index),
         )
         if work.error is not None:
             raise Rejected(work.error, rid)
@@ -216,27 +206,21 @@ class RobotAugmentation:
             solved_by=[r.instance for r in results],
             solve_s=[r.solve_s for r in results],
             coordinator=self.service.instance,
-            elapsed_s=time.perf_counter() - start,
+            elapsed_s=asked.elapsed_s(),
         )
         best = choice.best
-        self._publish(
-            rid,
-            "choice",
-            best is not None,
-            choice.reason,
-            None if best is None else best.tool,
-            None if best is None else best.plan,
-            start,
-        )
+        tool, plan = (None, None) if best is None else (best.tool, best.plan)
+        self._publish(asked, "choice", best is not None, choice.reason, tool, plan)
         return encode(reply)
 
     def _ask_part(
-        self, request: RobotSolveRequest, peer: str, index: int, deadline: Deadline
+        self, asked: _Asked[RobotSolveRequest], peer: str, index: int
     ) -> RobotToolResult | None:
-        """Tool ``index`` of ``request`` searched by ``peer``, or None if that failed."""
-        left = deadline.remaining()
+        """Tool ``index`` of the request searched by ``peer``, or None if that failed."""
+        left = asked.deadline.remaining()
         if left is not None and left <= 0:
             return None  # searched here: that rejects it as expired
+        request = asked.request
         fields = request.model_dump(exclude={"tools", "split", "timeout_s"})
         part = RobotSolvePart(
             **fields, tools=[request.tools[index]], indices=[index], timeout_s=left
@@ -251,58 +235,46 @@ class RobotAugmentation:
         return result
 
     def _part(self, query: Query, arrived: float) -> bytes:
-        start = time.perf_counter()
-        part = self._read(query, RobotSolvePart)
-        deadline = self._deadline(arrived, part, len(part.tools))
-        rid = part.request_id
-        task = self._parsed(rid, lambda: parse_task(part.task))
-        world = self._parsed(rid, lambda: world_of(part.robot, part.layout, part.fixtures))
-        results = []
-        for index in part.indices:
-            try:
-                results.append(self._search(part, world, task, index, deadline))
-            except ToolcogError as error:
-                raise Rejected(str(error), rid) from error
+        asked = self._begin(query, RobotSolvePart, arrived)
+        rid = asked.request.request_id
+        results = [
+            self._parsed(rid, functools.partial(self._search, asked, index))
+            for index in asked.request.indices
+        ]
         reply = RobotPartReply(
             request_id=rid,
             instance=self.service.instance,
             results=results,
-            elapsed_s=time.perf_counter() - start,
+            elapsed_s=asked.elapsed_s(),
         )
         return encode(reply)
 
     def _hand(self, query: Query, arrived: float) -> bytes:
-        start = time.perf_counter()
-        request = self._read(query, HandRequest)
-        deadline = self._deadline(arrived, request)
-        rid = request.request_id
-        task = self._parsed(rid, lambda: parse_task(request.task))
-        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
-        with self._turns.turn():
-            deadline.check()
-            config = self._parsed(rid, lambda: self.cache.config(world.robot))
-            plan = plan_by_hand(task, config, request.motion, world.layout)
+        asked = self._begin(query, HandRequest, arrived)
+        request, rid = asked.request, asked.request.request_id
+
+        def check(checkpoint: Callable[[int], None]) -> HandPlan:
+            config = self._parsed(rid, lambda: self.cache.config(asked.world.robot))
+            return plan_by_hand(asked.task, config, request.motion, asked.world.layout)
+
+        plan = asked.deadline.in_turn(self._turns, check)
         reply = HandReply(
             request_id=rid,
             plan=to_tree(plan),
             instance=self.service.instance,
-            elapsed_s=time.perf_counter() - start,
+            elapsed_s=asked.elapsed_s(),
         )
-        self._publish(rid, "hand", plan.feasible, plan.reason, None, plan, start)
+        self._publish(asked, "hand", plan.feasible, plan.reason, None, plan)
         return encode(reply)
 
     def _replan(self, query: Query, arrived: float) -> bytes:
-        start = time.perf_counter()
-        request = self._read(query, ReplanRequest)
-        deadline = self._deadline(arrived, request)
-        rid = request.request_id
-        task = self._parsed(rid, lambda: parse_task(request.task))
-        world = self._parsed(rid, lambda: world_of(request.robot, request.layout, request.fixtures))
+        asked = self._begin(query, ReplanRequest, arrived)
+        request, rid = asked.request, asked.request.request_id
         T_tcp_plane: SE3 = self._parsed(
             rid, lambda: from_tree(SE3, request.T_tcp_plane, "T_tcp_plane")
         )
-        with self._turns.turn():
-            deadline.check()
+
+        def replan(checkpoint: Callable[[int], None]) -> ToolAugmentation:
             tool: PerceivedTool = self._parsed(rid, lambda: self.cache.tool(request.tool))
             if request.grasp >= tool.tool2d.n_grasp:
                 raise Rejected(
@@ -310,10 +282,10 @@ class RobotAugmentation:
                     f"(it has {tool.tool2d.n_grasp})",
                     rid,
                 )
-            robot = self._parsed(rid, lambda: self.cache.among(world, task))
+            robot = self._parsed(rid, lambda: self.cache.among(asked.world, asked.task))
             q_grasp = self._parsed(rid, lambda: parse_joints(request.q_grasp, robot.n))
-            found = replan_held(
-                task,
+            return replan_held(
+                asked.task,
                 tool,
                 robot,
                 request.motion,
@@ -324,11 +296,28 @@ class RobotAugmentation:
                 nsim=request.nsim,
                 seed=request.seed,
             )
+
+        found = asked.deadline.in_turn(self._turns, replan)
         reply = ReplanReply(
             request_id=rid,
             augmentation=to_tree(found),
             instance=self.service.instance,
-            elapsed_s=time.perf_counter() - start,
+            elapsed_s=asked.elapsed_s(),
         )
-        self._publish(rid, "replan", found.feasible, found.reason, found.tool, found.plan, start)
+        self._publish(asked, "replan", found.feasible, found.reason, found.tool, found.plan)
         return encode(reply)
+
+
+@dataclass(frozen=True)
+class _Asked(Generic[P]):
+    """A request being answered: the message, its deadline, its task and robot world, and
+    when it was read (``time.perf_counter()`` [s])."""
+
+    request: P
+    deadline: Deadline
+    task: PlanarTask
+    world: RobotWorld
+    start: float
+
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.start

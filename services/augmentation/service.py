@@ -299,29 +299,20 @@ class AugmentationService:
     ) -> ToolResult:
         """Tool ``spec`` (at ``index`` in the request) with the problem's method, nsim, seed,
         in a turn at a worker, shared after each slice and counted against the budget."""
-        held_before = deadline.held_s
-
-        def checkpoint(simulations: int) -> None:
-            turn.share()
-            deadline.held_s = held_before + turn.held_s
-            deadline.check()  # raises mid-tool: the asker gave up, or the budget is spent
-
-        with self._turns.turn() as turn:
-            try:
-                deadline.check()
-                return solve_tool(
-                    task,
-                    index,
-                    spec.name,
-                    self._tools.parse(spec),
-                    method=problem.method,
-                    nsim=problem.nsim,
-                    seed=problem.seed,
-                    instance=self.instance,
-                    progress=checkpoint,
-                )
-            finally:
-                deadline.held_s = held_before + turn.held_s
+        return deadline.in_turn(
+            self._turns,
+            lambda checkpoint: solve_tool(
+                task,
+                index,
+                spec.name,
+                self._tools.parse(spec),
+                method=problem.method,
+                nsim=problem.nsim,
+                seed=problem.seed,
+                instance=self.instance,
+                progress=checkpoint,
+            ),
+        )
 
     def _part(self, query: Query, arrived: float) -> bytes:
         start = time.perf_counter()

@@ -13,6 +13,7 @@ from typing import Any, Generic, TypeVar
 from toolcog.errors import ToolcogError
 from toolcog.messages import decode
 from toolcog_services.bus import Bus
+from toolcog_services.fair_turns import FairTurns
 
 R = TypeVar("R")
 
@@ -52,6 +53,24 @@ class Deadline:
                 "smaller nsim)",
                 self.request_id,
             )
+
+    def in_turn(self, turns: FairTurns, work: Callable[[Callable[[int], None]], R]) -> R:
+        """``work(checkpoint)`` in a turn at one of ``turns``' workers, its time counted
+        against the budget; ``checkpoint`` (the solver's progress callback) shares the turn
+        after each slice and raises Rejected once the asker gave up or the budget is spent."""
+        held_before = self.held_s
+
+        def checkpoint(simulations: int) -> None:
+            turn.share()
+            self.held_s = held_before + turn.held_s
+            self.check()
+
+        with turns.turn() as turn:
+            try:
+                self.check()
+                return work(checkpoint)
+            finally:
+                self.held_s = held_before + turn.held_s
 
 
 class Rejected(Exception):
