@@ -43,7 +43,9 @@ def bounds_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = service_arguments("Augmentation service: planar problems in, plans out.")
+    parser = service_arguments(
+        "Augmentation service: planar problems and full-robot tool choices in, plans out."
+    )
     parser.add_argument(
         "--part-timeout", type=float, default=600.0, help="wait for another instance's share [s]"
     )

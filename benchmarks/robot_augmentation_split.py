@@ -1,0 +1,164 @@
+"""The full-robot tool choice split across two augmentation processes against one: wall
+time, and whether the choice is the same (and the same as the library's in this process).
+
+The tools are those of the Sec. 4.6 rack seen in SAPIEN and perceived
+(``perceive_rack`` with the example templates), the task Table S2's first placement. Two
+instances run as processes (``python -m toolcog_services.augmentation``) on a Zenoh
+router in this process; each request goes once with ``split=False`` (one instance
+searches every tool) and once with ``split=True`` (the tools go one at a time to whichever
+instance is free), interleaved, after a warm-up that builds each instance's robot.
+
+    .venv/bin/python benchmarks/robot_augmentation_split.py [--nsim 200] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import socket  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import zenoh  # noqa: E402
+
+from toolcog.kinematics.poses import SE3  # noqa: E402
+from toolcog.kinematics.robot_config import load_robot_config  # noqa: E402
+from toolcog.layout import WorldLayout  # noqa: E402
+from toolcog.messages import Keys  # noqa: E402
+from toolcog.motion.planning_scene import Box  # noqa: E402
+from toolcog.perception.template import example_template_sets  # noqa: E402
+from toolcog.planar.task import Circle, PlanarTask  # noqa: E402
+from toolcog.sim.rack_views import see_rack_objects  # noqa: E402
+from toolcog.sim.tooluse_world import tooluse_world  # noqa: E402
+from toolcog.tooluse.grasp_balance import holdable_grasps  # noqa: E402
+from toolcog.tooluse.perceive_tools import perceive_rack  # noqa: E402
+from toolcog.tooluse.perceived_tool import PerceivedTool  # noqa: E402
+from toolcog.tooluse.robot_solve import ToolChoice, choose_tool  # noqa: E402
+from toolcog.tooluse.tooluse_robot import ToolUseRobot  # noqa: E402
+from toolcog_services.augmentation.robot_client import ServicePlanner  # noqa: E402
+from toolcog_services.zenoh_bus import ZenohBus, router_config  # noqa: E402
+
+KEYS = Keys("bench_robot")
+TASK = PlanarTask("S2-1", Circle(np.array([0.89, 0.16]), 0.04), np.array([0.94, -0.09]))
+INSTANCES = ("a", "b")
+
+
+def perceived_rack(names: list[str]) -> tuple[list[PerceivedTool], list[Box]]:
+    """The rack's tools as the pipeline perceives them, and its pegs as planning boxes."""
+    rng = np.random.default_rng(0)
+    world = tooluse_world((0.89, 0.16), (0.94, -0.09), np.zeros((0, 2)), names, rng)
+    seen = see_rack_objects(world, rng)
+    sets = example_template_sets()
+    rack = perceive_rack(seen, {"push": sets["push-forward"], "pull": sets["pull-back"]})
+    if rack.rejected:
+        print(f"not tools: {dict(rack.rejected)}")
+    force = load_robot_config("olivia").gripper.force
+    tools = [holdable_grasps(t, force) for t in rack.tools]
+    pegs = [
+        Box(f"peg{i}", tuple(2.0 * b.half), SE3.from_translation(b.center))  # type: ignore[arg-type]
+        for i, b in enumerate(world.fixtures)
+    ]
+    return tools, pegs
+
+
+def comparable(choice: ToolChoice) -> str:
+    """The choice without wall times, with every action's utility."""
+    results = []
+    for r in choice.results:
+        d = r.to_dict()
+        d.pop("elapsed_s")
+        d["utilities"] = sorted([list(a), u] for a, u in r.utilities.items())
+        results.append(d)
+    return json.dumps([choice.best.tool if choice.best else None, choice.reason, results])
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def start_instances(endpoint: str) -> list[subprocess.Popen[bytes]]:
+    command = [sys.executable, "-m", "toolcog_services.augmentation", "--connect", endpoint]
+    return [
+        subprocess.Popen([*command, "--namespace", KEYS.namespace, "--instance", name])
+        for name in INSTANCES
+    ]
+
+
+def wait_alive(bus: ZenohBus, timeout_s: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    want = {KEYS.alive("augmentation", n) for n in INSTANCES}
+    while not want <= set(bus.alive(KEYS.alive_pattern("augmentation"), timeout_s=1.0)):
+        if time.monotonic() > deadline:
+            raise SystemExit("the augmentation instances did not come up")
+        time.sleep(0.5)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--nsim", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--tools", nargs="+", default=["l_tool", "t_tool", "stick"])
+    args = parser.parse_args()
+
+    started = time.perf_counter()
+    tools, pegs = perceived_rack(args.tools)
+    print(f"perceived {[t.label for t in tools]} in {time.perf_counter() - started:.1f} s")
+    robot = ToolUseRobot(load_robot_config("olivia"), WorldLayout(), fixtures=pegs)
+    started = time.perf_counter()
+    here = choose_tool(TASK, tools, robot.with_obstacles(()), "push", nsim=args.nsim)
+    t_here = time.perf_counter() - started
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    router = zenoh.open(router_config([endpoint]))
+    processes = start_instances(endpoint)
+    bus = ZenohBus.connect([endpoint])
+    try:
+        wait_alive(bus)
+        split = ServicePlanner(bus, KEYS, "olivia", pegs, timeout_s=600)
+        whole = ServicePlanner(bus, KEYS, "olivia", pegs, timeout_s=600, split=False)
+        split.choose(TASK, tools, "push", args.nsim, 0)  # warm-up: each instance builds its robot
+        one: list[float] = []
+        two: list[float] = []
+        choices = []
+        for _ in range(args.repeats):  # interleaved, so load from other users hits both alike
+            for planner, times in ((whole, one), (split, two)):
+                choices.append(planner.choose(TASK, tools, "push", args.nsim, 0))
+                assert planner.last_choice is not None
+                times.append(planner.last_choice.elapsed_s)
+                by = planner.last_choice.solved_by
+                per_tool = [round(s, 2) for s in planner.last_choice.solve_s]
+        print(f"last split: tools searched by {by}, per-tool search [s] {per_tool}")
+    finally:
+        bus.close()
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.wait(timeout=30)
+        router.close()
+
+    same = {comparable(c) for c in choices}
+    t_one, t_two = statistics.median(one), statistics.median(two)
+    best = here.best.tool if here.best else None
+    print(f"\nS2-1, {len(tools)} tools, nsim={args.nsim}, median of {args.repeats} interleaved")
+    print(f"  in this process (choose_tool): {t_here:.2f} s, best {best}")
+    print(f"  one instance (split=False): {t_one:.2f} s   {[round(t, 2) for t in one]}")
+    print(f"  two instances (split=True): {t_two:.2f} s   {[round(t, 2) for t in two]}")
+    print(f"  one/two wall-time ratio: {t_one / t_two:.2f}x (cores: {os.cpu_count()})")
+    print(f"  every answer identical: {len(same) == 1}; equal to the in-process choice: ")
+    print(f"    {same == {comparable(here)}}")
+    print(f"  load average at the end {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
