@@ -6,7 +6,8 @@ The tools are those of the Sec. 4.6 rack seen in SAPIEN and perceived
 instances run as processes (``python -m toolcog_services.augmentation``) on a Zenoh
 router in this process; each request goes once with ``split=False`` (one instance
 searches every tool) and once with ``split=True`` (the tools go one at a time to whichever
-instance is free), interleaved, after a warm-up that builds each instance's robot.
+instance is free), interleaved, after a warm-up that has each instance build its robot and
+search every tool once (on its part key).
 
     .venv/bin/python benchmarks/robot_augmentation_split.py [--nsim 200] [--repeats 3]
 """
@@ -19,6 +20,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import itertools  # noqa: E402
 import json  # noqa: E402
 import socket  # noqa: E402
 import statistics  # noqa: E402
@@ -32,7 +34,9 @@ import zenoh  # noqa: E402
 from toolcog.kinematics.poses import SE3  # noqa: E402
 from toolcog.kinematics.robot_config import load_robot_config  # noqa: E402
 from toolcog.layout import WorldLayout  # noqa: E402
-from toolcog.messages import Keys  # noqa: E402
+from toolcog.messages import Keys, encode  # noqa: E402
+from toolcog.messages.tooluse import RobotPartReply, RobotSolvePart  # noqa: E402
+from toolcog.messages.tree import to_tree  # noqa: E402
 from toolcog.motion.planning_scene import Box  # noqa: E402
 from toolcog.perception.template import example_template_sets  # noqa: E402
 from toolcog.planar.task import Circle, PlanarTask  # noqa: E402
@@ -43,7 +47,9 @@ from toolcog.tooluse.perceive_tools import perceive_rack  # noqa: E402
 from toolcog.tooluse.perceived_tool import PerceivedTool  # noqa: E402
 from toolcog.tooluse.robot_solve import ToolChoice, choose_tool  # noqa: E402
 from toolcog.tooluse.tooluse_robot import ToolUseRobot  # noqa: E402
+from toolcog_services.augmentation.client import ask  # noqa: E402
 from toolcog_services.augmentation.robot_client import ServicePlanner  # noqa: E402
+from toolcog_services.augmentation.robot_solver import fixture_boxes  # noqa: E402
 from toolcog_services.zenoh_bus import ZenohBus, router_config  # noqa: E402
 
 KEYS = Keys("bench_robot")
@@ -103,6 +109,34 @@ def wait_alive(bus: ZenohBus, timeout_s: float = 120.0) -> None:
         time.sleep(0.5)
 
 
+def warm_up(
+    bus: ZenohBus, name: str, tools: list[PerceivedTool], pegs: list[Box], nsim: int
+) -> None:
+    """Every tool searched once on instance ``name`` (its part key)."""
+    part = RobotSolvePart(
+        task=to_tree(TASK),
+        tools=[to_tree(t) for t in tools],
+        indices=list(range(len(tools))),
+        motion="push",
+        nsim=nsim,
+        fixtures=fixture_boxes(pegs),
+        request_id=f"warm-up-{name}",
+    )
+    key = KEYS.augmentation_robot_part(name)
+    ask(bus, key, encode(part), RobotPartReply, timeout_s=600)
+
+
+def best_split(costs: list[float]) -> float:
+    """The shortest wall time [s] of tools of these search times over two instances with a
+    core each (no tool cut)."""
+    total = sum(costs)
+    shares = (
+        sum(c for c, on_one in zip(costs, mask, strict=True) if on_one)
+        for mask in itertools.product([True, False], repeat=len(costs))
+    )
+    return min(max(share, total - share) for share in shares)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nsim", type=int, default=200)
@@ -126,18 +160,22 @@ def main() -> int:
         wait_alive(bus)
         split = ServicePlanner(bus, KEYS, "olivia", pegs, timeout_s=600)
         whole = ServicePlanner(bus, KEYS, "olivia", pegs, timeout_s=600, split=False)
-        split.choose(TASK, tools, "push", args.nsim, 0)  # warm-up: each instance builds its robot
+        for name in INSTANCES:  # warm-up: each instance builds its robot, keeps every tool
+            warm_up(bus, name, tools, pegs, args.nsim)
         one: list[float] = []
         two: list[float] = []
+        alone: list[list[float]] = []  # per-tool search times on one instance [s]
         choices = []
         for _ in range(args.repeats):  # interleaved, so load from other users hits both alike
             for planner, times in ((whole, one), (split, two)):
                 choices.append(planner.choose(TASK, tools, "push", args.nsim, 0))
                 assert planner.last_choice is not None
                 times.append(planner.last_choice.elapsed_s)
-                by = planner.last_choice.solved_by
-                per_tool = [round(s, 2) for s in planner.last_choice.solve_s]
-        print(f"last split: tools searched by {by}, per-tool search [s] {per_tool}")
+                reply = planner.last_choice
+                if planner is whole:
+                    alone.append(reply.solve_s)
+                per_tool = [round(s, 2) for s in reply.solve_s]
+                print(f"  searched by {reply.solved_by}: per-tool search {per_tool} s")
     finally:
         bus.close()
         for process in processes:
@@ -153,9 +191,14 @@ def main() -> int:
     print(f"  in this process (choose_tool): {t_here:.2f} s, best {best}")
     print(f"  one instance (split=False): {t_one:.2f} s   {[round(t, 2) for t in one]}")
     print(f"  two instances (split=True): {t_two:.2f} s   {[round(t, 2) for t in two]}")
-    print(f"  one/two wall-time ratio: {t_one / t_two:.2f}x (cores: {os.cpu_count()})")
-    print(f"  every answer identical: {len(same) == 1}; equal to the in-process choice: ")
-    print(f"    {same == {comparable(here)}}")
+    costs = [statistics.median(c) for c in zip(*alone, strict=True)]
+    makespan = best_split(costs)
+    print(f"  one/two wall-time ratio: {t_one / t_two:.2f}x (cores: {os.cpu_count()}; best")
+    print(
+        f"    possible with a free core per instance, for these tool costs: {sum(costs) / makespan:.2f}x)"
+    )
+    print(f"  every answer identical: {len(same) == 1}", end="; ")
+    print(f"equal to the in-process choice: {same == {comparable(here)}}")
     print(f"  load average at the end {os.getloadavg()[0]:.2f}")
     return 0
 
