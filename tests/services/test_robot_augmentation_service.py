@@ -234,3 +234,30 @@ def test_no_instance_is_a_one_line_error() -> None:
     planner = ServicePlanner(LocalBus(), KEYS, "olivia", [], timeout_s=0.5)
     with pytest.raises(ToolcogError, match="no augmentation instance serves"):
         planner.by_hand(TASK, "push")
+
+
+@pytest.mark.parametrize(
+    "key",
+    [
+        KEYS.augmentation_robot_solve,
+        KEYS.augmentation_robot_part("solo"),
+        KEYS.augmentation_robot_hand,
+        KEYS.augmentation_robot_replan,
+    ],
+)
+def test_a_malformed_message_on_every_robot_key_is_refused(one: Stack, key: str) -> None:
+    for payload in (b"\x00junk", encode(HandRequest(task={"name": "t"}, motion="push"))):
+        [reply] = one.bus.query(key, payload, timeout_s=60)
+        assert not reply.ok and decode(reply.payload, ErrorReport).key == key
+    health = one.services[0].health()
+    assert key in health.answers and health.rejected >= 2
+
+
+def test_a_replan_with_joints_of_another_robot_is_refused(one: Stack, direct: ToolChoice) -> None:
+    assert direct.best is not None and direct.best.plan is not None
+    plan = direct.best.plan
+    tool = next(t for t in TOOLS if t.label == plan.tool)
+    with pytest.raises(ToolcogError, match="q_grasp: expected shape"):
+        one.planner.replan(
+            TASK, tool, "push", plan.grasp, 0, plan.T_tcp_plane, np.zeros(3), NSIM, 0
+        )
