@@ -1,0 +1,216 @@
+"""A small synthetic task recorded to a .rrd file and read back: entity paths, row counts,
+and the robot's TCP where Pinocchio puts it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pytest
+import rerun as rr
+
+from toolcog.errors import ToolcogError
+from toolcog.kinematics.kinematics import forward_kinematics
+from toolcog.kinematics.poses import SE3, rotation_x
+from toolcog.kinematics.robot_config import load_robot_config
+from toolcog.layout import WorldLayout
+from toolcog.messages.sensors import RgbdFrame
+from toolcog.planar.tool2d import Tool2D
+from toolcog.recording import ENTITY, TaskRecorder, read_entities, record_report
+from toolcog.tooluse.perceived_tool import PerceivedTool
+
+FRAMES = 3
+STEPS = 8
+H, W = 24, 32
+K = np.array([[30.0, 0.0, 16.0], [0.0, 30.0, 12.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.fixture(autouse=True)
+def strict_rerun():
+    """Rerun raises on bad input instead of warning."""
+    rr.set_strict_mode(True)
+    yield
+    rr.set_strict_mode(False)
+
+
+@pytest.fixture(scope="module")
+def olivia():
+    return load_robot_config("olivia")
+
+
+def a_tool() -> PerceivedTool:
+    tool2d = Tool2D.from_outline([[0, 0], [0.3, 0], [0.3, 0.04], [0, 0.04]], "stick")
+    plane = SE3(rotation_x(np.pi / 2), np.array([0.15, -1.0, 1.2]))
+    points = plane.apply(np.random.default_rng(0).uniform([0, 0, 0], [0.3, 0.04, 0], (200, 3)))
+    functional = {"push": np.arange(tool2d.n_push) % 2 == 0}
+    return PerceivedTool("rack0", points, plane, tool2d, functional)
+
+
+def trajectory(olivia) -> tuple[np.ndarray, list[str], np.ndarray]:
+    names = list(olivia.planning_joints)
+    start = olivia.planning_from_full(olivia.home)
+    end = start + np.linspace(-0.3, 0.3, len(names)) * np.array([0.5] + [1.0] * (len(names) - 1))
+    end = np.clip(end, olivia.lower, olivia.upper)
+    s = np.linspace(0.0, 1.0, STEPS)[:, None]
+    return np.linspace(0.0, 1.4, STEPS), names, (1 - s) * start + s * end
+
+
+def record_task(path: Path, olivia, png: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
+    times, names, qs = trajectory(olivia)
+    rng = np.random.default_rng(1)
+    with TaskRecorder(path, olivia) as recorder:
+        recorder.log_boxes(WorldLayout().static_boxes())
+        for i in range(FRAMES):
+            frame = RgbdFrame(
+                camera="head",
+                stamp_s=0.5 * i,
+                seq=i,
+                rgb=rng.integers(0, 256, (H, W, 3), dtype=np.uint8),
+                depth=np.full((H, W), 1.5, dtype=np.float32),
+                K=K,
+                T_world_camera=np.eye(4),
+            )
+            recorder.log_rgbd(frame)
+        recorder.log_camera("table", 0.0, None, np.full((H, W), np.nan), K, SE3.identity())
+        recorder.log_trajectory(times, names, qs)
+        recorder.log_cloud("rack_cloud", rng.uniform(-1, 1, (100, 3)), t=0.2)
+        recorder.log_table([0.9, 0.1], [1.1, -0.2], [[1.0, 0.0]])
+        recorder.log_tool(a_tool(), t=0.3, chosen_grasp=0)
+        recorder.log_path("planned", [[0.5, 0, 1], [0.6, 0, 1], [0.7, 0.1, 1]])
+        recorder.log_image_file("heatmaps", "rack0", png)
+        recorder.log_text("augmentation", t=0.4)
+        recorder.log_outcome({"scene": "synthetic", "success": True, "stages": {"perception": 1.0}})
+    return times, names, qs
+
+
+@pytest.fixture(scope="module")
+def png(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("figures") / "heatmap_rack0.png"
+    matplotlib.image.imsave(path, np.random.default_rng(2).random((10, 12, 3)))
+    return path
+
+
+def tcp_positions(path: Path) -> np.ndarray:
+    """The recorded world/tcp points, in time order."""
+    rows = []
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == "/" + ENTITY["tcp"]:
+            batch = chunk.to_record_batch()
+            times = batch.column("sim_time").to_pylist()
+            points = batch.column("Points3D:positions").to_pylist()
+            rows += [(t, p[0]) for t, p in zip(times, points, strict=True)]
+    return np.array([p for _, p in sorted(rows, key=lambda r: r[0])])
+
+
+def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
+    path = tmp_path / "task.rrd"
+    record_task(path, olivia, png)
+    entities = read_entities(path)
+    rows = {name: e.rows for name, e in entities.items()}
+
+    assert rows["/world/cameras/head"] == FRAMES
+    assert rows["/world/cameras/head/rgb"] == FRAMES
+    assert rows["/world/cameras/head/depth"] == FRAMES
+    assert rows["/world/cameras/table/depth"] == 1 and "/world/cameras/table/rgb" not in rows
+    assert "Pinhole:image_from_camera" in entities["/world/cameras/head"].components
+    assert "sim_time" in entities["/world/cameras/head"].timelines
+    for link in ("base_link", "torso_link", "panda_link4", "panda_hand", "tcp"):
+        assert rows[f"/world/robot/{link}"] == STEPS, link
+    shapes = [n for n, e in entities.items() if n.startswith("/world/robot/") and e.static]
+    assert any("Asset3D:blob" in entities[n].components for n in shapes)  # the Panda's STLs
+    assert any("Cylinders3D:radii" in entities[n].components for n in shapes)  # the torso
+    assert rows["/plots/joints"] == STEPS
+    assert rows["/world/tcp_path"] == 1
+    assert rows["/world/perception/rack_cloud"] == 1
+    for part in ("cloud", "outline", "push_points", "grasps"):
+        assert rows[f"/world/perception/rack0/{part}"] == 1, part
+    assert "Arrows3D:vectors" in entities["/world/perception/rack0/grasps"].components
+    assert entities["/world/perception/table"].static == 1
+    assert entities["/world/plan/planned"].static == 1
+    assert entities["/report/heatmaps/rack0"].static == 1
+    assert "EncodedImage:blob" in entities["/report/heatmaps/rack0"].components
+    assert rows["/log"] == 1
+    assert entities["/outcome"].static == 1
+    names = {box.name for box in WorldLayout().static_boxes()}
+    assert {n for n in entities if n.startswith("/world/scene/")} == {
+        f"/world/scene/{name}" for name in names
+    }
+
+
+def test_the_recorded_tcp_is_where_pinocchio_puts_it(tmp_path, olivia, png):
+    path = tmp_path / "task.rrd"
+    qs = record_task(path, olivia, png)[2]
+    recorded = tcp_positions(path)
+    expected = [
+        forward_kinematics(olivia.robot, olivia.full_from_planning(q), olivia.tcp).translation
+        for q in qs
+    ]
+    assert recorded.shape == (STEPS, 3)
+    assert np.allclose(recorded, expected, atol=1e-5)
+    assert np.linalg.norm(recorded[-1] - recorded[0]) > 0.05  # the arm did move
+
+
+def test_joint_states_keep_unnamed_joints_and_respect_the_period(tmp_path, olivia):
+    path = tmp_path / "sparse.rrd"
+    with TaskRecorder(path, olivia, joint_period_s=0.1) as recorder:
+        assert recorder.log_joint_states(0.0, ["panda_joint1"], [0.3])
+        assert not recorder.log_joint_states(0.05, ["panda_joint1"], [0.4])
+        assert recorder.log_joint_states(0.2, ["torso_lift_joint"], [0.2])
+    q = olivia.home.copy()
+    q[olivia.robot.joint_names.index("panda_joint1")] = 0.3
+    q[olivia.robot.joint_names.index("torso_lift_joint")] = 0.2
+    last = tcp_positions(path)[-1]
+    assert np.allclose(last, forward_kinematics(olivia.robot, q, olivia.tcp).translation)
+    assert read_entities(path)["/world/robot/panda_link7"].rows == 2
+
+
+def test_bad_input_is_a_clear_error(tmp_path, olivia):
+    with pytest.raises(ToolcogError, match=r"is a \.rrd file"):
+        TaskRecorder(tmp_path / "task.txt", olivia)
+    with TaskRecorder(tmp_path / "bad.rrd", olivia) as recorder:
+        with pytest.raises(ToolcogError, match=r"no joint 'elbow'.*panda_joint1"):
+            recorder.log_joint_states(0.0, ["elbow"], [0.1])
+        with pytest.raises(ToolcogError, match="points must be"):
+            recorder.log_cloud("c", np.zeros((4, 2)))
+        with pytest.raises(ToolcogError, match="differ in size"):
+            recorder.log_camera("c", 0.0, np.zeros((4, 4, 3)), np.zeros((5, 4)), K, np.eye(4))
+    with pytest.raises(ToolcogError, match="closed"):
+        recorder.log_text("late", t=1.0)
+
+
+def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
+    folder = tmp_path / "report"
+    folder.mkdir()
+    q = [float(v) for v in olivia.planning_from_full(olivia.home)]
+    q2 = [*q[:3], q[3] + 0.4, *q[4:]]
+    outcome = {
+        "scene": "s1",
+        "success": False,
+        "failure_stage": "execution",
+        "reason": "the object ended 0.100 m away",
+        "perceived": {"object": [0.9, 0.0], "target": [1.2, 0.1], "obstacles": [[1.0, 0.0]]},
+        "stages": {"perception": 1.2, "augmentation": 3.4},
+    }
+    plan = {"tool": "rack0", "q_grasp": q, "pushes": [{"q_start": q, "q_end": q2}]}
+    (folder / "outcome.json").write_text(json.dumps(outcome))
+    (folder / "plan.json").write_text(json.dumps(plan))
+    (folder / "heatmap_rack0.png").write_bytes(png.read_bytes())
+    (folder / "snapshot_start_head.png").write_bytes(png.read_bytes())
+    seen = []
+    out = record_report(folder, tmp_path / "report.rrd", extra=lambda r: seen.append(r.path))
+    assert seen == [out]
+    entities = read_entities(out)
+    assert entities["/world/robot/panda_link7"].rows == 3  # grasp, push start, push end
+    assert "plan_step" in entities["/world/robot/panda_link7"].timelines
+    assert entities["/report/heatmaps/rack0"].static == 1
+    assert entities["/report/snapshots/start_head"].static == 1
+    assert entities["/world/perception/table"].static == 1
+    assert entities["/world/plan/tcp_key_poses"].static == 1
+    assert entities["/log"].rows == 3
+    with pytest.raises(ToolcogError, match=r"no outcome\.json"):
+        record_report(tmp_path, tmp_path / "x.rrd")
+    (folder / "plan.json").write_text(json.dumps({"pushes": [{"q_start": [0.0], "q_end": q}]}))
+    with pytest.raises(ToolcogError, match="has 1 joints"):
+        record_report(folder, tmp_path / "y.rrd")
