@@ -112,6 +112,7 @@ def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
 
     assert rows["/world/cameras/head"] == FRAMES
     assert rows["/world/cameras/head/rgb"] == FRAMES
+    assert "EncodedImage:blob" in entities["/world/cameras/head/rgb"].components  # JPEG
     assert rows["/world/cameras/head/depth"] == FRAMES
     assert rows["/world/cameras/table/depth"] == 1 and "/world/cameras/table/rgb" not in rows
     assert "Pinhole:image_from_camera" in entities["/world/cameras/head"].components
@@ -164,6 +165,43 @@ def test_joint_states_keep_unnamed_joints_and_respect_the_period(tmp_path, olivi
     last = tcp_positions(path)[-1]
     assert np.allclose(last, forward_kinematics(olivia.robot, q, olivia.tcp).translation)
     assert read_entities(path)["/world/robot/panda_link7"].rows == 2
+
+
+def depth_buffers(path: Path, entity: str) -> list[np.ndarray]:
+    """The raw buffers of a recorded depth image entity, in time order (flat bytes)."""
+    rows = []
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == entity:
+            batch = chunk.to_record_batch()
+            times = batch.column("sim_time").to_pylist()
+            buffers = batch.column("DepthImage:buffer").to_pylist()
+            rows += [
+                (t, np.array(b[0], dtype=np.uint8)) for t, b in zip(times, buffers, strict=True)
+            ]
+    return [b for _, b in sorted(rows, key=lambda r: r[0])]
+
+
+@pytest.mark.parametrize("compress", [True, False])
+def test_camera_frames_keep_their_depth_and_respect_the_period(tmp_path, olivia, compress):
+    path = tmp_path / "frames.rrd"
+    depth = np.random.default_rng(3).uniform(0.3, 2.0, (H, W)).astype(np.float32)
+    depth[0, 0] = np.nan
+    rgb = np.zeros((H, W, 3), dtype=np.uint8)
+    with TaskRecorder(path, olivia, camera_period_s=0.25, compress_images=compress) as recorder:
+        kept = [recorder.log_camera("head", t, rgb, depth, K, np.eye(4)) for t in (0, 0.1, 0.3)]
+        kept.append(recorder.log_camera("rack", 0.1, rgb, depth, K, np.eye(4)))
+    assert kept == [True, False, True, True]
+    entities = read_entities(path)
+    assert entities["/world/cameras/head/depth"].rows == 2
+    image = "EncodedImage:blob" if compress else "Image:buffer"
+    assert image in entities["/world/cameras/head/rgb"].components
+    buffer = depth_buffers(path, "/world/cameras/head/depth")[0]
+    expected = np.nan_to_num(depth, nan=0.0)
+    if compress:
+        got = buffer.view(np.uint16).reshape(H, W) / 1000.0
+        assert np.allclose(got, expected, atol=0.0006)
+    else:
+        assert np.array_equal(buffer.view(np.float32).reshape(H, W), expected)
 
 
 def test_bad_input_is_a_clear_error(tmp_path, olivia):

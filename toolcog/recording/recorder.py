@@ -87,6 +87,9 @@ class TaskRecorder:
             counter (integers) instead of seconds.
         joint_period_s: joint states closer than this to the last one recorded are
             skipped (0 records every one), to bound a long task's file.
+        camera_period_s: the same for each camera's frames.
+        compress_images: colour images as JPEG (quality 90) and depth as uint16
+            millimetres, about a third of the raw size; False keeps them raw (float32 m).
         recording_name: what the viewer calls the recording.
 
     Safe to call from several threads (one lock around every write). Use as a context
@@ -101,18 +104,25 @@ class TaskRecorder:
         timeline: str = TIMELINE,
         sequence: bool = False,
         joint_period_s: float = 0.0,
+        camera_period_s: float = 0.0,
+        compress_images: bool = True,
         recording_name: str = "toolcog task",
     ) -> None:
         self.path = Path(path)
         if self.path.suffix != ".rrd":
             raise ToolcogError(f"a Rerun recording is a .rrd file, got {self.path}")
-        if joint_period_s < 0:
-            raise ToolcogError(f"joint_period_s must be >= 0, got {joint_period_s}")
+        if joint_period_s < 0 or camera_period_s < 0:
+            raise ToolcogError(
+                f"joint_period_s and camera_period_s must be >= 0, got {joint_period_s} "
+                f"and {camera_period_s}"
+            )
         self.path.parent.mkdir(parents=True, exist_ok=True)
         config = robot if isinstance(robot, RobotConfig) else load_robot_config(robot)
         self.robot = RobotLinks(config)
         self.timeline, self.sequence = timeline, sequence
-        self.joint_period_s = joint_period_s
+        self.joint_period_s, self.camera_period_s = joint_period_s, camera_period_s
+        self.compress_images = compress_images
+        self._last_camera_t: dict[str, float] = {}
         self._lock = threading.Lock()
         self._q = np.array(config.home, dtype=float)
         self._last_joint_t: float | None = None
@@ -180,10 +190,11 @@ class TaskRecorder:
         depth: np.ndarray | None,
         K: ArrayLike,
         T_world_camera: SE3 | ArrayLike,
-    ) -> None:
+    ) -> bool:
         """One camera frame at time ``t``: ``rgb`` (H, W, 3) uint8 and/or ``depth`` (H, W)
         [m] (0 or NaN where unknown), intrinsics ``K`` (3, 3) [px], pose of the optical
-        frame (x right, y down, z forward) in the world, an SE3 or (4, 4)."""
+        frame (x right, y down, z forward) in the world, an SE3 or (4, 4). Returns False
+        when skipped (``camera_period_s``)."""
         images = [a for a in (rgb, depth) if a is not None]
         if not images:
             raise ToolcogError(f"camera {camera!r}: a frame needs rgb or depth")
@@ -193,7 +204,11 @@ class TaskRecorder:
         pose = _se3(T_world_camera, f"camera {camera!r} pose")
         base = f"{ENTITY['cameras']}/{entity_part(camera)}"
         with self._lock:
+            last = self._last_camera_t.get(camera)
+            if last is not None and abs(t - last) < self.camera_period_s:
+                return False
             self._at(t)
+            self._last_camera_t[camera] = float(t)
             self._rec.log(
                 base,
                 rr.Transform3D(translation=pose.translation, mat3x3=pose.rotation),
@@ -204,15 +219,26 @@ class TaskRecorder:
                 ),
             )
             if rgb is not None:
-                self._rec.log(f"{base}/rgb", rr.Image(np.asarray(rgb, dtype=np.uint8)))
+                self._rec.log(f"{base}/rgb", self._colour(rgb))
             if depth is not None:
-                d = np.nan_to_num(np.asarray(depth, dtype=np.float32), nan=0.0)
-                self._rec.log(f"{base}/depth", rr.DepthImage(d, meter=1.0))
+                self._rec.log(f"{base}/depth", self._depth(depth))
+        return True
 
-    def log_rgbd(self, frame: RgbdFrame, t: float | None = None) -> None:
+    def _colour(self, rgb: np.ndarray) -> Any:
+        image = rr.Image(np.asarray(rgb, dtype=np.uint8))
+        return image.compress(jpeg_quality=90) if self.compress_images else image
+
+    def _depth(self, depth: np.ndarray) -> rr.DepthImage:
+        d = np.nan_to_num(np.asarray(depth, dtype=np.float32), nan=0.0, posinf=0.0)
+        if not self.compress_images:
+            return rr.DepthImage(d, meter=1.0)
+        mm = np.clip(np.round(d * 1000.0), 0, np.iinfo(np.uint16).max).astype(np.uint16)
+        return rr.DepthImage(mm, meter=1000.0)
+
+    def log_rgbd(self, frame: RgbdFrame, t: float | None = None) -> bool:
         """An :class:`RgbdFrame` as the sim service publishes it, at ``t`` (default: its
         ``stamp_s``)."""
-        self.log_camera(
+        return self.log_camera(
             frame.camera,
             frame.stamp_s if t is None else t,
             frame.rgb,
