@@ -57,10 +57,12 @@ def trajectory(olivia) -> tuple[np.ndarray, list[str], np.ndarray]:
     return np.linspace(0.0, 1.4, STEPS), names, (1 - s) * start + s * end
 
 
-def record_task(path: Path, olivia, png: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
+def record_task(
+    path: Path, olivia, png: Path, geometry: str = "collision"
+) -> tuple[np.ndarray, list[str], np.ndarray]:
     times, names, qs = trajectory(olivia)
     rng = np.random.default_rng(1)
-    with TaskRecorder(path, olivia) as recorder:
+    with TaskRecorder(path, olivia, robot_geometry=geometry) as recorder:
         recorder.log_boxes(WorldLayout().static_boxes())
         for i in range(FRAMES):
             frame = RgbdFrame(
@@ -104,9 +106,23 @@ def tcp_positions(path: Path) -> np.ndarray:
     return np.array([p for _, p in sorted(rows, key=lambda r: r[0])])
 
 
+def mesh_media_types(path: Path) -> set[str]:
+    """The media types of the recorded robot meshes."""
+    types = set()
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        batch = chunk.to_record_batch()
+        if (
+            chunk.entity_path.startswith("/world/robot/")
+            and "Asset3D:media_type" in batch.schema.names
+        ):
+            types.update(row[0] for row in batch.column("Asset3D:media_type").to_pylist())
+    return types
+
+
 def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
     path = tmp_path / "task.rrd"
-    record_task(path, olivia, png)
+    record_task(path, olivia, png, geometry="visual")
+    assert mesh_media_types(path) == {"model/vnd.collada+xml"}  # the Panda's visual meshes
     entities = read_entities(path)
     rows = {name: e.rows for name, e in entities.items()}
 
@@ -120,7 +136,7 @@ def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
     for link in ("base_link", "torso_link", "panda_link4", "panda_hand", "tcp"):
         assert rows[f"/world/robot/{link}"] == STEPS, link
     shapes = [n for n, e in entities.items() if n.startswith("/world/robot/") and e.static]
-    assert any("Asset3D:blob" in entities[n].components for n in shapes)  # the Panda's STLs
+    assert any("Asset3D:blob" in entities[n].components for n in shapes)
     assert any("Cylinders3D:radii" in entities[n].components for n in shapes)  # the torso
     assert rows["/plots/joints"] == STEPS
     assert rows["/world/tcp_path"] == 1
@@ -143,6 +159,7 @@ def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
 def test_the_recorded_tcp_is_where_pinocchio_puts_it(tmp_path, olivia, png):
     path = tmp_path / "task.rrd"
     qs = record_task(path, olivia, png)[2]
+    assert mesh_media_types(path) == {"model/stl"}  # the collision meshes
     recorded = tcp_positions(path)
     expected = [
         forward_kinematics(olivia.robot, olivia.full_from_planning(q), olivia.tcp).translation
@@ -155,7 +172,7 @@ def test_the_recorded_tcp_is_where_pinocchio_puts_it(tmp_path, olivia, png):
 
 def test_joint_states_keep_unnamed_joints_and_respect_the_period(tmp_path, olivia):
     path = tmp_path / "sparse.rrd"
-    with TaskRecorder(path, olivia, joint_period_s=0.1) as recorder:
+    with TaskRecorder(path, olivia, robot_geometry="collision", joint_period_s=0.1) as recorder:
         assert recorder.log_joint_states(0.0, ["panda_joint1"], [0.3])
         assert not recorder.log_joint_states(0.05, ["panda_joint1"], [0.4])
         assert recorder.log_joint_states(0.2, ["torso_lift_joint"], [0.2])
@@ -187,7 +204,9 @@ def test_camera_frames_keep_their_depth_and_respect_the_period(tmp_path, olivia,
     depth = np.random.default_rng(3).uniform(0.3, 2.0, (H, W)).astype(np.float32)
     depth[0, 0] = np.nan
     rgb = np.zeros((H, W, 3), dtype=np.uint8)
-    with TaskRecorder(path, olivia, camera_period_s=0.25, compress_images=compress) as recorder:
+    with TaskRecorder(
+        path, olivia, robot_geometry="collision", camera_period_s=0.25, compress_images=compress
+    ) as recorder:
         kept = [recorder.log_camera("head", t, rgb, depth, K, np.eye(4)) for t in (0, 0.1, 0.3)]
         kept.append(recorder.log_camera("rack", 0.1, rgb, depth, K, np.eye(4)))
     assert kept == [True, False, True, True]
@@ -207,7 +226,9 @@ def test_camera_frames_keep_their_depth_and_respect_the_period(tmp_path, olivia,
 def test_bad_input_is_a_clear_error(tmp_path, olivia):
     with pytest.raises(ToolcogError, match=r"is a \.rrd file"):
         TaskRecorder(tmp_path / "task.txt", olivia)
-    with TaskRecorder(tmp_path / "bad.rrd", olivia) as recorder:
+    with pytest.raises(ToolcogError, match="unknown robot geometry 'mesh'"):
+        TaskRecorder(tmp_path / "task.rrd", olivia, robot_geometry="mesh")
+    with TaskRecorder(tmp_path / "bad.rrd", olivia, robot_geometry="collision") as recorder:
         with pytest.raises(ToolcogError, match=r"no joint 'elbow'.*panda_joint1"):
             recorder.log_joint_states(0.0, ["elbow"], [0.1])
         with pytest.raises(ToolcogError, match="points must be"):
@@ -237,7 +258,9 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
     (folder / "heatmap_rack0.png").write_bytes(png.read_bytes())
     (folder / "snapshot_start_head.png").write_bytes(png.read_bytes())
     seen = []
-    out = record_report(folder, tmp_path / "report.rrd", extra=lambda r: seen.append(r.path))
+    out = record_report(
+        folder, tmp_path / "report.rrd", lambda r: seen.append(r.path), robot_geometry="collision"
+    )
     assert seen == [out]
     entities = read_entities(out)
     assert entities["/world/robot/panda_link7"].rows == 3  # grasp, push start, push end
@@ -251,4 +274,4 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
         record_report(tmp_path, tmp_path / "x.rrd")
     (folder / "plan.json").write_text(json.dumps({"pushes": [{"q_start": [0.0], "q_end": q}]}))
     with pytest.raises(ToolcogError, match="has 1 joints"):
-        record_report(folder, tmp_path / "y.rrd")
+        record_report(folder, tmp_path / "y.rrd", robot_geometry="collision")

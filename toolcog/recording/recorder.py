@@ -69,6 +69,8 @@ _GRASP = (250, 140, 20)
 _CHOSEN = (230, 30, 30)
 _PATH = (30, 120, 250)
 _SOLID = rr.components.FillMode.Solid
+#: The media type Rerun's own URDF importer gives COLLADA meshes (its viewer reads them).
+_COLLADA = "model/vnd.collada+xml"
 
 
 def entity_part(name: str) -> str:
@@ -82,7 +84,9 @@ class TaskRecorder:
     Args:
         path: the file to write.
         robot: a robot file name under ``config/robots/`` or its :class:`RobotConfig`;
-            its links are drawn (collision geometry) once, at the start.
+            its links are drawn once, at the start.
+        robot_geometry: "visual" (the URDF's meshes, about 7 MB for olivia) or
+            "collision" (what the planner checks, about 0.3 MB).
         timeline: the timeline every timed entry goes on; ``sequence`` makes it a step
             counter (integers) instead of seconds.
         joint_period_s: joint states closer than this to the last one recorded are
@@ -101,6 +105,7 @@ class TaskRecorder:
         path: str | Path,
         robot: str | RobotConfig = "olivia",
         *,
+        robot_geometry: str = "visual",
         timeline: str = TIMELINE,
         sequence: bool = False,
         joint_period_s: float = 0.0,
@@ -118,7 +123,7 @@ class TaskRecorder:
             )
         self.path.parent.mkdir(parents=True, exist_ok=True)
         config = robot if isinstance(robot, RobotConfig) else load_robot_config(robot)
-        self.robot = RobotLinks(config)
+        self.robot = RobotLinks(config, robot_geometry)
         self.timeline, self.sequence = timeline, sequence
         self.joint_period_s, self.camera_period_s = joint_period_s, camera_period_s
         self.compress_images = compress_images
@@ -505,20 +510,25 @@ def _points(points: ArrayLike, what: str) -> FloatArray:
 
 
 def _shape_archetype(shape: LinkShape) -> Any:
+    color = [shape.color] if shape.color is not None else [_ROBOT]
     if shape.kind == "box":
-        return rr.Boxes3D(half_sizes=[shape.half_extents], colors=[_ROBOT], fill_mode=_SOLID)
+        return rr.Boxes3D(half_sizes=[shape.half_extents], colors=color, fill_mode=_SOLID)
     if shape.kind == "cylinder":
         return rr.Cylinders3D(
-            lengths=[2 * shape.half_length], radii=[shape.radius], colors=[_ROBOT], fill_mode=_SOLID
+            lengths=[2 * shape.half_length], radii=[shape.radius], colors=color, fill_mode=_SOLID
         )
     if shape.kind == "capsule":
         return rr.Capsules3D(
             lengths=[2 * shape.half_length],
             radii=[shape.radius],
             translations=[[0.0, 0.0, -shape.half_length]],
-            colors=[_ROBOT],
+            colors=color,
             fill_mode=_SOLID,
         )
     if shape.kind == "sphere":
-        return rr.Ellipsoids3D(half_sizes=[[shape.radius] * 3], colors=[_ROBOT], fill_mode=_SOLID)
+        return rr.Ellipsoids3D(half_sizes=[[shape.radius] * 3], colors=color, fill_mode=_SOLID)
+    assert shape.mesh_path is not None
+    suffix = shape.mesh_path.suffix.lower()
+    if suffix == ".dae":  # its own materials; the Python SDK does not guess this type
+        return rr.Asset3D(path=shape.mesh_path, media_type=_COLLADA)
     return rr.Asset3D(path=shape.mesh_path, albedo_factor=_ROBOT)

@@ -31,13 +31,15 @@ def record_report(
     extra: Callable[[TaskRecorder], None] | None = None,
     *,
     robot: str | RobotConfig = "olivia",
+    robot_geometry: str = "visual",
     layout: WorldLayout | None = None,
 ) -> Path:
     """Record the report folder ``report_dir`` into ``out_rrd``; returns the file.
 
     ``extra(recorder)`` may log more into the same recording before it is closed (camera
-    frames, joint states kept by the caller). ``layout``: the world's boxes and table
-    height (default: :class:`WorldLayout`'s).
+    frames, joint states kept by the caller). ``robot_geometry``: see
+    :class:`TaskRecorder`. ``layout``: the world's boxes and table height (default:
+    :class:`WorldLayout`'s).
     """
     folder = Path(report_dir)
     outcome_file = folder / "outcome.json"
@@ -48,7 +50,12 @@ def record_report(
     layout = layout or WorldLayout()
     config = robot if isinstance(robot, RobotConfig) else load_robot_config(robot)
     with TaskRecorder(
-        out_rrd, config, timeline=PLAN_TIMELINE, sequence=True, recording_name=str(folder)
+        out_rrd,
+        config,
+        robot_geometry=robot_geometry,
+        timeline=PLAN_TIMELINE,
+        sequence=True,
+        recording_name=str(folder),
     ) as recorder:
         recorder.log_boxes(layout.static_boxes())
         perceived = outcome.get("perceived") or {}

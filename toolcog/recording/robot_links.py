@@ -1,9 +1,10 @@
 """The robot as a recording draws it: its links' shapes and their world poses from joint
 states (Pinocchio forward kinematics).
 
-The shapes are the robot's collision geometry (the primitives and STL meshes the planner
-checks), each placed in its link's frame; a link's pose comes from the joint positions by
-name. World frame of the robot file (its base pose applied), metres, radians. No renderer
+The shapes are the URDF's visual geometry (its meshes, e.g. the Panda's COLLADA files, and
+primitives with their material colours) or its collision geometry (the primitives and STL
+meshes the planner checks), each placed in its link's frame; a link's pose comes from the
+joint positions by name. World frame of the robot file (its base pose applied), metres, radians. No renderer
 and no Rerun here: plain data for :mod:`toolcog.recording.recorder`.
 """
 
@@ -21,9 +22,12 @@ from toolcog.errors import ToolcogError
 from toolcog.kinematics.kinematics import se3_from_pin
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig
+from toolcog.kinematics.robot_model import example_robot_data_share
 
 #: Shape kinds a link may carry.
 SHAPE_KINDS = ("box", "cylinder", "sphere", "capsule", "mesh")
+#: Which of the URDF's geometries is drawn.
+GEOMETRIES = ("visual", "collision")
 
 
 @dataclass(frozen=True)
@@ -38,7 +42,8 @@ class LinkShape:
         T_link_shape: the shape's frame in the link frame [m].
         half_extents: a box's half sizes (3,) [m] (zeros for other kinds).
         radius, half_length: of a cylinder, capsule or sphere [m].
-        mesh_path: a mesh's file (STL, as the URDF names it) and ``mesh_scale`` (3,).
+        mesh_path: a mesh's file (as the URDF names it: STL, DAE, ...) and ``mesh_scale`` (3,).
+        color: RGBA in [0, 1] (the URDF material's, for visual primitives), or None.
     """
 
     link: str
@@ -50,17 +55,22 @@ class LinkShape:
     half_length: float = 0.0
     mesh_path: Path | None = None
     mesh_scale: FloatArray | None = None
+    color: tuple[float, float, float, float] | None = None
 
 
 class RobotLinks:
     """Link poses of one robot from joint states.
 
     ``links`` are the model's body frames (URDF links, fixed ones included, so the TCP and
-    camera frames have poses too); ``shapes`` its collision geometry. Has its own Pinocchio
-    data: one instance per thread.
+    camera frames have poses too); ``shapes`` its ``geometry``: "visual" or "collision"
+    (see the module docstring). Has its own Pinocchio data: one instance per thread.
     """
 
-    def __init__(self, config: RobotConfig) -> None:
+    def __init__(self, config: RobotConfig, geometry: str = "visual") -> None:
+        if geometry not in GEOMETRIES:
+            raise ToolcogError(
+                f"unknown robot geometry {geometry!r}; choose one of {', '.join(GEOMETRIES)}"
+            )
         self.config = config
         self.model: pin.Model = config.robot.model
         self.data = self.model.createData()
@@ -73,7 +83,10 @@ class RobotLinks:
         self._q_index = {
             name: int(self.model.idx_qs[self.model.getJointId(name)]) for name in self.joint_names
         }
-        self.shapes = tuple(_shapes(self.model, config.robot.collision_model))
+        if geometry == "collision":
+            self.shapes = tuple(_shapes(self.model, config.robot.collision_model))
+        else:
+            self.shapes = tuple(_shapes(*_visual_model(config.robot.urdf_path)))
 
     def configuration(
         self, names: Sequence[str], positions: ArrayLike, q_from: ArrayLike | None = None
@@ -118,6 +131,23 @@ class RobotLinks:
         return np.array(self.data.oMf[fid].translation, dtype=float)
 
 
+def _visual_model(urdf: Path) -> tuple[pin.Model, pin.GeometryModel]:
+    """The URDF's kinematic model and visual geometry (``package://`` paths resolved
+    against example-robot-data). Shapes are placed relative to their links, so this model
+    needs no base pose."""
+    try:
+        dirs = [str(example_robot_data_share())]
+    except ToolcogError:
+        dirs = []
+    try:
+        model, visual = pin.buildModelsFromUrdf(
+            str(urdf), package_dirs=dirs, geometry_types=pin.GeometryType.VISUAL
+        )
+    except (RuntimeError, ValueError) as error:
+        raise ToolcogError(f"cannot load the visual geometry of {urdf}: {error}") from error
+    return model, visual
+
+
 def _shapes(model: pin.Model, geometry: pin.GeometryModel) -> list[LinkShape]:
     shapes = []
     for obj in geometry.geometryObjects:
@@ -131,20 +161,10 @@ def _shape(link: str, name: str, obj: pin.GeometryObject, T_link_shape: SE3) -> 
     geom = obj.geometry
     kind = type(geom).__name__
     zeros = np.zeros(3)
-    if kind == "Box":
-        return LinkShape(link, name, "box", T_link_shape, np.array(geom.halfSide, dtype=float))
-    if kind in ("Cylinder", "Capsule"):
-        return LinkShape(
-            link,
-            name,
-            kind.lower(),
-            T_link_shape,
-            zeros,
-            radius=float(geom.radius),
-            half_length=float(geom.halfLength),
-        )
-    if kind == "Sphere":
-        return LinkShape(link, name, "sphere", T_link_shape, zeros, radius=float(geom.radius))
+    rgba = np.asarray(obj.meshColor, dtype=float).reshape(-1)
+    color = (
+        (float(rgba[0]), float(rgba[1]), float(rgba[2]), float(rgba[3])) if rgba.size == 4 else None
+    )
     if obj.meshPath and Path(obj.meshPath).is_file():
         return LinkShape(
             link,
@@ -154,5 +174,23 @@ def _shape(link: str, name: str, obj: pin.GeometryObject, T_link_shape: SE3) -> 
             zeros,
             mesh_path=Path(obj.meshPath),
             mesh_scale=np.array(obj.meshScale, dtype=float),
+        )
+    if kind == "Box":
+        half = np.array(geom.halfSide, dtype=float)
+        return LinkShape(link, name, "box", T_link_shape, half, color=color)
+    if kind in ("Cylinder", "Capsule"):
+        return LinkShape(
+            link,
+            name,
+            kind.lower(),
+            T_link_shape,
+            zeros,
+            radius=float(geom.radius),
+            half_length=float(geom.halfLength),
+            color=color,
+        )
+    if kind == "Sphere":
+        return LinkShape(
+            link, name, "sphere", T_link_shape, zeros, radius=float(geom.radius), color=color
         )
     raise ToolcogError(f"link {link!r}: cannot draw its shape {name!r} ({kind})")
