@@ -11,6 +11,7 @@ max. ``--load`` runs each rate also beside a busy process that spins one core.
 Runs:
     python benchmarks/zenoh_frames.py                       # 5, 10, 30 Hz, 5 s each
     python benchmarks/zenoh_frames.py --rates 10 --seconds 20 --load both
+    python benchmarks/zenoh_frames.py --connect tcp/127.0.0.1:17447  # through a running stack
     python benchmarks/zenoh_frames.py subscribe --connect tcp/127.0.0.1:17447 \\
         --key toolcog/default/sim/camera/head --seconds 10   # any key, e.g. the stack's sim
 
@@ -111,7 +112,9 @@ def publish(args: argparse.Namespace) -> int:
     from toolcog_services.zenoh_bus import ZenohBus
 
     frame = load_frame(Path(args.frame), args.camera)
-    bus = ZenohBus.connect([args.connect])
+    from toolcog_services.runtime import credentials
+
+    bus = ZenohBus.connect([args.connect], credentials(args))
     period = 1.0 / args.rate
     count = round(args.rate * args.seconds)
     encode_ms: list[float] = []
@@ -268,11 +271,12 @@ def child(*arguments: str, stdin: int | None = None) -> subprocess.Popen[str]:
 
 
 def one_rate(
-    endpoint: str, key: str, frame: Path, camera: str, rate: float, seconds: float
+    access: list[str], key: str, frame: Path, camera: str, rate: float, seconds: float
 ) -> tuple[dict, dict]:
-    """Publisher and subscriber processes for one rate: (sent, received) summaries."""
+    """Publisher and subscriber processes for one rate: (sent, received) summaries.
+    ``access``: their ``--connect`` (and ``--credentials``) options."""
     sub = child(
-        "subscribe", "--connect", endpoint, "--key", key, "--until-stdin", "--wall-stamps", "--json",
+        "subscribe", *access, "--key", key, "--until-stdin", "--wall-stamps", "--json",
         stdin=subprocess.PIPE,
     )  # fmt: skip
     assert sub.stdout is not None and sub.stdin is not None
@@ -280,7 +284,7 @@ def one_rate(
         raise SystemExit("the subscriber did not start")
     time.sleep(0.5)  # the subscription reaches the router
     pub = child(
-        "publish", "--connect", endpoint, "--key", key, "--frame", str(frame), "--camera", camera,
+        "publish", *access, "--key", key, "--frame", str(frame), "--camera", camera,
         "--rate", str(rate), "--seconds", str(seconds),
     )  # fmt: skip
     out, _ = pub.communicate(timeout=seconds * 4 + 60)
@@ -329,8 +333,15 @@ def run(args: argparse.Namespace) -> int:
     began = time.perf_counter()
     decode(payload, RgbdFrame)
     decode_ms = (time.perf_counter() - began) * 1e3
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    router = open_session(router_config([endpoint]), f"router on {endpoint}")
+    if args.connect:
+        endpoint, router, where = args.connect, None, "the running router"
+    else:
+        endpoint = f"tcp/127.0.0.1:{free_port()}"
+        router = open_session(router_config([endpoint]), f"router on {endpoint}")
+        where = "a router in this process"
+    access = ["--connect", endpoint] + (
+        ["--credentials", args.credentials] if args.credentials else []
+    )
     key = camera_key(Keys(NAMESPACE), args.camera)
     loads = {"off": [False], "on": [True], "both": [False, True]}[args.load]
     print(
@@ -339,7 +350,7 @@ def run(args: argparse.Namespace) -> int:
         f"decode {decode_ms:.1f} ms"
     )
     print(
-        f"router in this process on {endpoint}, publisher and subscriber in their own processes, "
+        f"through {where} on {endpoint}, publisher and subscriber in their own processes, "
         f"{args.seconds:g} s per rate; {os.cpu_count()} CPU cores"
     )
     rows = []
@@ -348,14 +359,15 @@ def run(args: argparse.Namespace) -> int:
             spinner = child("busy") if loaded else None
             try:
                 for rate in args.rates:
-                    sent, got = one_rate(endpoint, key, frame, args.camera, rate, args.seconds)
+                    sent, got = one_rate(access, key, frame, args.camera, rate, args.seconds)
                     rows.append((f"{rate:g}", "busy" if loaded else "idle", got, sent))
             finally:
                 if spinner is not None:
                     spinner.send_signal(signal.SIGTERM)
                     spinner.wait(timeout=10)
     finally:
-        router.close()
+        if router is not None:
+            router.close()
     print(table(rows))
     print(
         "lost: sent minus distinct seqs received; latency: wall-clock stamp at the publisher "
@@ -373,10 +385,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--load", choices=("off", "on", "both"), default="off", help="beside a busy process"
     )
+    parser.add_argument(
+        "--connect", help="a running stack's router (its services load the machine meanwhile)"
+    )
+    parser.add_argument("--credentials", help="that stack's credentials file, if it authenticates")
     parser.set_defaults(work=run)
     sub = parser.add_subparsers(dest="role")
     pub = sub.add_parser("publish", help="(internal) the publisher process")
     pub.add_argument("--connect", required=True)
+    pub.add_argument("--credentials")
     pub.add_argument("--key", required=True)
     pub.add_argument("--frame", required=True)
     pub.add_argument("--camera", default="head")
