@@ -47,14 +47,6 @@ WIDTH, HEIGHT = 640, 480
 NAMESPACE = "bench"
 
 
-def camera_key(keys: Keys, camera: str) -> str:
-    """Where the sim service publishes ``camera``'s frames (``Keys.sim_camera``)."""
-    sim_camera = getattr(keys, "sim_camera", None)
-    if sim_camera is not None:
-        return str(sim_camera(camera))
-    return f"{keys.root}/sim/camera/{camera}"
-
-
 # -- the frame ------------------------------------------------------------------------------
 def default_frame_file(camera: str) -> Path:
     return Path(tempfile.gettempdir()) / "toolcog-bench" / f"rgbd_{WIDTH}x{HEIGHT}_{camera}.npz"
@@ -342,7 +334,7 @@ def run(args: argparse.Namespace) -> int:
     access = ["--connect", endpoint] + (
         ["--credentials", args.credentials] if args.credentials else []
     )
-    key = camera_key(Keys(NAMESPACE), args.camera)
+    key = Keys(NAMESPACE).sim_camera(args.camera)
     loads = {"off": [False], "on": [True], "both": [False, True]}[args.load]
     print(
         f"RgbdFrame {WIDTH}x{HEIGHT} ({args.camera} camera, rendered once: {frame}): "
@@ -407,7 +399,7 @@ def main(argv: list[str] | None = None) -> int:
         help="router endpoint(s) (default: $TOOLCOG_CONNECT, else the stack's)",
     )
     rec.add_argument("--credentials", help="the stack's credentials file, if it authenticates")
-    rec.add_argument("--key", default=camera_key(Keys(), "head"), help="key expression")
+    rec.add_argument("--key", default=Keys().sim_camera("head"), help="key expression")
     rec.add_argument("--seconds", type=float, default=10.0)
     rec.add_argument("--until-stdin", action="store_true", help="(internal) stop on a stdin line")
     rec.add_argument("--wall-stamps", action="store_true", help="stamps are wall-clock times")
