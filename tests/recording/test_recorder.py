@@ -4,6 +4,7 @@ and the robot's TCP where Pinocchio puts it."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.image
@@ -19,7 +20,9 @@ from toolcog.layout import WorldLayout
 from toolcog.messages.sensors import RgbdFrame
 from toolcog.planar.tool2d import Tool2D
 from toolcog.recording import ENTITY, TaskRecorder, read_entities, record_report
+from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
 FRAMES = 3
 STEPS = 8
@@ -46,6 +49,34 @@ def a_tool() -> PerceivedTool:
     points = plane.apply(np.random.default_rng(0).uniform([0, 0, 0], [0.3, 0.04, 0], (200, 3)))
     functional = {"push": np.arange(tool2d.n_push) % 2 == 0}
     return PerceivedTool("rack0", points, plane, tool2d, functional)
+
+
+def a_plan(tool: PerceivedTool) -> ToolPlan:
+    """A two-push plan of ``tool`` (poses only; the joints are not looked at)."""
+    lying = SE3(np.eye(3), np.array([0.8, 0.0, 0.75]))
+    push = ToolPush(
+        np.array([0.9, 0.1]),
+        np.array([1.0, 0.0]),
+        lying,
+        SE3(np.eye(3), np.array([0.9, -0.1, 0.75])),
+        SE3.identity(),
+        np.zeros(10),
+        np.zeros(10),
+    )
+    second = replace(push, object_from=push.object_to, object_to=np.array([1.1, -0.2]))
+    return ToolPlan(
+        tool.label,
+        "push",
+        1.0,
+        1,
+        0,
+        (0, 1),
+        None,
+        SE3.identity(),
+        SE3.identity(),
+        np.zeros(10),
+        (push, second),
+    )
 
 
 def trajectory(olivia) -> tuple[np.ndarray, list[str], np.ndarray]:
@@ -78,8 +109,19 @@ def record_task(
         recorder.log_camera("table", 0.0, None, np.full((H, W), np.nan), K, SE3.identity())
         recorder.log_trajectory(times, names, qs)
         recorder.log_cloud("rack_cloud", rng.uniform(-1, 1, (100, 3)), t=0.2)
-        recorder.log_table([0.9, 0.1], [1.1, -0.2], [[1.0, 0.0]])
-        recorder.log_tool(a_tool(), t=0.3, chosen_grasp=0)
+        view = TablePerception(
+            np.array([0.9, 0.1]),
+            np.array([1.1, -0.2]),
+            np.array([[1.0, 0.0]]),
+            np.array([0.04]),
+            0.72,
+            0.1,
+        )
+        recorder.log_table_view(view)
+        tool = a_tool()
+        plan = a_plan(tool)
+        recorder.log_rack([tool], t=0.3, plan=plan)
+        recorder.log_plan(plan, tool)
         recorder.log_path("planned", [[0.5, 0, 1], [0.6, 0, 1], [0.7, 0.1, 1]])
         recorder.log_image_file("heatmaps", "rack0", png)
         recorder.log_text("augmentation", t=0.4)
@@ -92,6 +134,15 @@ def png(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("figures") / "heatmap_rack0.png"
     matplotlib.image.imsave(path, np.random.default_rng(2).random((10, 12, 3)))
     return path
+
+
+def grasp_colours(path: Path) -> list[tuple[int, int, int]]:
+    """The colours of rack0's grasp arrows, as (r, g, b)."""
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == "/world/perception/rack0/grasps":
+            packed = chunk.to_record_batch().column("Arrows3D:colors").to_pylist()[0]
+            return [((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255) for c in packed]
+    raise AssertionError("no grasps recorded")
 
 
 def tcp_positions(path: Path) -> np.ndarray:
@@ -145,7 +196,13 @@ def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
         assert rows[f"/world/perception/rack0/{part}"] == 1, part
     assert "Arrows3D:vectors" in entities["/world/perception/rack0/grasps"].components
     assert entities["/world/perception/table"].static == 1
+    assert entities["/world/perception/table/obstacles"].static == 1
     assert entities["/world/plan/planned"].static == 1
+    for part in ("object_path", "tcp_grasp", "tool_poses"):
+        assert entities[f"/world/plan/rack0/{part}"].static == 1, part
+    colours = grasp_colours(path)  # the plan's grasp (1) in red
+    assert len(colours) == a_tool().tool2d.n_grasp >= 2
+    assert colours[1] == (230, 30, 30) and colours[0] == (250, 140, 20)
     assert entities["/report/heatmaps/rack0"].static == 1
     assert "EncodedImage:blob" in entities["/report/heatmaps/rack0"].components
     assert rows["/log"] == 1
@@ -252,7 +309,8 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
         "perceived": {"object": [0.9, 0.0], "target": [1.2, 0.1], "obstacles": [[1.0, 0.0]]},
         "stages": {"perception": 1.2, "augmentation": 3.4},
     }
-    plan = {"tool": "rack0", "q_grasp": q, "pushes": [{"q_start": q, "q_end": q2}]}
+    push = {"q_start": q, "q_end": q2, "object_from": [0.9, 0.0], "object_to": [1.2, 0.1]}
+    plan = {"tool": "rack0", "q_grasp": q, "pushes": [push]}
     (folder / "outcome.json").write_text(json.dumps(outcome))
     (folder / "plan.json").write_text(json.dumps(plan))
     (folder / "heatmap_rack0.png").write_bytes(png.read_bytes())
@@ -269,9 +327,10 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
     assert entities["/report/snapshots/start_head"].static == 1
     assert entities["/world/perception/table"].static == 1
     assert entities["/world/plan/tcp_key_poses"].static == 1
+    assert entities["/world/plan/object_path"].static == 1
     assert entities["/log"].rows == 3
     with pytest.raises(ToolcogError, match=r"no outcome\.json"):
         record_report(tmp_path, tmp_path / "x.rrd")
-    (folder / "plan.json").write_text(json.dumps({"pushes": [{"q_start": [0.0], "q_end": q}]}))
+    (folder / "plan.json").write_text(json.dumps({"pushes": [{**push, "q_start": [0.0]}]}))
     with pytest.raises(ToolcogError, match="has 1 joints"):
         record_report(folder, tmp_path / "y.rrd", robot_geometry="collision")

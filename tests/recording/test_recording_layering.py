@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "toolcog"
@@ -36,3 +38,15 @@ def test_only_the_recording_package_imports_rerun_and_it_never_imports_sim() -> 
         if inside and any(m == "toolcog.sim" or m.startswith("toolcog.sim.") for m in modules):
             offenders.append(f"{file.relative_to(PACKAGE)} imports toolcog.sim")
     assert offenders == []
+
+
+def test_importing_the_recording_loads_neither_the_simulator_nor_zenoh() -> None:
+    code = (
+        "import sys, toolcog.recording; "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('sapien', 'zenoh') "
+        "or m.startswith('toolcog.sim')))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PACKAGE.parent
+    )
+    assert out.stdout.strip() == "[]"

@@ -17,6 +17,7 @@ Entity paths (``ENTITY`` names them):
     world/perception/<label>/...        a rack object's cloud, outline, push points
                                         (functional ones coloured) and grasp candidates
     world/plan/<name>                   a planned path (LineStrips3D)
+    world/plan/<tool>/...               a tool plan: object path, TCP at the grasp, tool poses
     plots/joints                        every joint position over time
     report/<group>/<name>               the report's figures (heat maps, snapshots)
     log                                 progress lines; outcome: the result (markdown)
@@ -42,7 +43,9 @@ from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
 from toolcog.layout import StaticBox
 from toolcog.messages.sensors import RgbdFrame
 from toolcog.recording.robot_links import LinkShape, RobotLinks
+from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
+from toolcog.tooluse.robot_solve import ToolPlan
 
 APPLICATION_ID = "toolcog"
 TIMELINE = "sim_time"
@@ -367,6 +370,72 @@ class TaskRecorder:
                 static=static,
             )
 
+    def log_table_view(self, view: TablePerception, t: float | None = None) -> None:
+        """A :class:`TablePerception`: the object, target and obstacles on its table top,
+        and each obstacle's perceived extent as a circle."""
+        self.log_table(view.object_xy, view.target_xy, view.obstacles_xy, view.table_z, t)
+        circles = [
+            _circle(np.asarray(xy, dtype=float), float(r), view.table_z)
+            for xy, r in zip(view.obstacles_xy, view.obstacle_radii, strict=True)
+        ]
+        if circles:
+            with self._lock:
+                static = self._at(t)
+                self._rec.log(
+                    f"{ENTITY['perception']}/table/obstacles",
+                    rr.LineStrips3D(circles, colors=[(200, 40, 40)]),
+                    static=static,
+                )
+
+    def log_rack(
+        self,
+        tools: Sequence[PerceivedTool],
+        t: float | None = None,
+        plan: ToolPlan | None = None,
+    ) -> None:
+        """Every perceived rack tool (:meth:`log_tool`); the ``plan``'s grasp in red."""
+        for tool in tools:
+            chosen = plan.grasp if plan is not None and plan.tool == tool.label else None
+            self.log_tool(tool, t, chosen_grasp=chosen)
+
+    def log_plan(
+        self,
+        plan: ToolPlan,
+        tool: PerceivedTool | None = None,
+        table_z: float = 0.72,
+        t: float | None = None,
+    ) -> None:
+        """A tool plan: the object's planned path on the table (at ``table_z`` [m]), the TCP
+        at the rack grasp (its axes) and, given the ``tool``, its outline where each push
+        starts and ends."""
+        base = f"{ENTITY['plan']}/{entity_part(plan.tool)}"
+        with self._lock:
+            static = self._at(t)
+            log = self._rec.log
+            if plan.pushes:
+                xy = [plan.pushes[0].object_from] + [p.object_to for p in plan.pushes]
+                path = np.column_stack([np.asarray(xy, dtype=float), np.full(len(xy), table_z)])
+                log(f"{base}/object_path", rr.LineStrips3D([path], colors=[(250, 200, 20)]), static=static)  # fmt: skip
+            grasp = plan.T_world_tcp_grasp
+            log(
+                f"{base}/tcp_grasp",
+                rr.Arrows3D(
+                    origins=np.tile(grasp.translation, (3, 1)),
+                    vectors=0.08 * grasp.rotation.T,
+                    colors=[(230, 30, 30), (30, 200, 30), (30, 30, 230)],
+                ),
+                static=static,
+            )
+            if tool is not None and plan.pushes:
+                flat = np.column_stack([tool.tool2d.outline, np.zeros(len(tool.tool2d.outline))])
+                closed = np.vstack([flat, flat[:1]])
+                strips = [
+                    pose.apply(closed)
+                    for push in plan.pushes
+                    for pose in (push.T_world_plane_start, push.T_world_plane_end)
+                ]
+                log(f"{base}/tool_poses", rr.LineStrips3D(strips, colors=[_GRASP]), static=static)
+
     def log_tool(
         self,
         tool: PerceivedTool,
@@ -491,6 +560,14 @@ def outcome_markdown(outcome: Mapping[str, Any]) -> str:
         lines.append(f"- {stage}: {float(seconds):.2f} s")
     lines += ["", "```json", json.dumps(outcome, indent=2, default=str), "```"]
     return "\n".join(lines)
+
+
+def _circle(centre: FloatArray, radius: float, z: float, n: int = 32) -> FloatArray:
+    """A closed circle (n + 1, 3) of ``radius`` [m] round ``centre`` (2,) at height ``z``."""
+    angle = np.linspace(0.0, 2.0 * np.pi, n + 1)
+    return np.column_stack(
+        [centre[0] + radius * np.cos(angle), centre[1] + radius * np.sin(angle), np.full(n + 1, z)]
+    )
 
 
 def _se3(pose: SE3 | ArrayLike, what: str) -> SE3:

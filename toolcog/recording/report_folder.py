@@ -68,6 +68,10 @@ def record_report(
             )
         if plan is not None:
             _log_plan(recorder, config, plan)
+            path = object_path(plan)
+            if len(path) >= 2:
+                xyz = np.column_stack([path, np.full(len(path), layout.table_z)])
+                recorder.log_path("object_path", xyz, color=(250, 200, 20))
         for png in sorted(folder.glob("*.png")):
             group, name = figure_place(png.stem)
             recorder.log_image_file(group, name, png)
@@ -95,6 +99,15 @@ def plan_configurations(plan: dict[str, Any]) -> list[tuple[str, list[float]]]:
         steps.append((f"push {index} start", list(push["q_start"])))
         steps.append((f"push {index} end", list(push["q_end"])))
     return steps
+
+
+def object_path(plan: dict[str, Any]) -> np.ndarray:
+    """The object's planned centres (k, 2) [m] of a ``plan.json``: where the first push
+    takes it from, then where each push leaves it."""
+    pushes = plan.get("pushes") or []
+    if not pushes:
+        return np.zeros((0, 2))
+    return np.array([pushes[0]["object_from"]] + [p["object_to"] for p in pushes], dtype=float)
 
 
 def _log_plan(recorder: TaskRecorder, config: RobotConfig, plan: dict[str, Any]) -> None:
