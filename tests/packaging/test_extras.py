@@ -1,7 +1,8 @@
-"""The core install serves a remote augmentation worker: no SAPIEN, Open3D, OpenCV, OMPL, Ruckig.
+"""The core install serves a remote augmentation worker: no SAPIEN, Open3D, OpenCV, OMPL, Ruckig,
+Rerun.
 
-pyproject.toml keeps simulation, perception and motion planning in extras (`sim`, `perception`,
-`motion`; `full` is all three). A worker installs the core alone, so everything it runs (the
+pyproject.toml keeps simulation, perception, motion planning and recordings in extras (`sim`,
+`perception`, `motion`, `record`; `full` is all four). A worker installs the core alone, so everything it runs (the
 planar search, MCTS, kinematics, messages and the augmentation service) must import and work
 without the extras' modules. The check runs in a subprocess whose import system refuses those
 modules, so a top-level import of one (or a lazy one on the solve path) fails it.
@@ -23,7 +24,7 @@ import toolcog_services.local_bus as local_bus
 
 ROOT = Path(__file__).resolve().parents[2]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
-HEAVY_EXTRAS = ("sim", "perception", "motion")
+HEAVY_EXTRAS = ("sim", "perception", "motion", "record")
 # The worker's packages; the augmentation service by whatever name it is installed under.
 WORKER_PACKAGES = (
     "toolcog.planar",
@@ -33,7 +34,17 @@ WORKER_PACKAGES = (
     augmentation_service.__name__.rsplit(".", 1)[0],
 )
 # cv2 comes with SAPIEN (opencv-python) and with the opencv-ppf extra.
-REFUSED = ("sapien", "open3d", "cv2", "trimesh", "ompl", "ruckig")
+REFUSED = (
+    "sapien",
+    "open3d",
+    "cv2",
+    "trimesh",
+    "ompl",
+    "ruckig",
+    "rerun",
+    "rerun_bindings",
+    "rerun_cli",
+)
 
 
 def requirement_name(requirement: str) -> str:
@@ -71,7 +82,7 @@ def test_the_core_names_none_of_the_heavy_extras() -> None:
 
 
 def test_the_refused_modules_are_every_module_of_the_heavy_extras() -> None:
-    # So that a new package in `sim`, `perception` or `motion` is refused to the worker too.
+    # So that a new package of a heavy extra is refused to the worker too.
     provided = set().union(*(top_level_modules(d) for d in extra_distributions()))
     assert provided, "the extras are installed in the test environment"
     assert provided <= set(REFUSED), provided - set(REFUSED)
