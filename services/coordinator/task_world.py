@@ -1,0 +1,211 @@
+"""The pipeline's world and planner answered by the stack's services.
+
+:class:`ServiceTaskWorld` implements :class:`toolcog.tooluse.pipeline.TaskWorld`: it sees
+through ``perception`` (which sees through the sim's camera frames), acts through
+``executor`` (which plans with OMPL, times with Ruckig and commands the sim's robot), and
+asks the sim's truth only for the report, as the in-process world does.
+:class:`StackPlanner` implements :class:`toolcog.tooluse.planner.TaskPlanner`: the rack's
+tools come from the same ``perception`` answer as the seen rack objects, the plans from the
+``augmentation`` service. World frame of Tables S2-S4 [m].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from toolcog.config import read_mapping
+from toolcog.kinematics.poses import SE3, FloatArray
+from toolcog.messages import Keys
+from toolcog.messages.executor import (
+    ExecutorAction,
+    ExecutorOutcome,
+    by_hand_action,
+    clear_view_action,
+    grasp_action,
+    outcome_of,
+    push_action,
+)
+from toolcog.messages.perception import (
+    ObjectSeen,
+    PerceptionRequest,
+    RackSeen,
+    TableSeen,
+    object_of,
+    rack_of,
+    seen_of,
+    table_of,
+)
+from toolcog.messages.sim import LoadScene, SceneInfo, Truth, TruthRequest
+from toolcog.motion.planning_scene import Box
+from toolcog.perception.rack import SeenObject
+from toolcog.planar.task import Circle, PlanarTask
+from toolcog.tooluse.hand_check import HandPlan
+from toolcog.tooluse.perceive_tools import RackPerception, TablePerception
+from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
+from toolcog.tooluse.pipeline import Outcome
+from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice, ToolPlan, ToolPush
+from toolcog_services.ask import ServiceError, ask
+from toolcog_services.augmentation.robot_client import ServicePlanner
+from toolcog_services.bus import Bus
+from toolcog_services.coordinator.frames import StreamKeeper
+
+#: The cameras whose pictures the report keeps at key moments (as the in-process world).
+SNAPSHOT_CAMERAS = ("table", "rack")
+#: How long perception may wait for a frame from after its query [s].
+FRAME_WAIT_S = 30.0
+
+
+def load_scene_into_sim(
+    bus: Bus, keys: Keys, scene_path: Path, seed: int, timeout_s: float
+) -> SceneInfo:
+    """Have the sim build the world of the scene file at ``scene_path`` (its contents travel,
+    not its path); the sim's description of it."""
+    request = LoadScene(scene=read_mapping(scene_path), seed=seed)
+    return ask(bus, keys.sim_scene, request, SceneInfo, timeout_s=timeout_s)
+
+
+def fixtures_of(info: SceneInfo) -> list[Box]:
+    """The rack's known fixtures of the sim's scene, as planning boxes."""
+    return [
+        Box(f"peg{i}", tuple(2.0 * np.asarray(f.half)), SE3.from_translation(f.centre))  # type: ignore[arg-type]
+        for i, f in enumerate(info.fixtures)
+    ]
+
+
+class ServiceTaskWorld:
+    """The robot's eyes (``perception``) and hands (``executor``) in the sim's scene ``info``."""
+
+    def __init__(
+        self, bus: Bus, keys: Keys, info: SceneInfo, streams: StreamKeeper, timeout_s: float
+    ) -> None:
+        self.bus, self.keys, self.info, self.streams = bus, keys, info, streams
+        self.timeout_s = timeout_s
+        self.snapshots: dict[str, dict[str, np.ndarray]] = {}
+        self.rack: RackSeen | None = None
+        self._seen: dict[str, SeenObject] = {}
+        self._seed = info.seed
+
+    # --- seeing ---------------------------------------------------------------------------
+    def _look(self, key: str, answer: type[TableSeen] | type[ObjectSeen] | type[RackSeen]):  # type: ignore[no-untyped-def]
+        request = PerceptionRequest(timeout_s=min(FRAME_WAIT_S, self.timeout_s))
+        return ask(self.bus, key, request, answer, timeout_s=self.timeout_s)
+
+    def see_table(self) -> TablePerception:
+        return table_of(self._look(self.keys.perception_table, TableSeen))
+
+    def see_object(self) -> FloatArray:
+        """The object's centre (2,) [m]; when the arm hides it, the executor raises the hand
+        out of the way and perception looks again (as the in-process world)."""
+        try:
+            return object_of(self._look(self.keys.perception_object, ObjectSeen))
+        except ServiceError:
+            done = self._do(clear_view_action(**self._fields()))
+            if not done.ok:
+                raise
+            return object_of(self._look(self.keys.perception_object, ObjectSeen))
+
+    def see_rack(self) -> Sequence[SeenObject]:
+        self.rack = self._look(self.keys.perception_rack, RackSeen)
+        seen = seen_of(self.rack)
+        self._seen = {s.label: s for s in seen}
+        return seen
+
+    def seen_clouds(self) -> dict[str, np.ndarray]:
+        """Label -> the seen rack object's points (N, 3) [m], for the recording."""
+        return {label: s.points for label, s in self._seen.items()}
+
+    def snapshot(self, label: str) -> None:
+        self.snapshots[label] = self.streams.pictures(SNAPSHOT_CAMERAS)
+
+    # --- truth, for the report only ---------------------------------------------------------
+    def _truth(self, points: dict[str, tuple[float, float, float]] | None = None) -> Truth:
+        request = TruthRequest(points=points or {})
+        return ask(self.bus, self.keys.sim_truth, request, Truth, timeout_s=self.timeout_s)
+
+    def truth_name(self, label: str) -> str | None:
+        seen = self._seen.get(label)
+        if seen is None:
+            return None
+        x, y, z = (float(v) for v in seen.points.mean(axis=0))
+        return self._truth({label: (x, y, z)}).names.get(label)
+
+    def object_to_target(self) -> float:
+        return float(self._truth().object_to_target_m)
+
+    # --- doing ------------------------------------------------------------------------------
+    def _fields(self) -> dict[str, object]:
+        self._seed += 1  # each action its own IK restarts, reproducibly
+        return {"scene_id": self.info.scene_id, "seed": self._seed}
+
+    def _do(self, action: ExecutorAction) -> Outcome:
+        try:
+            reply = ask(self.bus, self.keys.executor_do, action, ExecutorOutcome, timeout_s=self.timeout_s)
+        except ServiceError as error:
+            return Outcome(False, f"executor: {error}", "execution")
+        return outcome_of(reply)
+
+    def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
+        return self._do(by_hand_action(plan, obstacles, **self._fields()))
+
+    def grasp(self, tool: PerceivedTool, plan: ToolPlan) -> Outcome:
+        seen = list(self._seen.values())
+        return self._do(grasp_action(tool, plan, seen, **self._fields()))
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        return self._do(push_action(tool, plan, push, object_xy, obstacles, **self._fields()))
+
+    def planner(self) -> StackPlanner:
+        """The planner of this world's tasks: perception's tools, augmentation's plans."""
+        planner = ServicePlanner(
+            self.bus, self.keys, self.info.robot, fixtures_of(self.info), self.timeout_s
+        )
+        return StackPlanner(self, planner)
+
+
+class StackPlanner:
+    """:class:`~toolcog.tooluse.planner.TaskPlanner` through the services."""
+
+    def __init__(self, world: ServiceTaskWorld, planner: ServicePlanner) -> None:
+        self.world, self.augmentation = world, planner
+
+    def rack_tools(self, seen: Sequence[SeenObject]) -> RackPerception:
+        """The tools perception found among ``seen`` (the objects of its last rack answer)."""
+        answer = self.world.rack
+        labels = [s.label for s in seen]
+        if answer is None or [s.label for s in seen_of(answer)] != labels:
+            raise ServiceError(self.world.keys.perception_rack, "no rack answer for these objects")
+        return rack_of(answer)
+
+    def by_hand(self, task: PlanarTask, motion: Motion) -> HandPlan:
+        return self.augmentation.by_hand(task, motion)
+
+    def choose(
+        self, task: PlanarTask, tools: Sequence[PerceivedTool], motion: Motion, nsim: int, seed: int
+    ) -> ToolChoice:
+        return self.augmentation.choose(task, tools, motion, nsim, seed)
+
+    def replan(
+        self,
+        task: PlanarTask,
+        tool: PerceivedTool,
+        motion: Motion,
+        grasp: int,
+        orientation: int,
+        T_tcp_plane: SE3,
+        q_grasp: FloatArray,
+        nsim: int,
+        seed: int,
+    ) -> ToolAugmentation:
+        return self.augmentation.replan(
+            task, tool, motion, grasp, orientation, T_tcp_plane, q_grasp, nsim, seed
+        )
