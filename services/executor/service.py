@@ -2,7 +2,7 @@
 run by the sim's robot over the bus.
 
 Input (queryable): ``…/executor/do``, an :class:`~toolcog.messages.executor.ExecutorAction`
-(by hand, grasp, push with the held tool), answered with an
+(by hand, grasp, push with the held tool, rise out of the camera's view), answered with an
 :class:`~toolcog.messages.executor.ExecutorOutcome` holding the action's
 :class:`~toolcog.tooluse.pipeline.Outcome`. One action at a time: another that comes
 meanwhile is refused (the asker waits for its answer).
@@ -164,6 +164,9 @@ class ExecutorService:
 
     def _run(self, actions: TaskActions, action: ExecutorAction, inputs: ActionInputs) -> Outcome:
         actions.rng = np.random.default_rng(action.seed)
+        if action.kind == "rise":
+            assert action.height_m is not None
+            return actions.rise(action.height_m)
         if action.kind == "by_hand":
             assert inputs.hand_plan is not None
             return actions.do_by_hand(inputs.hand_plan, inputs.obstacles)

@@ -22,6 +22,7 @@ from toolcog.messages.executor import (
     by_hand_action,
     outcome_of,
 )
+from toolcog.messages.robot_io import PoseReading
 from toolcog.messages.sim import LoadScene, SceneInfo, Truth
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
@@ -98,6 +99,16 @@ def test_an_action_for_another_scene_is_not_done(stack: Stack, plan: HandPlan) -
     assert stack.distance() == before  # nothing moved
 
 
+def test_the_hand_rises(stack: Stack) -> None:
+    def hand_z() -> float:
+        (reply,) = stack.bus.query(KEYS.sim_robot("tcp_pose"), b"", timeout_s=10)
+        return float(decode(reply.payload, PoseReading).T[2, 3])
+
+    before = hand_z()
+    assert outcome_of(stack.do(ExecutorAction(kind="rise", height_m=0.1))).ok
+    assert hand_z() - before == pytest.approx(0.1, abs=0.005)
+
+
 def test_the_bare_hand_pushes_the_object_to_the_target(stack: Stack, plan: HandPlan) -> None:
     assert stack.distance() > 0.15
     action = by_hand_action(plan, (), scene_id=stack.info.scene_id, seed=0)
@@ -120,6 +131,7 @@ def test_a_bad_action_is_refused_with_its_reason(stack: Stack) -> None:
             "a push action needs",
         ),
         (encode(ExecutorAction(kind="by_hand", hand_plan={"feasible": True})), "HandPlan needs"),
+        (encode(ExecutorAction.model_construct(kind="rise", height_m=5.0)), "height_m"),
     ]
     for payload, says in cases:
         (reply,) = stack.bus.query(KEYS.executor_do, payload, timeout_s=10)

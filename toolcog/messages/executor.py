@@ -31,12 +31,13 @@ from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
-ActionKind = Literal["by_hand", "grasp", "push"]
+ActionKind = Literal["by_hand", "grasp", "push", "rise"]
 #: What each kind of action must carry.
 _NEEDS: dict[str, tuple[str, ...]] = {
     "by_hand": ("hand_plan",),
     "grasp": ("tool", "tool_plan"),
     "push": ("tool", "tool_plan", "push", "object_xy"),
+    "rise": ("height_m",),
 }
 #: seen objects of one action (a rack holds a handful).
 MAX_SEEN = 64
@@ -51,14 +52,15 @@ class ExecutorAction(Message):
     ``by_hand``: the bare hand's pushes of ``hand_plan`` among ``obstacles``; ``grasp``:
     take ``tool`` from the rack with ``tool_plan``'s grasp, every object ``seen`` on the
     rack an obstacle of the way there; ``push``: one ``push`` of ``tool_plan`` with the held
-    tool among ``obstacles``, the object seen at ``object_xy``.
+    tool among ``obstacles``, the object seen at ``object_xy``; ``rise``: the hand (and the
+    held tool) straight up by ``height_m`` (e.g. out of the table camera's view).
     """
 
     MESSAGE_TYPE: ClassVar[str] = "ExecutorAction"
     MESSAGE_VERSION: ClassVar[int] = 1
 
     request_id: str = Field(default_factory=new_request_id, min_length=1, description="Id.")
-    kind: ActionKind = Field(description="by_hand | grasp | push.")
+    kind: ActionKind = Field(description="by_hand | grasp | push | rise.")
     scene_id: str | None = Field(
         default=None,
         description="The sim scene the action was planned in: refused when the sim has "
@@ -83,6 +85,7 @@ class ExecutorAction(Message):
         "sim's truth for the rack object nearest the seen tool (the in-process pipeline's "
         "truth_name).",
     )
+    height_m: float | None = Field(default=None, gt=0, le=1.0, description="rise: how far [m].")
     seed: int = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the IK restarts.")
 
     @model_validator(mode="after")

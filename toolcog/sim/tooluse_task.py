@@ -73,8 +73,7 @@ class SapienTaskWorld:
         try:
             return see_object(self.tw, self.rng, depth_noise=self.depth_noise)
         except ToolcogError:
-            allowed = {self.actions.held} if self.actions.held else set()
-            if self.picker.move_by(np.array([0.0, 0.0, CLEAR_VIEW]), allowed):
+            if not self.actions.rise(CLEAR_VIEW).ok:
                 raise
             return see_object(self.tw, self.rng, depth_noise=self.depth_noise)
 

@@ -115,6 +115,13 @@ class TaskActions:
                 return Outcome(False, f"push {k + 1}: backing off: {why}")
         return Outcome(True)
 
+    def rise(self, height: float) -> Outcome:
+        """The hand (and the held tool) straight up by ``height`` [m], e.g. out of the table
+        camera's view of the object."""
+        allowed = {self.held} if self.held else set()
+        why = self.picker.move_by(np.array([0.0, 0.0, height]), allowed)
+        return Outcome(False, f"rising: {why}", _stage(why)) if why else Outcome(True)
+
     def _seed(self, q_planning: FloatArray) -> FloatArray:
         """A full configuration with the plan's planning joints, the rest as now."""
         q = self.picker.io.joint_positions()
