@@ -7,10 +7,11 @@ is loaded; the sim then idles for ``--idle`` s at the given rates (CPU share of 
 process, frames and joint states published per second, MB/s of frames); then each
 perception query (table, object, rack) is asked ``--repeat`` times right after a short
 robot command (so fresh frames answer it): reply time, the part spent waiting for frames,
-and the perception work, beside the library's own time on the frames used. Prints
-figures, asserts nothing.
+and the perception work, beside the library's own time on the frames used; with
+``--loads N``, N more scene loads and this process's RSS after each. Prints figures,
+asserts nothing.
 
-Run: python benchmarks/sim_perception_service.py [--idle 10] [--repeat 3] [--camera-hz 0.5]
+Run: python benchmarks/sim_perception_service.py [--idle 10] [--repeat 3] [--loads 0]
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ def main() -> None:
     parser.add_argument("--step-hz", type=float, default=50.0)
     parser.add_argument("--joint-hz", type=float, default=20.0)
     parser.add_argument("--camera-hz", type=float, default=0.5)
+    parser.add_argument("--loads", type=int, default=0, help="more scene loads, RSS after each")
     args = parser.parse_args()
 
     bus, keys = LocalBus(), Keys("bench")
@@ -165,7 +167,25 @@ def main() -> None:
             f"{median(waits):.2f} s, work {median(works):.2f} s); the library on the same "
             f"frames in this process {median(here):.2f} s (medians of {args.repeat})"
         )
+    rss = []
+    for seed in range(1, args.loads + 1):
+        bus.published.clear()  # the in-process bus keeps every sample; Zenoh does not
+        bus.query(keys.sim_scene, encode(LoadScene(scene=SCENE, seed=seed)), timeout_s=300)
+        rss.append(_rss_mb())
+    if rss:
+        print(
+            f"RSS after each of {args.loads} more loads [MB]: {' '.join(f'{r:.0f}' for r in rss)}"
+        )
     sim.stop()
+
+
+def _rss_mb() -> float:
+    """This process's resident memory [MB] (Linux)."""
+    with open(f"/proc/{os.getpid()}/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
 
 
 if __name__ == "__main__":
