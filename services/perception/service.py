@@ -29,7 +29,13 @@ from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.layout import WorldLayout
 from toolcog.messages import encode
 from toolcog.messages.codec import Message
-from toolcog.messages.perception import ObjectSeen, PerceptionRequest, RackSeen, TableSeen
+from toolcog.messages.perception import (
+    ObjectSeen,
+    PerceptionRequest,
+    RackSeen,
+    TableSeen,
+    rack_message,
+)
 from toolcog.messages.sensors import RgbdFrame
 from toolcog.messages.sim import SceneInfo, message_frame
 from toolcog.messages.tree import from_tree, to_tree
@@ -209,12 +215,8 @@ class PerceptionService:
         rack = dataclasses.replace(
             rack, tools=tuple(holdable_grasps(t, place.grip_force) for t in rack.tools)
         )
-        return RackSeen(
-            **fields,  # type: ignore[arg-type]
-            scene_id=place.scene_id,
-            seen=to_tree(seen),
-            rack=to_tree(rack),
-            work_s=time.monotonic() - started,
+        return rack_message(
+            seen, rack, **fields, scene_id=place.scene_id, work_s=time.monotonic() - started
         )
 
     @staticmethod

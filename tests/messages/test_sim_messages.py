@@ -84,3 +84,17 @@ def test_the_messages_refuse_what_they_must() -> None:
         PerceptionRequest(timeout_s=0.0)
     with pytest.raises(MessageError, match="LoadScene"):
         decode(encode(PerceptionRequest()), LoadScene)
+
+
+def test_a_rack_answer_whose_clouds_do_not_add_up_is_refused() -> None:
+    from toolcog.messages.perception import RackSeen
+
+    fields = dict(
+        scene_id="s", frames={}, stamp_s=0.0, wait_s=0.0, work_s=0.0, labels=["rack0"],
+        viewpoints=[(0.0, 0.0, 1.0)], points=np.zeros((5, 3)), normals=np.zeros((5, 3)),
+        sizes=np.array([4]), rack={},
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="do not add up"):
+        RackSeen(**fields)
+    with pytest.raises(ValueError, match="normals"):
+        RackSeen(**{**fields, "sizes": np.array([5]), "normals": np.zeros((4, 3))})
