@@ -330,7 +330,7 @@ class SimService:
                 self._idle_tick(tick)
                 next_tick = max(next_tick + tick, time.monotonic())
             waits = [next_tick - time.monotonic()] if tick is not None else [1.0]
-            if self._frames_due:
+            if self._frames_due and self._busy == 0:  # a command's end wakes the loop
                 waits.append(self._last_end + self.rates.settle_s - time.monotonic())
             self._wake.wait(max(0.0, min(waits)))
             self._wake.clear()
