@@ -11,7 +11,7 @@ raises ToolcogError with a one-line reason; an infeasible plan is an answer, not
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import pydantic
 
@@ -31,12 +31,14 @@ from toolcog.messages.tooluse import (
 from toolcog.messages.tree import from_tree, to_tree
 from toolcog.motion.planning_scene import Box
 from toolcog.planar.task import PlanarTask
-from toolcog.tooluse.hand_check import HandPlan
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
-from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice
 from toolcog_services.augmentation.client import ask
 from toolcog_services.augmentation.robot_solver import fixture_boxes
 from toolcog_services.bus import Bus
+
+if TYPE_CHECKING:  # the answers' classes need the sim and motion extras: imported on use
+    from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice
 
 T = TypeVar("T")
 
@@ -77,6 +79,8 @@ class ServicePlanner:
     def by_hand(self, task: PlanarTask, motion: Motion) -> HandPlan:
         request = self._request(HandRequest, task=to_tree(task), motion=motion)
         reply = self._ask(self.keys.augmentation_robot_hand, request, HandReply)
+        from toolcog.tooluse.hand_check import HandPlan
+
         return self._read(HandPlan, reply.plan)
 
     def choose(
@@ -98,6 +102,8 @@ class ServicePlanner:
         )
         reply = self._ask(self.keys.augmentation_robot_solve, request, RobotChoiceReply)
         self.last_choice = reply
+        from toolcog.tooluse.robot_solve import ToolChoice
+
         return self._read(ToolChoice, reply.choice)
 
     def replan(
@@ -125,6 +131,8 @@ class ServicePlanner:
             seed=seed,
         )
         reply = self._ask(self.keys.augmentation_robot_replan, request, ReplanReply)
+        from toolcog.tooluse.robot_solve import ToolAugmentation
+
         return self._read(ToolAugmentation, reply.augmentation)
 
     # -- helpers ---------------------------------------------------------------------------

@@ -22,6 +22,7 @@ at a time, so more robot throughput comes from more instances, which the split u
 from __future__ import annotations
 
 import functools
+import importlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,10 +45,7 @@ from toolcog.messages.tooluse import (
 )
 from toolcog.messages.tree import from_tree, to_tree
 from toolcog.planar.task import PlanarTask
-from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
 from toolcog.tooluse.perceived_tool import PerceivedTool
-from toolcog.tooluse.replan import replan_held
-from toolcog.tooluse.robot_solve import ToolAugmentation, choice_of
 from toolcog_services.augmentation.robot_solver import (
     RobotCache,
     RobotWorld,
@@ -60,8 +58,27 @@ from toolcog_services.augmentation.work import Deadline, Rejected, Work, ask_pee
 from toolcog_services.bus import Closeable, Query
 from toolcog_services.fair_turns import FairTurns
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the robot's modules need the sim and motion extras: imported on use
+    from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.robot_solve import ToolAugmentation
     from toolcog_services.augmentation.service import AugmentationService
+
+#: What the full-robot augmentation imports beyond a planar worker's core install.
+LIBRARY = ("toolcog.tooluse.robot_solve", "toolcog.tooluse.replan", "toolcog.tooluse.hand_check")
+
+
+def missing_library() -> str | None:
+    """None when this install can serve the robot keys, else why not (one line)."""
+    for module in LIBRARY:
+        try:
+            importlib.import_module(module)
+        except ImportError as error:
+            return (
+                f"the full-robot augmentation needs {error.name or module} (the sim and motion "
+                "extras); this instance serves the planar keys only"
+            )
+    return None
+
 
 P = TypeVar("P", RobotSolveRequest, RobotSolvePart, HandRequest, ReplanRequest)
 T = TypeVar("T")
@@ -193,6 +210,8 @@ class RobotAugmentation:
         if work.error is not None:
             raise Rejected(work.error, rid)
         results = [work.solved[i] for i in range(n_tools)]
+        from toolcog.tooluse.robot_solve import ToolAugmentation, choice_of
+
         searches: list[ToolAugmentation] = self._parsed(
             rid,
             lambda: [
@@ -253,6 +272,8 @@ class RobotAugmentation:
         asked = self._begin(query, HandRequest, arrived)
         request, rid = asked.request, asked.request.request_id
 
+        from toolcog.tooluse.hand_check import plan_by_hand
+
         def check(checkpoint: Callable[[int], None]) -> HandPlan:
             config = self._parsed(rid, lambda: self.cache.config(asked.world.robot))
             return plan_by_hand(asked.task, config, request.motion, asked.world.layout)
@@ -273,6 +294,8 @@ class RobotAugmentation:
         T_tcp_plane: SE3 = self._parsed(
             rid, lambda: from_tree(SE3, request.T_tcp_plane, "T_tcp_plane")
         )
+
+        from toolcog.tooluse.replan import replan_held
 
         def replan(checkpoint: Callable[[int], None]) -> ToolAugmentation:
             tool: PerceivedTool = self._parsed(rid, lambda: self.cache.tool(request.tool))

@@ -6,6 +6,9 @@ one is built per (robot, layout, fixtures) and kept, and its copy among a task's
 obstacles (``with_obstacles``) is kept per obstacle set. Perceived tools are kept by
 content, so a tool asked about again (the next task, a re-plan) is the same object, and
 the robot's per-tool cache (keyed by the tool object) hits instead of growing.
+
+The robot's modules (Coal and Pinocchio, and OMPL and trimesh through the planning scene)
+are imported on first use, so this module loads on a planar-only worker.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 import numpy as np
 
@@ -31,8 +34,9 @@ from toolcog.messages.tree import from_tree, to_tree
 from toolcog.motion.planning_scene import Box
 from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
-from toolcog.tooluse.robot_solve import solve_tool
-from toolcog.tooluse.tooluse_robot import ToolUseRobot
+
+if TYPE_CHECKING:  # the robot's modules need the sim and motion extras: imported on use
+    from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
 K = TypeVar("K", bound=Hashable)
 V = TypeVar("V")
@@ -131,6 +135,8 @@ class RobotCache:
 
     def robot(self, world: RobotWorld) -> ToolUseRobot:
         """The robot in ``world`` with no task obstacles (as the pipeline builds it)."""
+
+        from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
         def build() -> ToolUseRobot:
             self.builds += 1
@@ -251,6 +257,8 @@ def search_tool(
 ) -> RobotToolResult:
     """One tool's :func:`~toolcog.tooluse.robot_solve.solve_tool` as a result message;
     ``instance`` labels who searched it."""
+    from toolcog.tooluse.robot_solve import solve_tool
+
     start = time.perf_counter()
     found = solve_tool(task, tool, robot, motion, method, nsim, seed, progress=progress)
     return RobotToolResult(

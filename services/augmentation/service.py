@@ -46,7 +46,7 @@ from toolcog.messages.common import ErrorReport, Health, HealthRequest
 from toolcog.planar.solve import METHODS
 from toolcog.planar.task import PlanarTask
 from toolcog_services.augmentation.merge import merge
-from toolcog_services.augmentation.robot_service import RobotAugmentation
+from toolcog_services.augmentation.robot_service import RobotAugmentation, missing_library
 from toolcog_services.augmentation.solver import ToolCache, parse_request_task, solve_tool
 from toolcog_services.augmentation.work import Deadline, Rejected, Work, ask_peer, share_out
 from toolcog_services.bus import Bus, Closeable, Query, QueryHandler
@@ -116,7 +116,10 @@ class AugmentationService:
         self._turns = FairTurns(self.bounds.workers)
         self._declared: list[Closeable] = []
         self._tools = ToolCache()
-        self.robot = RobotAugmentation(self)
+        missing = missing_library()
+        self.robot = RobotAugmentation(self) if missing is None else None
+        if missing is not None:
+            self._log(f"augmentation[{instance}]: {missing}")
 
     def log(self, text: str) -> None:
         """One line to this instance's log."""
@@ -140,7 +143,7 @@ class AugmentationService:
                 self.keys.augmentation_part(self.instance), self.admit(self._part), complete=True
             ),
             self.bus.answer(self.keys.augmentation_health, self._on_health),
-            *self.robot.declare(),
+            *(self.robot.declare() if self.robot else []),
         ]
         self._declared.append(self.bus.declare_alive(self.keys.alive(SERVICE, self.instance)))
 
@@ -187,7 +190,7 @@ class AugmentationService:
                 self.keys.augmentation_solve,
                 self.keys.augmentation_part(self.instance),
                 self.keys.augmentation_health,
-                *self.robot.answers,
+                *(self.robot.answers if self.robot else []),
             ],
             publishes=[self.keys.augmentation_plan, self.keys.error(SERVICE)],
             methods=list(METHODS),

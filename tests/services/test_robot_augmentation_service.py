@@ -198,3 +198,28 @@ def test_a_replan_with_joints_of_another_robot_is_refused(one: Stack, direct: To
         one.planner.replan(
             TASK, tool, "push", plan.grasp, 0, plan.T_tcp_plane, np.zeros(3), NSIM, 0
         )
+
+
+def test_a_planar_only_instance_is_passed_over(
+    monkeypatch: pytest.MonkeyPatch, direct: ToolChoice
+) -> None:
+    """An instance without the robot's extras serves the planar keys only; a split robot
+    solve finds no part key there and searches every tool itself."""
+    import toolcog_services.augmentation.service as service_module
+
+    stack = Stack("full")
+    monkeypatch.setattr(service_module, "missing_library", lambda: "needs trimesh")
+    planar_only = AugmentationService(stack.bus, KEYS, "core", log=lambda _: None)
+    monkeypatch.undo()
+    assert planar_only.robot is None
+    assert KEYS.augmentation_robot_solve not in planar_only.health().answers
+    planar_only.start()
+    try:
+        assert stack.services[0].live_instances() == ["full", "core"]
+        choice = stack.planner.choose(TASK, TOOLS, "push", NSIM, 0)
+        reply = stack.planner.last_choice
+    finally:
+        planar_only.stop()
+        stack.stop()
+    assert reply is not None and reply.solved_by == ["full", "full"]
+    assert same_choice(choice, direct)
