@@ -20,6 +20,7 @@ from toolcog.layout import WorldLayout
 from toolcog.messages.sensors import RgbdFrame
 from toolcog.planar.tool2d import Tool2D
 from toolcog.recording import ENTITY, TaskRecorder, read_entities, record_report
+from toolcog.recording.recorder import JOINT_BATCH
 from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
@@ -145,6 +146,18 @@ def grasp_colours(path: Path) -> list[tuple[int, int, int]]:
     raise AssertionError("no grasps recorded")
 
 
+def joint_plot(path: Path) -> np.ndarray:
+    """The recorded joint plot (k, joints), in time order."""
+    rows = []
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == "/" + ENTITY["joints"] and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            times = batch.column("sim_time").to_pylist()
+            values = batch.column("Scalars:scalars").to_pylist()
+            rows += list(zip(times, values, strict=True))
+    return np.array([v for _, v in sorted(rows, key=lambda r: r[0])])
+
+
 def tcp_positions(path: Path) -> np.ndarray:
     """The recorded world/tcp points, in time order."""
     rows = []
@@ -239,6 +252,23 @@ def test_joint_states_keep_unnamed_joints_and_respect_the_period(tmp_path, olivi
     last = tcp_positions(path)[-1]
     assert np.allclose(last, forward_kinematics(olivia.robot, q, olivia.tcp).translation)
     assert read_entities(path)["/world/robot/panda_link7"].rows == 2
+    assert np.allclose(joint_plot(path)[-1], q)  # olivia's q is one value per joint
+
+
+def test_more_joint_states_than_a_batch_all_arrive(tmp_path, olivia):
+    path = tmp_path / "long.rrd"
+    n = JOINT_BATCH + 44
+    with TaskRecorder(path, olivia, robot_geometry="collision") as recorder:
+        for i in range(n):
+            recorder.log_joint_states(0.01 * i, ["panda_joint1"], [0.001 * i])
+    entities = read_entities(path)
+    assert entities["/world/robot/panda_hand"].rows == n
+    assert entities["/plots/joints"].rows == n
+    plot = joint_plot(path)
+    assert plot.shape == (n, olivia.robot.nq)
+    assert np.allclose(
+        plot[:, olivia.robot.joint_names.index("panda_joint1")], 0.001 * np.arange(n)
+    )
 
 
 def depth_buffers(path: Path, entity: str) -> list[np.ndarray]:
@@ -334,3 +364,16 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
     (folder / "plan.json").write_text(json.dumps({"pushes": [{**push, "q_start": [0.0]}]}))
     with pytest.raises(ToolcogError, match="has 1 joints"):
         record_report(folder, tmp_path / "y.rrd", robot_geometry="collision")
+
+
+def test_another_robot_with_an_added_tcp_frame(tmp_path):
+    panda = load_robot_config("panda")  # its tcp is an extra frame of the robot file
+    path = tmp_path / "panda.rrd"
+    with TaskRecorder(path, panda, robot_geometry="collision") as recorder:
+        recorder.log_joint_states(0.0, ["panda_joint1", "panda_joint4"], [0.5, -2.0])
+    q = panda.home.copy()
+    q[panda.robot.joint_names.index("panda_joint1")] = 0.5
+    q[panda.robot.joint_names.index("panda_joint4")] = -2.0
+    expected = forward_kinematics(panda.robot, q, panda.tcp).translation
+    assert np.allclose(tcp_positions(path)[0], expected, atol=1e-6)
+    assert read_entities(path)["/world/robot/tcp"].rows == 1

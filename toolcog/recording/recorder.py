@@ -48,6 +48,8 @@ from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.robot_solve import ToolPlan
 
 APPLICATION_ID = "toolcog"
+#: Joint states kept before they are sent (as columns) to the file.
+JOINT_BATCH = 256
 TIMELINE = "sim_time"
 
 ENTITY = {
@@ -135,6 +137,8 @@ class TaskRecorder:
         self._q = np.array(config.home, dtype=float)
         self._last_joint_t: float | None = None
         self._tcp_path: list[FloatArray] = []
+        self._joint_times: list[float] = []
+        self._joint_qs: list[FloatArray] = []
         self._last_t = 0.0
         self._closed = False
         self._rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
@@ -163,6 +167,7 @@ class TaskRecorder:
         with self._lock:
             if self._closed:
                 return self.path
+            self._flush_joints()
             if len(self._tcp_path) >= 2:
                 self._at(self._last_t)
                 self._rec.log(
@@ -271,26 +276,66 @@ class TaskRecorder:
     def log_joint_states(self, t: float, names: Sequence[str], positions: ArrayLike) -> bool:
         """The joints ``names`` at ``positions`` (k,) [rad or m] at time ``t``: every link's
         pose, the TCP and the joint plot. Joints not named keep their last value (the
-        robot's home at first). Returns False when skipped (``joint_period_s``)."""
+        robot's home at first). Returns False when skipped (``joint_period_s``). Buffered:
+        written JOINT_BATCH at a time, and on :meth:`close`."""
         with self._lock:
             if self._last_joint_t is not None and abs(t - self._last_joint_t) < (
                 self.joint_period_s
             ):
                 return False
+            if self._closed:
+                raise ToolcogError(f"the recording {self.path} is closed")
+            if not np.isfinite(t):
+                raise ToolcogError(f"a recording time must be finite, got {t}")
             q = self.robot.configuration(names, positions, self._q)
             self._q, self._last_joint_t = q, float(t)
-            self._at(t)
-            poses = self.robot.link_poses(q)
-            for link, pose in poses.items():
-                self._rec.log(
-                    f"{ENTITY['robot']}/{entity_part(link)}",
-                    rr.Transform3D(translation=pose.translation, mat3x3=pose.rotation),
-                )
-            tcp = poses[self.robot.config.tcp].translation.copy()
-            self._tcp_path.append(tcp)
-            self._rec.log(ENTITY["tcp"], rr.Points3D([tcp], colors=[_PATH], radii=[0.01]))
-            self._rec.log(ENTITY["joints"], rr.Scalars(self.robot.joint_values(q)))
+            self._last_t = max(self._last_t, float(t))
+            self._joint_times.append(float(t))
+            self._joint_qs.append(q)
+            if len(self._joint_times) >= JOINT_BATCH:
+                self._flush_joints()
         return True
+
+    def _flush_joints(self) -> None:
+        """Send the buffered joint states as columns (one call per link, not per state)."""
+        if not self._joint_times:
+            return
+        times = np.array(self._joint_times)
+        if self.sequence:
+            index = rr.TimeColumn(self.timeline, sequence=times.astype(np.int64))
+        else:
+            index = rr.TimeColumn(self.timeline, duration=times)
+        poses = [self.robot.link_arrays(q) for q in self._joint_qs]
+        translations = np.array([t for t, _ in poses])  # (k, links, 3)
+        rotations = np.array([r for _, r in poses])  # (k, links, 3, 3)
+        for index_link, link in enumerate(self.robot.links):
+            self._rec.send_columns(
+                f"{ENTITY['robot']}/{entity_part(link)}",
+                indexes=[index],
+                columns=rr.Transform3D.columns(
+                    translation=translations[:, index_link],
+                    mat3x3=rotations[:, index_link],
+                ),
+            )
+        tcp = translations[:, self.robot.links.index(self.robot.config.tcp)]
+        self._tcp_path.extend(tcp)
+        k = len(times)
+        self._rec.send_columns(
+            ENTITY["tcp"],
+            indexes=[index],
+            columns=rr.Points3D.columns(
+                positions=tcp, colors=np.tile(_PATH, (k, 1)), radii=np.full(k, 0.01)
+            ),
+        )
+        values = np.array([self.robot.joint_values(q) for q in self._joint_qs])
+        self._rec.send_columns(
+            ENTITY["joints"],
+            indexes=[index],
+            columns=rr.Scalars.columns(scalars=values.reshape(-1)).partition(
+                np.full(k, values.shape[1])
+            ),
+        )
+        self._joint_times, self._joint_qs = [], []
 
     def log_trajectory(self, times: ArrayLike, names: Sequence[str], positions: ArrayLike) -> None:
         """A joint trajectory: ``positions`` (k, n) of the joints ``names`` (n,) at

@@ -62,7 +62,7 @@ class RobotLinks:
     """Link poses of one robot from joint states.
 
     ``links`` are the model's body frames (URDF links, fixed ones included, so the TCP and
-    camera frames have poses too); ``shapes`` its ``geometry``: "visual" or "collision"
+    camera frames have poses too) and the robot file's TCP frame; ``shapes`` its ``geometry``: "visual" or "collision"
     (see the module docstring). Has its own Pinocchio data: one instance per thread.
     """
 
@@ -75,9 +75,9 @@ class RobotLinks:
         self.model: pin.Model = config.robot.model
         self.data = self.model.createData()
         body = pin.FrameType.BODY
-        self.links: tuple[str, ...] = tuple(
-            str(f.name) for f in self.model.frames if f.type == body
-        )
+        bodies = [str(f.name) for f in self.model.frames if f.type == body]
+        extra = [config.tcp] if config.tcp not in bodies else []  # e.g. an added frame
+        self.links: tuple[str, ...] = tuple(bodies + extra)
         self._link_ids = [self.model.getFrameId(name) for name in self.links]
         self.joint_names: tuple[str, ...] = tuple(config.robot.joint_names)
         self._q_index = {
@@ -123,6 +123,16 @@ class RobotLinks:
             name: se3_from_pin(self.data.oMf[fid])
             for name, fid in zip(self.links, self._link_ids, strict=True)
         }
+
+    def link_arrays(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Every link's pose at ``q`` (nq,) as arrays, in ``links`` order: translations
+        (L, 3) [m] and rotations (L, 3, 3) (the fast form of :meth:`link_poses`)."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        placements = [self.data.oMf[fid] for fid in self._link_ids]
+        return (
+            np.array([p.translation for p in placements]),
+            np.array([p.rotation for p in placements]),
+        )
 
     def frame_position(self, q: ArrayLike, frame: str) -> FloatArray:
         """Where ``frame`` is (3,) [m, world] at the full configuration ``q`` (nq,)."""
