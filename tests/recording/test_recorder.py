@@ -29,6 +29,7 @@ FRAMES = 3
 STEPS = 8
 H, W = 24, 32
 K = np.array([[30.0, 0.0, 16.0], [0.0, 30.0, 12.0], [0.0, 0.0, 1.0]])
+HEAD_POSE = SE3(rotation_x(-2.0), np.array([0.1, 0.0, 1.6]))
 
 
 @pytest.fixture(autouse=True)
@@ -104,7 +105,7 @@ def record_task(
                 rgb=rng.integers(0, 256, (H, W, 3), dtype=np.uint8),
                 depth=np.full((H, W), 1.5, dtype=np.float32),
                 K=K,
-                T_world_camera=np.eye(4),
+                T_world_camera=HEAD_POSE.as_matrix(),
             )
             recorder.log_rgbd(frame)
         recorder.log_camera("table", 0.0, None, np.full((H, W), np.nan), K, SE3.identity())
@@ -135,6 +136,15 @@ def png(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("figures") / "heatmap_rack0.png"
     matplotlib.image.imsave(path, np.random.default_rng(2).random((10, 12, 3)))
     return path
+
+
+def first_row(path: Path, entity: str) -> dict[str, object]:
+    """The first logged row of ``entity``: component name -> its (single) value."""
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == entity and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            return {n: batch.column(n).to_pylist()[0][0] for n in batch.schema.names if ":" in n}
+    raise AssertionError(f"no rows of {entity}")
 
 
 def grasp_colours(path: Path) -> list[tuple[int, int, int]]:
@@ -195,7 +205,12 @@ def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
     assert "EncodedImage:blob" in entities["/world/cameras/head/rgb"].components  # JPEG
     assert rows["/world/cameras/head/depth"] == FRAMES
     assert rows["/world/cameras/table/depth"] == 1 and "/world/cameras/table/rgb" not in rows
-    assert "Pinhole:image_from_camera" in entities["/world/cameras/head"].components
+    camera = first_row(path, "/world/cameras/head")
+    assert np.allclose(camera["Transform3D:translation"], HEAD_POSE.translation)
+    # Rerun's matrices are column-major
+    assert np.allclose(np.reshape(camera["Transform3D:mat3x3"], (3, 3)).T, HEAD_POSE.rotation)
+    assert np.allclose(np.reshape(camera["Pinhole:image_from_camera"], (3, 3)).T, K)
+    assert np.allclose(camera["Pinhole:resolution"], [W, H])
     assert "sim_time" in entities["/world/cameras/head"].timelines
     for link in ("base_link", "torso_link", "panda_link4", "panda_hand", "tcp"):
         assert rows[f"/world/robot/{link}"] == STEPS, link
