@@ -20,6 +20,7 @@ from toolcog.layout import WorldLayout
 from toolcog.messages.sensors import RgbdFrame
 from toolcog.planar.tool2d import Tool2D
 from toolcog.recording import ENTITY, TaskRecorder, read_entities, record_report
+from toolcog.recording.recorder import JOINT_BATCH
 from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
@@ -28,6 +29,7 @@ FRAMES = 3
 STEPS = 8
 H, W = 24, 32
 K = np.array([[30.0, 0.0, 16.0], [0.0, 30.0, 12.0], [0.0, 0.0, 1.0]])
+HEAD_POSE = SE3(rotation_x(-2.0), np.array([0.1, 0.0, 1.6]))
 
 
 @pytest.fixture(autouse=True)
@@ -103,7 +105,7 @@ def record_task(
                 rgb=rng.integers(0, 256, (H, W, 3), dtype=np.uint8),
                 depth=np.full((H, W), 1.5, dtype=np.float32),
                 K=K,
-                T_world_camera=np.eye(4),
+                T_world_camera=HEAD_POSE.as_matrix(),
             )
             recorder.log_rgbd(frame)
         recorder.log_camera("table", 0.0, None, np.full((H, W), np.nan), K, SE3.identity())
@@ -136,6 +138,15 @@ def png(tmp_path_factory) -> Path:
     return path
 
 
+def first_row(path: Path, entity: str) -> dict[str, object]:
+    """The first logged row of ``entity``: component name -> its (single) value."""
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == entity and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            return {n: batch.column(n).to_pylist()[0][0] for n in batch.schema.names if ":" in n}
+    raise AssertionError(f"no rows of {entity}")
+
+
 def grasp_colours(path: Path) -> list[tuple[int, int, int]]:
     """The colours of rack0's grasp arrows, as (r, g, b)."""
     for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
@@ -143,6 +154,18 @@ def grasp_colours(path: Path) -> list[tuple[int, int, int]]:
             packed = chunk.to_record_batch().column("Arrows3D:colors").to_pylist()[0]
             return [((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255) for c in packed]
     raise AssertionError("no grasps recorded")
+
+
+def joint_plot(path: Path) -> np.ndarray:
+    """The recorded joint plot (k, joints), in time order."""
+    rows = []
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == "/" + ENTITY["joints"] and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            times = batch.column("sim_time").to_pylist()
+            values = batch.column("Scalars:scalars").to_pylist()
+            rows += list(zip(times, values, strict=True))
+    return np.array([v for _, v in sorted(rows, key=lambda r: r[0])])
 
 
 def tcp_positions(path: Path) -> np.ndarray:
@@ -182,7 +205,12 @@ def test_a_synthetic_task_reads_back_with_every_part(tmp_path, olivia, png):
     assert "EncodedImage:blob" in entities["/world/cameras/head/rgb"].components  # JPEG
     assert rows["/world/cameras/head/depth"] == FRAMES
     assert rows["/world/cameras/table/depth"] == 1 and "/world/cameras/table/rgb" not in rows
-    assert "Pinhole:image_from_camera" in entities["/world/cameras/head"].components
+    camera = first_row(path, "/world/cameras/head")
+    assert np.allclose(camera["Transform3D:translation"], HEAD_POSE.translation)
+    # Rerun's matrices are column-major
+    assert np.allclose(np.reshape(camera["Transform3D:mat3x3"], (3, 3)).T, HEAD_POSE.rotation)
+    assert np.allclose(np.reshape(camera["Pinhole:image_from_camera"], (3, 3)).T, K)
+    assert np.allclose(camera["Pinhole:resolution"], [W, H])
     assert "sim_time" in entities["/world/cameras/head"].timelines
     for link in ("base_link", "torso_link", "panda_link4", "panda_hand", "tcp"):
         assert rows[f"/world/robot/{link}"] == STEPS, link
@@ -239,6 +267,23 @@ def test_joint_states_keep_unnamed_joints_and_respect_the_period(tmp_path, olivi
     last = tcp_positions(path)[-1]
     assert np.allclose(last, forward_kinematics(olivia.robot, q, olivia.tcp).translation)
     assert read_entities(path)["/world/robot/panda_link7"].rows == 2
+    assert np.allclose(joint_plot(path)[-1], q)  # olivia's q is one value per joint
+
+
+def test_more_joint_states_than_a_batch_all_arrive(tmp_path, olivia):
+    path = tmp_path / "long.rrd"
+    n = JOINT_BATCH + 44
+    with TaskRecorder(path, olivia, robot_geometry="collision") as recorder:
+        for i in range(n):
+            recorder.log_joint_states(0.01 * i, ["panda_joint1"], [0.001 * i])
+    entities = read_entities(path)
+    assert entities["/world/robot/panda_hand"].rows == n
+    assert entities["/plots/joints"].rows == n
+    plot = joint_plot(path)
+    assert plot.shape == (n, olivia.robot.nq)
+    assert np.allclose(
+        plot[:, olivia.robot.joint_names.index("panda_joint1")], 0.001 * np.arange(n)
+    )
 
 
 def depth_buffers(path: Path, entity: str) -> list[np.ndarray]:
@@ -334,3 +379,16 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
     (folder / "plan.json").write_text(json.dumps({"pushes": [{**push, "q_start": [0.0]}]}))
     with pytest.raises(ToolcogError, match="has 1 joints"):
         record_report(folder, tmp_path / "y.rrd", robot_geometry="collision")
+
+
+def test_another_robot_with_an_added_tcp_frame(tmp_path):
+    panda = load_robot_config("panda")  # its tcp is an extra frame of the robot file
+    path = tmp_path / "panda.rrd"
+    with TaskRecorder(path, panda, robot_geometry="collision") as recorder:
+        recorder.log_joint_states(0.0, ["panda_joint1", "panda_joint4"], [0.5, -2.0])
+    q = panda.home.copy()
+    q[panda.robot.joint_names.index("panda_joint1")] = 0.5
+    q[panda.robot.joint_names.index("panda_joint4")] = -2.0
+    expected = forward_kinematics(panda.robot, q, panda.tcp).translation
+    assert np.allclose(tcp_positions(path)[0], expected, atol=1e-6)
+    assert read_entities(path)["/world/robot/tcp"].rows == 1
