@@ -35,6 +35,7 @@ from toolcog.kinematics.poses import SE3  # noqa: E402
 from toolcog.kinematics.robot_config import load_robot_config  # noqa: E402
 from toolcog.layout import WorldLayout  # noqa: E402
 from toolcog.messages import Keys, encode  # noqa: E402
+from toolcog.messages.sim import fixture_messages  # noqa: E402
 from toolcog.messages.tooluse import RobotPartReply, RobotSolvePart  # noqa: E402
 from toolcog.messages.tree import to_tree  # noqa: E402
 from toolcog.motion.planning_scene import Box  # noqa: E402
@@ -49,7 +50,6 @@ from toolcog.tooluse.robot_solve import ToolChoice, choose_tool  # noqa: E402
 from toolcog.tooluse.tooluse_robot import ToolUseRobot  # noqa: E402
 from toolcog_services.augmentation.client import ask  # noqa: E402
 from toolcog_services.augmentation.robot_client import ServicePlanner  # noqa: E402
-from toolcog_services.augmentation.robot_solver import fixture_boxes  # noqa: E402
 from toolcog_services.zenoh_bus import ZenohBus, router_config  # noqa: E402
 
 KEYS = Keys("bench_robot")
@@ -119,7 +119,7 @@ def warm_up(
         indices=list(range(len(tools))),
         motion="push",
         nsim=nsim,
-        fixtures=fixture_boxes(pegs),
+        fixtures=fixture_messages(pegs),
         request_id=f"warm-up-{name}",
     )
     key = KEYS.augmentation_robot_part(name)

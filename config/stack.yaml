@@ -21,6 +21,44 @@ supervisor:
   stop_timeout_s: 5.0        # SIGTERM, then SIGKILL after this long [s]
 
 services:
+  # The tool-use stack of the design card: sim (SAPIEN, cameras) -> perception -> augmentation
+  # (MCTS on the full robot) -> executor (OMPL + Ruckig) -> sim. `toolcog demo` is a client
+  # that runs the Sec. 4.6 sequence through them (docs/services.md).
+  sim:
+    command: ["python", "-m", "toolcog_services.sim"]
+    env:
+      TOOLCOG_SIM_ROBOT: "olivia"          # robot of scenes that name none (config/robots/)
+      TOOLCOG_SIM_CAMERA_SIZE: "640x480"   # every camera's images [px]
+      TOOLCOG_SIM_STEP_HZ: "50"            # idle physics ticks per wall-clock second
+      TOOLCOG_SIM_JOINT_HZ: "20"           # joint states per simulated second
+      TOOLCOG_SIM_CAMERA_HZ: "0.5"         # frames per camera per simulated second (and after every command)
+    ready_timeout_s: 120.0
+    restart:
+      policy: on-failure
+      max_restarts: 5
+      backoff_s: 0.5
+      backoff_max_s: 10.0
+      reset_after_s: 60.0
+    keys:
+      answers: [sim/scene, sim/truth, "sim/robot/<op>", sim/health]
+      publishes: [sim/joint_states, "sim/camera/<name>", error/sim]
+  perception:
+    command: ["python", "-m", "toolcog_services.perception"]
+    env:
+      # learnt: read from the template cache ($TOOLCOG_CACHE; `toolcog demo` learns them
+      # first when they are not there, `toolcog learn TASK` does one); example | both
+      TOOLCOG_PERCEPTION_TEMPLATES: "learnt"
+    ready_timeout_s: 120.0
+    restart:
+      policy: on-failure
+      max_restarts: 5
+      backoff_s: 0.5
+      backoff_max_s: 10.0
+      reset_after_s: 60.0
+    keys:
+      answers: [perception/table, perception/object, perception/rack, perception/health]
+      subscribes: ["sim/camera/*"]
+      publishes: [perception/found, error/perception]
   augmentation:
     # started through services/orphan_guard.py, in its own process group (see docs/distributed.md)
     command: ["python", "-m", "toolcog_services.augmentation"]
@@ -37,5 +75,22 @@ services:
       backoff_max_s: 10.0
       reset_after_s: 60.0      # up this long, the restarts in a row start again [s]
     keys:
-      answers: [augmentation/solve, "augmentation/part/<instance>", augmentation/health]
+      answers: [augmentation/solve, "augmentation/part/<instance>", augmentation/health,
+                augmentation/robot/solve, "augmentation/robot/part/<instance>",
+                augmentation/robot/hand, augmentation/robot/replan]
       publishes: [augmentation/plan, error/augmentation]
+  executor:
+    command: ["python", "-m", "toolcog_services.executor"]
+    env:
+      TOOLCOG_EXECUTOR_SIM_TIMEOUT: "10"   # longest wait for any answer of the sim [s]
+      TOOLCOG_EXECUTOR_SLOWDOWN: "5"       # a robot command may take this many wall s per simulated s
+    ready_timeout_s: 60.0
+    restart:
+      policy: on-failure
+      max_restarts: 5
+      backoff_s: 0.5
+      backoff_max_s: 10.0
+      reset_after_s: 60.0
+    keys:
+      answers: [executor/do, executor/health]
+      publishes: [executor/status, error/executor]

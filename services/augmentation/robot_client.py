@@ -20,6 +20,7 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.layout import WorldLayout
 from toolcog.messages import Keys, MessageError, encode
 from toolcog.messages.codec import M, Message, describe_errors
+from toolcog.messages.sim import fixture_messages
 from toolcog.messages.tooluse import (
     HandReply,
     HandRequest,
@@ -33,7 +34,6 @@ from toolcog.motion.planning_scene import Box
 from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog_services.augmentation.client import ask
-from toolcog_services.augmentation.robot_solver import fixture_boxes
 from toolcog_services.bus import Bus
 
 if TYPE_CHECKING:  # the answers' classes need the sim and motion extras: imported on use
@@ -71,7 +71,7 @@ class ServicePlanner:
         self._world: dict[str, Any] = {
             "robot": robot_name,
             "layout": None if layout is None else to_tree(layout),
-            "fixtures": fixture_boxes(fixtures),
+            "fixtures": fixture_messages(fixtures),
             "timeout_s": timeout_s,
         }
         self.last_choice: RobotChoiceReply | None = None  # timings and who searched what

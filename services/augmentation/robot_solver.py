@@ -29,7 +29,8 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.kinematics.robot_config import RobotConfig, load_robot_config
 from toolcog.layout import WorldLayout
 from toolcog.limits import MAX_CLOUD_POINTS, check_cloud_extent, check_workspace_point
-from toolcog.messages.tooluse import FixtureBox, RobotToolResult
+from toolcog.messages.sim import FixtureBox, planning_boxes
+from toolcog.messages.tooluse import RobotToolResult
 from toolcog.messages.tree import from_tree, to_tree
 from toolcog.motion.planning_scene import Box
 from toolcog.planar.task import PlanarTask
@@ -64,25 +65,14 @@ def world_of(
 ) -> RobotWorld:
     """The world of a request's fields; raises ToolcogError naming a bad layout."""
     built = WorldLayout() if layout is None else from_tree(WorldLayout, layout, "layout")
+    boxes = planning_boxes(fixtures)
     return RobotWorld(
-        robot, built, tuple((f.name, tuple(f.centre), tuple(f.half)) for f in fixtures)
+        robot,
+        built,
+        tuple(
+            (b.name, tuple(f.centre), tuple(f.half)) for b, f in zip(boxes, fixtures, strict=True)
+        ),
     )
-
-
-def fixture_boxes(fixtures: Sequence[Box]) -> list[FixtureBox]:
-    """Axis-aligned planning boxes as FixtureBox messages; raises ToolcogError for a turned one."""
-    out = []
-    for box in fixtures:
-        if not np.allclose(box.pose.rotation, np.eye(3)):
-            raise ToolcogError(f"fixture {box.name!r} is turned; fixtures are axis-aligned boxes")
-        out.append(
-            FixtureBox(
-                name=box.name,
-                centre=[float(v) for v in box.pose.translation],
-                half=[float(s) / 2.0 for s in box.size],
-            )
-        )
-    return out
 
 
 class _Lru(Generic[K, V]):

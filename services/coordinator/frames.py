@@ -10,6 +10,7 @@ import numpy as np
 
 from toolcog.messages import MessageError, decode
 from toolcog.messages.sensors import RgbdFrame
+from toolcog.messages.sim import JointStates
 
 
 @dataclass
@@ -55,11 +56,33 @@ class StreamKeeper:
                 if len(self.kept) > self.max_frames:
                     self.kept.pop(0)
 
-    def on_joints(self, names: tuple[str, ...], stamp_s: float, q: np.ndarray) -> None:
+    def on_joints(self, _key: str, payload: bytes) -> None:
+        try:
+            state = decode(payload, JointStates)
+        except MessageError:
+            self.unreadable += 1
+            return
         with self._lock:
-            self.joints.names = names
-            self.joints.times.append(stamp_s)
-            self.joints.positions.append(np.asarray(q, dtype=float))
+            self.joints.names = tuple(state.names)
+            self.joints.times.append(state.stamp_s)
+            self.joints.positions.append(np.asarray(state.position, dtype=float))
+
+    def frames(self) -> list[RgbdFrame]:
+        """The frames kept for the recording, in arrival order."""
+        with self._lock:
+            return list(self.kept)
+
+    def joint_track(self) -> JointTrack:
+        """A copy of the joint states received."""
+        with self._lock:
+            j = self.joints
+            return JointTrack(j.names, list(j.times), list(j.positions))
+
+    def clear(self) -> None:
+        """Forget the frames and joint states kept (a new task starts)."""
+        with self._lock:
+            self.kept.clear()
+            self.joints = JointTrack()
 
     def pictures(self, cameras: tuple[str, ...]) -> dict[str, np.ndarray]:
         """The latest RGB picture of each of ``cameras`` received so far."""

@@ -23,7 +23,6 @@ from toolcog.messages.executor import (
     ExecutorAction,
     ExecutorOutcome,
     by_hand_action,
-    clear_view_action,
     grasp_action,
     outcome_of,
     push_action,
@@ -38,8 +37,7 @@ from toolcog.messages.perception import (
     seen_of,
     table_of,
 )
-from toolcog.messages.sim import LoadScene, SceneInfo, Truth, TruthRequest
-from toolcog.motion.planning_scene import Box
+from toolcog.messages.sim import LoadScene, SceneInfo, Truth, TruthRequest, planning_boxes
 from toolcog.perception.rack import SeenObject
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import HandPlan
@@ -47,6 +45,7 @@ from toolcog.tooluse.perceive_tools import RackPerception, TablePerception
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice, ToolPlan, ToolPush
+from toolcog.tooluse.task_actions import CLEAR_VIEW
 from toolcog_services.ask import ServiceError, ask
 from toolcog_services.augmentation.robot_client import ServicePlanner
 from toolcog_services.bus import Bus
@@ -65,14 +64,6 @@ def load_scene_into_sim(
     not its path); the sim's description of it."""
     request = LoadScene(scene=read_mapping(scene_path), seed=seed)
     return ask(bus, keys.sim_scene, request, SceneInfo, timeout_s=timeout_s)
-
-
-def fixtures_of(info: SceneInfo) -> list[Box]:
-    """The rack's known fixtures of the sim's scene, as planning boxes."""
-    return [
-        Box(f"peg{i}", tuple(2.0 * np.asarray(f.half)), SE3.from_translation(f.centre))  # type: ignore[arg-type]
-        for i, f in enumerate(info.fixtures)
-    ]
 
 
 class ServiceTaskWorld:
@@ -102,7 +93,7 @@ class ServiceTaskWorld:
         try:
             return object_of(self._look(self.keys.perception_object, ObjectSeen))
         except ServiceError:
-            done = self._do(clear_view_action(**self._fields()))
+            done = self._do(ExecutorAction(kind="rise", height_m=CLEAR_VIEW, **self._fields()))  # type: ignore[arg-type]
             if not done.ok:
                 raise
             return object_of(self._look(self.keys.perception_object, ObjectSeen))
@@ -142,7 +133,9 @@ class ServiceTaskWorld:
 
     def _do(self, action: ExecutorAction) -> Outcome:
         try:
-            reply = ask(self.bus, self.keys.executor_do, action, ExecutorOutcome, timeout_s=self.timeout_s)
+            reply = ask(
+                self.bus, self.keys.executor_do, action, ExecutorOutcome, timeout_s=self.timeout_s
+            )
         except ServiceError as error:
             return Outcome(False, f"executor: {error}", "execution")
         return outcome_of(reply)
@@ -167,7 +160,7 @@ class ServiceTaskWorld:
     def planner(self) -> StackPlanner:
         """The planner of this world's tasks: perception's tools, augmentation's plans."""
         planner = ServicePlanner(
-            self.bus, self.keys, self.info.robot, fixtures_of(self.info), self.timeout_s
+            self.bus, self.keys, self.info.robot, planning_boxes(self.info.fixtures), self.timeout_s
         )
         return StackPlanner(self, planner)
 

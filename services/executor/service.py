@@ -29,7 +29,6 @@ from typing import TypeVar
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.layout import WorldLayout
 from toolcog.messages import MessageError, decode, encode
@@ -42,10 +41,9 @@ from toolcog.messages.executor import (
     ExecutorStatus,
     action_inputs,
 )
-from toolcog.messages.sim import FixtureBox, SceneInfo, Truth, TruthRequest
+from toolcog.messages.sim import SceneInfo, Truth, TruthRequest, planning_boxes
 from toolcog.messages.tree import from_tree, to_tree
 from toolcog.motion.picker import Picker
-from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import Primitive, tabletop_obstacles
 from toolcog.perception.rack import SeenObject
 from toolcog.tooluse.pipeline import Outcome
@@ -79,14 +77,6 @@ class ExecutorTimeouts:
             raise ToolcogError(
                 f"executor timeouts must be > 0 (query_s) and >= 0 (slowdown), got {self}"
             )
-
-
-def fixture_boxes(fixtures: Sequence[FixtureBox]) -> list[Primitive]:
-    """The rack's pegs as planning boxes (as :meth:`SapienTaskWorld.fixtures` gives them)."""
-    return [
-        PlanningBox(f"peg{i}", tuple(2.0 * h for h in b.half), SE3.from_translation(b.centre))  # type: ignore[arg-type]
-        for i, b in enumerate(fixtures)
-    ]
 
 
 @dataclass
@@ -218,7 +208,7 @@ class ExecutorService:
             on_command=self._on_command,
         )
         picker = Picker(io, config, tabletop_obstacles(layout))
-        fixtures = fixture_boxes(info.fixtures)
+        fixtures: list[Primitive] = list(planning_boxes(info.fixtures))
         actions = TaskActions(picker, layout, np.random.default_rng(0), fixtures, lambda _l: None)
         self._scene = _Scene(info.scene_id, io, actions)
         return self._scene

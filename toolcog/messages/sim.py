@@ -9,6 +9,7 @@ simulation clock's [s] unless named wall-clock.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
@@ -20,6 +21,7 @@ from toolcog.limits import MAX_SEED
 from toolcog.messages.arrays import ArraySpec
 from toolcog.messages.codec import Message, register
 from toolcog.messages.sensors import RgbdFrame
+from toolcog.motion.planning_scene import Box
 from toolcog.perception.camera_frames import CameraFrame
 
 Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
@@ -71,12 +73,34 @@ class FixtureBox(Message):
 
     centre: Vec3 = Field(description="Centre [m].")
     half: Vec3 = Field(description="Half extents [m], each > 0.")
+    name: str = Field(default="", max_length=64, description="Name ('': peg<i> by position).")
 
     @model_validator(mode="after")
     def _positive(self) -> FixtureBox:
         if min(self.half) <= 0:
             raise ValueError(f"half extents must be > 0, got {list(self.half)}")
         return self
+
+
+def fixture_messages(boxes: Sequence[Box]) -> list[FixtureBox]:
+    """Axis-aligned planning boxes as FixtureBox messages; ToolcogError for a turned one."""
+    out = []
+    for box in boxes:
+        if not np.allclose(box.pose.rotation, np.eye(3)):
+            raise ToolcogError(f"fixture {box.name!r} is turned; fixtures are axis-aligned boxes")
+        centre = tuple(float(v) for v in box.pose.translation)
+        half = tuple(float(s) / 2.0 for s in box.size)
+        out.append(FixtureBox(centre=centre, half=half, name=box.name))  # type: ignore[arg-type]
+    return out
+
+
+def planning_boxes(fixtures: Sequence[FixtureBox]) -> list[Box]:
+    """FixtureBox messages as the planners' boxes (named ``peg<i>`` when unnamed, as
+    :meth:`SapienTaskWorld.fixtures` names them)."""
+    return [
+        Box(f.name or f"peg{i}", tuple(2.0 * h for h in f.half), SE3.from_translation(f.centre))  # type: ignore[arg-type]
+        for i, f in enumerate(fixtures)
+    ]
 
 
 @register

@@ -25,6 +25,7 @@ from pydantic import Field, field_validator, model_validator
 from toolcog.limits import MAX_NSIM, MAX_SEED
 from toolcog.messages.augmentation import new_request_id
 from toolcog.messages.codec import Message, register
+from toolcog.messages.sim import FixtureBox
 
 #: Robot names are file stems of config/robots/ (never a path: an asker names, it does not
 #: point the service at files).
@@ -39,25 +40,6 @@ def _finite(values: list[float], what: str) -> list[float]:
     if not all(math.isfinite(v) for v in values):
         raise ValueError(f"{what} must be finite numbers")
     return values
-
-
-@register
-class FixtureBox(Message):
-    """A fixed, axis-aligned box of the world the robot avoids (e.g. a rack peg)."""
-
-    MESSAGE_TYPE: ClassVar[str] = "FixtureBox"
-    MESSAGE_VERSION: ClassVar[int] = 1
-
-    name: str = Field(min_length=1, max_length=64, description="Name, unique in the request.")
-    centre: list[float] = Field(min_length=3, max_length=3, description="Centre (3,) [m].")
-    half: list[float] = Field(min_length=3, max_length=3, description="Half extents (3,) [m].")
-
-    @model_validator(mode="after")
-    def _sizes(self) -> FixtureBox:
-        _finite(self.centre, "centre")
-        if not all(math.isfinite(h) and h > 0 for h in self.half):
-            raise ValueError(f"box {self.name!r}: half extents must be finite and > 0")
-        return self
 
 
 class _RobotProblem(Message):
@@ -90,7 +72,7 @@ class _RobotProblem(Message):
     @field_validator("fixtures")
     @classmethod
     def _unique_fixtures(cls, value: list[FixtureBox]) -> list[FixtureBox]:
-        names = [f.name for f in value]
+        names = [f.name or f"peg{i}" for i, f in enumerate(value)]
         if len(set(names)) != len(names):
             raise ValueError(f"fixture names must be unique, got {names}")
         return value

@@ -32,11 +32,8 @@ from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 from toolcog.tooluse.scene import Scene
-from toolcog.tooluse.task_actions import TaskActions
+from toolcog.tooluse.task_actions import CLEAR_VIEW, TaskActions
 
-#: When the object is hidden (by the arm, the held tool), the hand rises this much [m] and
-#: the camera looks again.
-CLEAR_VIEW = 0.2
 #: Moments whose camera pictures the report keeps, and the cameras pictured.
 SNAPSHOT_CAMERAS = ("table", "rack")
 

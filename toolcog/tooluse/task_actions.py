@@ -37,6 +37,9 @@ from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
 #: of the table camera's view of it (after a pull, only up).
 BACK_OFF = 0.10
 LIFT_OFF = 0.05
+#: When the object is hidden (by the arm, the held tool), the hand rises this much [m] and
+#: the camera looks again.
+CLEAR_VIEW = 0.2
 #: The bare hand comes down onto a push's start from this high above it [m].
 HAND_ABOVE = 0.1
 #: The body the task pushes (its name to the robot's contact sensing).
