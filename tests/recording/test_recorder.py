@@ -168,13 +168,21 @@ def joint_plot(path: Path) -> np.ndarray:
     return np.array([v for _, v in sorted(rows, key=lambda r: r[0])])
 
 
-def tcp_positions(path: Path) -> np.ndarray:
-    """The recorded world/tcp points, in time order."""
+def tcp_path(path: Path) -> np.ndarray:
+    """The recorded TCP path's points (k, 3)."""
+    for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
+        if chunk.entity_path == "/" + ENTITY["tcp_path"]:
+            return np.array(chunk.to_record_batch().column("LineStrips3D:strips").to_pylist()[0][0])
+    raise AssertionError("no TCP path recorded")
+
+
+def tcp_positions(path: Path, timeline: str = "sim_time") -> np.ndarray:
+    """The recorded world/tcp points on ``timeline``, in time order."""
     rows = []
     for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
-        if chunk.entity_path == "/" + ENTITY["tcp"]:
+        if chunk.entity_path == "/" + ENTITY["tcp"] and timeline in chunk.timeline_names:
             batch = chunk.to_record_batch()
-            times = batch.column("sim_time").to_pylist()
+            times = batch.column(timeline).to_pylist()
             points = batch.column("Points3D:positions").to_pylist()
             rows += [(t, p[0]) for t, p in zip(times, points, strict=True)]
     return np.array([p for _, p in sorted(rows, key=lambda r: r[0])])
@@ -360,14 +368,18 @@ def test_a_report_folder_becomes_a_recording(tmp_path, olivia, png):
     (folder / "plan.json").write_text(json.dumps(plan))
     (folder / "heatmap_rack0.png").write_bytes(png.read_bytes())
     (folder / "snapshot_start_head.png").write_bytes(png.read_bytes())
-    seen = []
-    out = record_report(
-        folder, tmp_path / "report.rrd", lambda r: seen.append(r.path), robot_geometry="collision"
-    )
-    assert seen == [out]
+    times, names, qs = trajectory(olivia)
+
+    def executed(recorder: TaskRecorder) -> None:
+        recorder.log_trajectory(times, names, qs)
+
+    out = record_report(folder, tmp_path / "report.rrd", executed, robot_geometry="collision")
     entities = read_entities(out)
-    assert entities["/world/robot/panda_link7"].rows == 3  # grasp, push start, push end
-    assert "plan_step" in entities["/world/robot/panda_link7"].timelines
+    # grasp, push start, push end on plan_step; the executed trajectory on sim_time
+    assert entities["/world/robot/panda_link7"].rows == 3 + STEPS
+    assert entities["/world/robot/panda_link7"].timelines == {"plan_step", "sim_time"}
+    assert len(tcp_positions(out, "plan_step")) == 3
+    assert np.allclose(tcp_path(out), tcp_positions(out, "sim_time"))  # the executed path only
     assert entities["/report/heatmaps/rack0"].static == 1
     assert entities["/report/snapshots/start_head"].static == 1
     assert entities["/world/perception/table"].static == 1

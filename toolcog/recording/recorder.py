@@ -28,7 +28,8 @@ from __future__ import annotations
 import json
 import threading
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -178,6 +179,23 @@ class TaskRecorder:
             self._rec.flush()
             self._rec.disconnect()
         return self.path
+
+    @contextmanager
+    def on_timeline(self, timeline: str, *, sequence: bool = False) -> Iterator[TaskRecorder]:
+        """Log on another ``timeline`` inside the block (e.g. a plan's steps beside the
+        simulation clock). The robot's joint state, the TCP path (the executed one, drawn
+        at :meth:`close`) and the joint period are the main timeline's again after it."""
+        with self._lock:
+            self._flush_joints()
+            kept = (self.timeline, self.sequence, self._q, self._last_joint_t, self._tcp_path)
+            self.timeline, self.sequence = timeline, sequence
+            self._last_joint_t, self._tcp_path = None, []
+        try:
+            yield self
+        finally:
+            with self._lock:
+                self._flush_joints()
+                self.timeline, self.sequence, self._q, self._last_joint_t, self._tcp_path = kept
 
     def _at(self, t: float | None) -> bool:
         """Set the time of the next entries (this thread): ``t``, or static when None."""

@@ -5,7 +5,7 @@ the table as perceived), ``plan.json`` (the plan executed: its key joint configu
 ``heatmap_<tool>.png`` and ``snapshot_<moment>_<camera>.png``; every other PNG goes in as a
 figure. The plan's key configurations (the rack grasp, then each push's start and end) are
 posed one step apart on a ``plan_step`` timeline: the folder keeps the plan, not the
-executed motion or its timing.
+executed motion or its timing. What ``extra`` logs goes on the usual ``sim_time``.
 """
 
 from __future__ import annotations
@@ -50,12 +50,7 @@ def record_report(
     layout = layout or WorldLayout()
     config = robot if isinstance(robot, RobotConfig) else load_robot_config(robot)
     with TaskRecorder(
-        out_rrd,
-        config,
-        robot_geometry=robot_geometry,
-        timeline=PLAN_TIMELINE,
-        sequence=True,
-        recording_name=str(folder),
+        out_rrd, config, robot_geometry=robot_geometry, recording_name=str(folder)
     ) as recorder:
         recorder.log_boxes(layout.static_boxes())
         perceived = outcome.get("perceived") or {}
@@ -67,7 +62,8 @@ def record_report(
                 z=layout.table_z,
             )
         if plan is not None:
-            _log_plan(recorder, config, plan)
+            with recorder.on_timeline(PLAN_TIMELINE, sequence=True):
+                _log_plan(recorder, config, plan)
             path = object_path(plan)
             if len(path) >= 2:
                 xyz = np.column_stack([path, np.full(len(path), layout.table_z)])
