@@ -227,14 +227,25 @@ def run_task(
     try:
         _run(scene, world, planner, options, report, stages)
     finally:
-        report.final_distance_m = float(world.object_to_target())
-        report.success = report.failure_stage is None and (
-            report.final_distance_m <= options.success_radius
-        )
-        if report.failure_stage is None and not report.success:
-            report.fail("execution", f"the object ended {report.final_distance_m:.3f} m away")
+        _measure_outcome(world, options, report)
         report.elapsed_s = time.perf_counter() - started
     return report
+
+
+def _measure_outcome(world: TaskWorld, options: TaskOptions, report: TaskReport) -> None:
+    """The object's final distance to the target (the world's truth), and the success; a
+    world that cannot tell (a simulator gone) leaves the distance unknown, not a success."""
+    try:
+        report.final_distance_m = float(world.object_to_target())
+    except ToolcogError as error:
+        if report.failure_stage is None:
+            report.fail("execution", f"the outcome could not be measured: {error}")
+        return
+    report.success = report.failure_stage is None and (
+        report.final_distance_m <= options.success_radius
+    )
+    if report.failure_stage is None and not report.success:
+        report.fail("execution", f"the object ended {report.final_distance_m:.3f} m away")
 
 
 def _run(
