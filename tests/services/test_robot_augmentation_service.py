@@ -223,3 +223,19 @@ def test_a_planar_only_instance_is_passed_over(
         stack.stop()
     assert reply is not None and reply.solved_by == ["full", "full"]
     assert same_choice(choice, direct)
+
+
+def test_the_kept_robots_and_tools_are_bounded() -> None:
+    from toolcog.tooluse.robot_problem import RobotToolProblem
+    from toolcog_services.augmentation.robot_solver import RobotCache, world_of
+
+    cache = RobotCache(tools=1)
+    world = world_of("olivia", None, [])
+    first = cache.tool(to_tree(TOOLS[0]))
+    assert cache.tool(to_tree(TOOLS[0])) is first  # the same content, the same object
+    robot = cache.among(world, TASK)
+    RobotToolProblem(TASK, first, robot, "push")  # the robot keeps the tool's pieces
+    assert [entry[0] for entry in robot.tool_cache.values()] == [first]
+    cache.tool(to_tree(TOOLS[1]))  # the first tool is no longer kept ...
+    assert cache.among(world, TASK) is robot and cache.builds == 1
+    assert robot.tool_cache == {}  # ... nor its pieces
