@@ -35,7 +35,11 @@ from toolcog.kinematics.poses import SE3  # noqa: E402
 from toolcog.kinematics.robot_config import load_robot_config  # noqa: E402
 from toolcog.layout import WorldLayout  # noqa: E402
 from toolcog.messages import Keys, encode  # noqa: E402
-from toolcog.messages.tooluse import RobotPartReply, RobotSolvePart  # noqa: E402
+from toolcog.messages.tooluse import (  # noqa: E402
+    RobotPartReply,
+    RobotSolvePart,
+    RobotSolveRequest,
+)
 from toolcog.messages.tree import to_tree  # noqa: E402
 from toolcog.motion.planning_scene import Box  # noqa: E402
 from toolcog.perception.template import example_template_sets  # noqa: E402
@@ -147,6 +151,11 @@ def main() -> int:
     started = time.perf_counter()
     tools, pegs = perceived_rack(args.tools)
     print(f"perceived {[t.label for t in tools]} in {time.perf_counter() - started:.1f} s")
+    request = RobotSolveRequest(
+        task=to_tree(TASK), tools=[to_tree(t) for t in tools], motion="push", nsim=args.nsim
+    )
+    points = [len(t.points) for t in tools]
+    print(f"  a solve request is {len(encode(request)) / 1e3:.0f} kB (cloud points {points})")
     robot = ToolUseRobot(load_robot_config("olivia"), WorldLayout(), fixtures=pegs)
     started = time.perf_counter()
     here = choose_tool(TASK, tools, robot.with_obstacles(()), "push", nsim=args.nsim)
