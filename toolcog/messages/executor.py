@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, FiniteFloat, model_validator
@@ -24,12 +24,15 @@ from toolcog.limits import MAX_SEED
 from toolcog.messages.augmentation import new_request_id
 from toolcog.messages.codec import Message, register
 from toolcog.messages.tree import from_tree, to_tree
-from toolcog.perception.rack import SeenObject
-from toolcog.planar.task import Circle
-from toolcog.tooluse.hand_check import HandPlan
-from toolcog.tooluse.perceived_tool import PerceivedTool
-from toolcog.tooluse.pipeline import Outcome
-from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
+
+if TYPE_CHECKING:  # the library's classes are imported on use: a worker without the
+    # perception and simulation extras reads these messages too
+    from toolcog.perception.rack import SeenObject
+    from toolcog.planar.task import Circle
+    from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.perceived_tool import PerceivedTool
+    from toolcog.tooluse.pipeline import Outcome
+    from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
 ActionKind = Literal["by_hand", "grasp", "push", "rise"]
 #: What each kind of action must carry.
@@ -111,6 +114,11 @@ class ActionInputs:
 
 def action_inputs(action: ExecutorAction) -> ActionInputs:
     """The library values of ``action``; MessageError naming the part that is wrong."""
+    from toolcog.perception.rack import SeenObject
+    from toolcog.planar.task import Circle
+    from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.perceived_tool import PerceivedTool
+    from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
     def tree(cls: type[Any], value: Any, name: str) -> Any:
         return None if value is None else from_tree(cls, value, name)
@@ -187,6 +195,8 @@ class ExecutorOutcome(Message):
 
 def outcome_of(message: ExecutorOutcome) -> Outcome:
     """The library Outcome of ``message``; MessageError when its tree is not one."""
+    from toolcog.tooluse.pipeline import Outcome
+
     return from_tree(Outcome, message.outcome, "outcome")
 
 
