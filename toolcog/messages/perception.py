@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import Field, FiniteFloat, model_validator
@@ -20,8 +20,11 @@ from toolcog.kinematics.poses import FloatArray
 from toolcog.messages.arrays import ArraySpec
 from toolcog.messages.codec import Message, MessageError, register
 from toolcog.messages.tree import from_tree, to_tree
-from toolcog.perception.rack import SeenObject
-from toolcog.tooluse.perceive_tools import RackPerception, TablePerception
+
+if TYPE_CHECKING:  # the library's types, imported where they are built: a remote worker
+    # reads these messages without the perception extras
+    from toolcog.perception.rack import SeenObject
+    from toolcog.tooluse.perceive_tools import RackPerception, TablePerception
 
 Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 #: The longest a query may wait for fresh frames [s].
@@ -136,11 +139,15 @@ def rack_message(seen: Sequence[SeenObject], rack: RackPerception, **fields: Any
 
 def table_of(message: TableSeen) -> TablePerception:
     """The TablePerception a TableSeen carries (MessageError naming a bad part)."""
+    from toolcog.tooluse.perceive_tools import TablePerception
+
     return from_tree(TablePerception, message.table, "table")
 
 
 def seen_of(message: RackSeen) -> list[SeenObject]:
     """The seen rack objects a RackSeen carries, in rack order."""
+    from toolcog.perception.rack import SeenObject
+
     ends = np.cumsum(message.sizes)
     return [
         SeenObject(
@@ -158,6 +165,8 @@ def seen_of(message: RackSeen) -> list[SeenObject]:
 def rack_of(message: RackSeen) -> RackPerception:
     """The RackPerception a RackSeen carries, each tool with its seen object's points
     (MessageError for a tool of no seen label)."""
+    from toolcog.tooluse.perceive_tools import RackPerception
+
     rack: RackPerception = from_tree(RackPerception, message.rack, "rack")
     points = {o.label: o.points for o in seen_of(message)}
     unknown = [t.label for t in rack.tools if t.label not in points]
