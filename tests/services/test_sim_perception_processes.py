@@ -1,6 +1,6 @@
 """The sim and perception services as processes under ``toolcog up``: a real router, a
-scene loaded over Zenoh, frames streamed across processes, the table perceived from
-them; perception killed is restarted by the supervisor and serves again; bad input is
+scene loaded over Zenoh, frames streamed across processes, the table and the rack
+perceived from them; perception killed is restarted by the supervisor and serves again; bad input is
 answered on the error keys by the same PID.
 """
 
@@ -20,13 +20,13 @@ from service_helpers import ROOT, Recorder, Stack, free_port, load, pid_alive
 
 from toolcog.messages import Keys, decode, encode
 from toolcog.messages.common import ErrorReport
-from toolcog.messages.perception import PerceptionRequest, TableSeen, table_of
+from toolcog.messages.perception import PerceptionRequest, RackSeen, TableSeen, rack_of, table_of
 from toolcog.messages.sensors import RgbdFrame
 from toolcog.messages.sim import LoadScene, SceneInfo
 
 pytestmark = pytest.mark.slow
 KEYS = Keys("default")
-SCENE = {"object": [0.8, 0.1], "target": [1.05, -0.25], "rack": ["mug"]}
+SCENE = {"object": [0.8, 0.1], "target": [1.05, -0.25], "rack": ["l_tool", "mug"]}
 
 SERVICES = {
     "sim": {
@@ -97,6 +97,11 @@ def test_a_scene_over_zenoh_is_seen_and_perception_comes_back_after_a_kill(stack
 
         seen = table()
         assert seen.scene_id == info.scene_id
+        reply = _ask(bus, KEYS.perception_rack, encode(PerceptionRequest(timeout_s=20.0)))
+        assert reply.ok, decode(reply.payload, ErrorReport).reason
+        rack = decode(reply.payload, RackSeen)
+        assert rack.labels == ["rack0", "rack1"] and len(rack.points) > 10_000
+        assert [t.label for t in rack_of(rack).tools if t.functional["push"].any()] == ["rack0"]
         assert np.linalg.norm(table_of(seen).object_xy - SCENE["object"]) < 0.02
         # perception killed: the supervisor starts another, which serves the next query
         old = _pid(stack, "perception")
