@@ -45,8 +45,10 @@ from toolcog.perception.template import example_template_sets
 from toolcog.tooluse.camera_views import rack_objects_in, table_in
 from toolcog_services.local_bus import LocalBus
 from toolcog_services.node import ServiceNode
+from toolcog_services.perception.client import see_object
 from toolcog_services.perception.service import PerceptionService
 from toolcog_services.robot_io_remote import RemoteRobotIO
+from toolcog_services.sim.client import scene_info, truth
 from toolcog_services.sim.service import SimRates, SimService
 
 pytestmark = pytest.mark.slow
@@ -130,8 +132,7 @@ def test_the_scene_info_says_what_the_robot_knows(stack: Stack) -> None:
     assert all((c.width, c.height) == (640, 480) for c in info.cameras)
     assert len(info.fixtures) == 2  # the L tool's pair of pegs
     # the empty payload answers the same scene; every camera's first frame went out
-    again = decode(stack.ask(stack.keys.sim_scene, b"").payload, SceneInfo)
-    assert again.scene_id == info.scene_id
+    assert scene_info(stack.bus, stack.keys).scene_id == info.scene_id
     for camera in info.cameras:
         frames = _frames(stack, camera.name)
         assert frames and frames[0].seq == 0
@@ -170,9 +171,8 @@ def test_the_rack_tools_come_with_functionality_and_holdable_grasps(stack: Stack
     (l_tool,) = [t for t in rack.tools if t.label == "rack0"]
     assert l_tool.functional["push"].any() and len(l_tool.tool2d.grasp_points) > 0
     # the truth: rack0 is the L tool, rack1 the mug
-    points = {o.label: tuple(o.points.mean(axis=0).tolist()) for o in seen}
-    truth = decode(stack.ask(keys.sim_truth, encode(TruthRequest(points=points))).payload, Truth)
-    assert truth.names == {"rack0": "l_tool", "rack1": "mug"}
+    points = {o.label: o.points.mean(axis=0) for o in seen}
+    assert truth(stack.bus, keys, points).names == {"rack0": "l_tool", "rack1": "mug"}
     # the same frames here give the same objects
     cameras = ("rack", "rack-low", "rack-low-left")
     frames = {k: f for k in cameras for f in _frames(stack, k) if f.seq == answer.frames[k]}
@@ -186,10 +186,18 @@ def test_the_object_alone_and_the_truth(stack: Stack) -> None:
     keys = stack.keys
     reply = stack.after_a_command(keys.perception_object, PerceptionRequest())
     xy = object_of(decode(reply.payload, ObjectSeen))
-    truth = decode(stack.ask(keys.sim_truth, b"").payload, Truth)
-    object_xy = np.array(truth.poses["object"])[:2, 3]
+    now = truth(stack.bus, keys)
+    object_xy = np.array(now.poses["object"])[:2, 3]
     assert np.linalg.norm(xy - object_xy) < 0.02
-    assert truth.object_to_target_m == pytest.approx(
+    # the client asks the same: the object alone, in a frame from after the question
+    asked: list[np.ndarray] = []
+    asking = threading.Thread(target=lambda: asked.append(see_object(stack.bus, keys)))
+    asking.start()
+    time.sleep(0.2)
+    RemoteRobotIO(stack.bus, keys).wait(0.05)
+    asking.join(timeout=60.0)
+    assert np.linalg.norm(asked[0] - xy) < 0.005
+    assert now.object_to_target_m == pytest.approx(
         np.linalg.norm(object_xy - SCENE["target"]), abs=1e-6
     )
 
