@@ -170,6 +170,7 @@ def main() -> None:
     rss = []
     for seed in range(1, args.loads + 1):
         bus.published.clear()  # the in-process bus keeps every sample; Zenoh does not
+        tally.kept.clear()
         bus.query(keys.sim_scene, encode(LoadScene(scene=SCENE, seed=seed)), timeout_s=300)
         rss.append(_rss_mb())
     if rss:
