@@ -22,6 +22,9 @@ takes it around each) and the captures.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import gc
 import math
 import re
 import threading
@@ -188,6 +191,7 @@ class SimService:
         load_robot_config(robot)  # a clear error for an unknown robot, before the old goes
         with self.lock:
             self.loaded = None
+            release_memory()
             started = time.perf_counter()
             rng = np.random.default_rng(request.seed)
             tw = tooluse_world(
@@ -368,6 +372,14 @@ def truth_of(loaded: Loaded, request: TruthRequest) -> Truth:
         names={label: truth.nearest_slot(p).name for label, p in request.points.items()},
         poses={name: world.object_pose(name).as_matrix().tolist() for name in world.objects},
     )
+
+
+def release_memory() -> None:
+    """Collect the dropped world's cycles and hand freed heap back to the system (glibc's
+    ``malloc_trim``): without it the sim's RSS creeps up by tens of MB per scene load."""
+    gc.collect()
+    with contextlib.suppress(OSError, AttributeError):  # not glibc: nothing to trim
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
 
 
 def mount_robot_io(node: ServiceNode, io: SceneRobotIO, lock: threading.Lock) -> None:
