@@ -26,8 +26,9 @@ from toolcog.tooluse.scene import Scene
 from toolcog_services import control
 from toolcog_services.bus import Bus, Closeable
 from toolcog_services.coordinator.frames import StreamKeeper
-from toolcog_services.coordinator.task_world import ServiceTaskWorld, load_scene_into_sim
+from toolcog_services.coordinator.task_world import ServiceTaskWorld
 from toolcog_services.run_dir import RunDir
+from toolcog_services.sim import client as sim
 
 #: The services a task needs, alive.
 TASK_SERVICES = ("sim", "perception", "augmentation", "executor")
@@ -91,7 +92,6 @@ class StackSession:
     def run_scene(
         self,
         scene: Scene,
-        scene_path: Path,
         seed: int,
         options: TaskOptions,
         folder: Path,
@@ -106,7 +106,9 @@ class StackSession:
             self.progress(f"[{time.perf_counter() - started:6.1f} s] {scene.name}: {stage}")
 
         say("loading the scene into the sim")
-        info = load_scene_into_sim(self.bus, self.keys, scene_path, seed, self.timeout_s)
+        info = sim.load_scene(
+            self.bus, self.keys, scene.to_mapping(), seed, timeout_s=self.timeout_s
+        )
         loaded = time.perf_counter() - started
         world = ServiceTaskWorld(self.bus, self.keys, info, self.streams, self.timeout_s)
         planner = world.planner()
@@ -114,6 +116,10 @@ class StackSession:
         write_report(folder, report, world.snapshots)
         outcome = report.to_json()
         outcome["stack_stages"] = {"load_scene": loaded}
+        outcome["stack_calls"] = {
+            "executor": dict(world.actions),
+            "augmentation": dict(planner.asked),
+        }
         if record is not None:
             say("writing the recording")
             from toolcog_services.coordinator.recording import record_task  # rerun on use

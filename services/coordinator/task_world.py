@@ -12,11 +12,9 @@ tools come from the same ``perception`` answer as the seen rack objects, the pla
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
-from toolcog.config import read_mapping
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.messages import Keys
 from toolcog.messages.executor import (
@@ -27,17 +25,7 @@ from toolcog.messages.executor import (
     outcome_of,
     push_action,
 )
-from toolcog.messages.perception import (
-    ObjectSeen,
-    PerceptionRequest,
-    RackSeen,
-    TableSeen,
-    object_of,
-    rack_of,
-    seen_of,
-    table_of,
-)
-from toolcog.messages.sim import LoadScene, SceneInfo, Truth, TruthRequest, planning_boxes
+from toolcog.messages.sim import SceneInfo, planning_boxes
 from toolcog.perception.rack import SeenObject
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import HandPlan
@@ -50,20 +38,13 @@ from toolcog_services.ask import ServiceError, ask
 from toolcog_services.augmentation.robot_client import ServicePlanner
 from toolcog_services.bus import Bus
 from toolcog_services.coordinator.frames import StreamKeeper
+from toolcog_services.perception import client as perception
+from toolcog_services.sim import client as sim
 
 #: The cameras whose pictures the report keeps at key moments (as the in-process world).
 SNAPSHOT_CAMERAS = ("table", "rack")
 #: How long perception may wait for a frame from after its query [s].
 FRAME_WAIT_S = 30.0
-
-
-def load_scene_into_sim(
-    bus: Bus, keys: Keys, scene_path: Path, seed: int, timeout_s: float
-) -> SceneInfo:
-    """Have the sim build the world of the scene file at ``scene_path`` (its contents travel,
-    not its path); the sim's description of it."""
-    request = LoadScene(scene=read_mapping(scene_path), seed=seed)
-    return ask(bus, keys.sim_scene, request, SceneInfo, timeout_s=timeout_s)
 
 
 class ServiceTaskWorld:
@@ -75,32 +56,28 @@ class ServiceTaskWorld:
         self.bus, self.keys, self.info, self.streams = bus, keys, info, streams
         self.timeout_s = timeout_s
         self.snapshots: dict[str, dict[str, np.ndarray]] = {}
-        self.rack: RackSeen | None = None
+        self.rack: RackPerception | None = None  # the tools of perception's last rack answer
+        self.actions: dict[str, int] = {}  # actions asked of the executor, by kind
         self._seen: dict[str, SeenObject] = {}
         self._seed = info.seed
 
     # --- seeing ---------------------------------------------------------------------------
-    def _look(self, key: str, answer: type[TableSeen] | type[ObjectSeen] | type[RackSeen]):  # type: ignore[no-untyped-def]
-        request = PerceptionRequest(timeout_s=min(FRAME_WAIT_S, self.timeout_s))
-        return ask(self.bus, key, request, answer, timeout_s=self.timeout_s)
-
     def see_table(self) -> TablePerception:
-        return table_of(self._look(self.keys.perception_table, TableSeen))
+        return perception.see_table(self.bus, self.keys, FRAME_WAIT_S)
 
     def see_object(self) -> FloatArray:
         """The object's centre (2,) [m]; when the arm hides it, the executor raises the hand
         out of the way and perception looks again (as the in-process world)."""
         try:
-            return object_of(self._look(self.keys.perception_object, ObjectSeen))
+            return perception.see_object(self.bus, self.keys, FRAME_WAIT_S)
         except ServiceError:
-            done = self._do(ExecutorAction(kind="rise", height_m=CLEAR_VIEW, **self._fields()))  # type: ignore[arg-type]
-            if not done.ok:
+            rise = ExecutorAction(kind="rise", height_m=CLEAR_VIEW, **self._fields())  # type: ignore[arg-type]
+            if not self._do(rise).ok:
                 raise
-            return object_of(self._look(self.keys.perception_object, ObjectSeen))
+            return perception.see_object(self.bus, self.keys, FRAME_WAIT_S)
 
     def see_rack(self) -> Sequence[SeenObject]:
-        self.rack = self._look(self.keys.perception_rack, RackSeen)
-        seen = seen_of(self.rack)
+        seen, self.rack = perception.see_rack(self.bus, self.keys, FRAME_WAIT_S)
         self._seen = {s.label: s for s in seen}
         return seen
 
@@ -112,19 +89,15 @@ class ServiceTaskWorld:
         self.snapshots[label] = self.streams.pictures(SNAPSHOT_CAMERAS)
 
     # --- truth, for the report only ---------------------------------------------------------
-    def _truth(self, points: dict[str, tuple[float, float, float]] | None = None) -> Truth:
-        request = TruthRequest(points=points or {})
-        return ask(self.bus, self.keys.sim_truth, request, Truth, timeout_s=self.timeout_s)
-
     def truth_name(self, label: str) -> str | None:
         seen = self._seen.get(label)
         if seen is None:
             return None
-        x, y, z = (float(v) for v in seen.points.mean(axis=0))
-        return self._truth({label: (x, y, z)}).names.get(label)
+        points = {label: seen.points.mean(axis=0)}
+        return sim.truth(self.bus, self.keys, points, self.timeout_s).names.get(label)
 
     def object_to_target(self) -> float:
-        return float(self._truth().object_to_target_m)
+        return float(sim.truth(self.bus, self.keys, timeout_s=self.timeout_s).object_to_target_m)
 
     # --- doing ------------------------------------------------------------------------------
     def _fields(self) -> dict[str, object]:
@@ -132,6 +105,7 @@ class ServiceTaskWorld:
         return {"scene_id": self.info.scene_id, "seed": self._seed}
 
     def _do(self, action: ExecutorAction) -> Outcome:
+        self.actions[action.kind] = self.actions.get(action.kind, 0) + 1
         try:
             reply = ask(
                 self.bus, self.keys.executor_do, action, ExecutorOutcome, timeout_s=self.timeout_s
@@ -170,21 +144,26 @@ class StackPlanner:
 
     def __init__(self, world: ServiceTaskWorld, planner: ServicePlanner) -> None:
         self.world, self.augmentation = world, planner
+        self.asked: dict[str, int] = {}  # plans asked of the augmentation service, by kind
+
+    def _count(self, kind: str) -> None:
+        self.asked[kind] = self.asked.get(kind, 0) + 1
 
     def rack_tools(self, seen: Sequence[SeenObject]) -> RackPerception:
         """The tools perception found among ``seen`` (the objects of its last rack answer)."""
-        answer = self.world.rack
-        labels = [s.label for s in seen]
-        if answer is None or [s.label for s in seen_of(answer)] != labels:
+        rack, known = self.world.rack, set(self.world.seen_clouds())
+        if rack is None or {s.label for s in seen} != known:
             raise ServiceError(self.world.keys.perception_rack, "no rack answer for these objects")
-        return rack_of(answer)
+        return rack
 
     def by_hand(self, task: PlanarTask, motion: Motion) -> HandPlan:
+        self._count("hand")
         return self.augmentation.by_hand(task, motion)
 
     def choose(
         self, task: PlanarTask, tools: Sequence[PerceivedTool], motion: Motion, nsim: int, seed: int
     ) -> ToolChoice:
+        self._count("choice")
         return self.augmentation.choose(task, tools, motion, nsim, seed)
 
     def replan(
@@ -199,6 +178,7 @@ class StackPlanner:
         nsim: int,
         seed: int,
     ) -> ToolAugmentation:
+        self._count("replan")
         return self.augmentation.replan(
             task, tool, motion, grasp, orientation, T_tcp_plane, q_grasp, nsim, seed
         )

@@ -72,7 +72,7 @@ def run(session: StackSession, path: Path, folder: Path) -> dict[str, Any]:
     scene = load_scene(path, layout=WorldLayout())
     seed = scene.seed or 0
     options = TaskOptions(nsim=OPTIONS.nsim, seed=seed)
-    return session.run_scene(scene, path, seed, options, folder, record=None)
+    return session.run_scene(scene, seed, options, folder, record=None)
 
 
 def service_pid(stack: Stack, service: str) -> int:

@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         session = StackSession.connect(run_dir, timeout_s=args.timeout, progress=_say)
         try:
             options = TaskOptions(nsim=args.nsim, seed=seed)
-            outcome = session.run_scene(scene, scene_path, seed, options, folder, record)
+            outcome = session.run_scene(scene, seed, options, folder, record)
         finally:
             session.close()
     finally:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
@@ -86,6 +86,21 @@ class Scene:
     def motion(self) -> Motion:
         """The file's ``task``, or the one the geometry asks for."""
         return self.task or default_motion(self.planar_task())
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The scene file's mapping (what :func:`parse_scene` reads back as this scene)."""
+        data: dict[str, Any] = {
+            "name": self.name,
+            "object": [float(v) for v in self.object_xy],
+            "target": [float(v) for v in self.target_xy],
+            "obstacles": [[float(v) for v in o] for o in self.obstacles_xy],
+            "rack": list(self.rack),
+        }
+        if self.task is not None:
+            data["task"] = self.task
+        if self.seed is not None:
+            data["seed"] = self.seed
+        return data
 
 
 class _SceneFile(BaseModel):
