@@ -92,6 +92,7 @@ def minus(a: dict[str, int], b: dict[str, int]) -> dict[str, int]:
 
 
 def run_stack(scenes: list[Any], args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
+    folder.mkdir(parents=True, exist_ok=True)
     run_dir = RunDir(folder / "run")
     up = control.up(run_dir, str(stack_file(args.templates, args.port, folder)), timeout_s=300)
     if not up.ok:
