@@ -69,16 +69,11 @@ def _say(message: str) -> None:
 def learn_templates(stack: Any) -> None:
     """Acquire the learnt templates the stack's perception reads from the cache, when they
     are not there yet (about 40 s each, in SAPIEN, here: the stack's services only read)."""
-    from toolcog.commands.learn import learn_or_load
-    from toolcog.tooluse.perceive_tools import MOTION_TEMPLATES
+    from toolcog.commands.task import learn_missing
 
     perception = stack.services.get("perception")
-    source = perception.env.get("TOOLCOG_PERCEPTION_TEMPLATES", "learnt") if perception else ""
-    if source not in ("learnt", "both"):
-        return
-    for tasks in MOTION_TEMPLATES.values():
-        for task in tasks:
-            learn_or_load(task, announce=_say)
+    if perception is not None:
+        learn_missing(perception.env.get("TOOLCOG_PERCEPTION_TEMPLATES", "learnt"))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -15,11 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from toolcog.limits import check_nsim, check_seed
+from toolcog.tooluse.motion_templates import TEMPLATE_SOURCES
 
-#: Where the functionality templates come from.
-TEMPLATE_SOURCES = ("learnt", "example", "both")
-#: The templates of each motion (acquisition task names).
-MOTION_TASKS = {"push": ("push-forward", "push-sideways"), "pull": ("pull-back",)}
 DEFAULT_NSIM = 800
 
 
@@ -100,25 +97,26 @@ def summary_line(outcome: dict[str, Any], folder: Path) -> str:
     return line + (f"\n  {outcome['reason']}" if outcome["reason"] else "")
 
 
+def learn_missing(source: str) -> None:
+    """Acquire the learnt templates of every motion that are not cached yet (about 40 s each,
+    in SAPIEN), when ``source`` uses learnt ones."""
+    if source not in ("learnt", "both"):
+        return
+    from toolcog.commands.learn import learn_or_load
+    from toolcog.tooluse.perceive_tools import MOTION_TEMPLATES
+
+    for tasks in MOTION_TEMPLATES.values():
+        for task in tasks:
+            learn_or_load(task, announce=_say)
+
+
 def motion_templates(source: str) -> dict[str, list[Any]]:
     """The functionality templates of each motion: learnt (acquired now when not cached),
     the synthetic examples, or both (the union: a rack object backed by either)."""
-    from toolcog.perception.from_acquisition import load_surface_templates
-    from toolcog.perception.template import example_template_sets
+    from toolcog.tooluse.motion_templates import cached_motion_templates
 
-    examples = example_template_sets()
-    templates: dict[str, list[Any]] = {}
-    for motion, tasks in MOTION_TASKS.items():
-        templates[motion] = []
-        for task in tasks:
-            if source in ("learnt", "both"):
-                from toolcog.commands.learn import learn_or_load
-
-                learn_or_load(task, announce=_say)
-                templates[motion] += load_surface_templates(task)
-            if source in ("example", "both") and task in examples:  # no push-sideways example
-                templates[motion] += load_surface_templates(f"example:{task}")
-    return templates
+    learn_missing(source)
+    return dict(cached_motion_templates(source))
 
 
 def _say(message: str) -> None:
