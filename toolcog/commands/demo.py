@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from toolcog.errors import ToolcogError
 from toolcog.limits import check_nsim, check_seed, check_timeout
 
 #: The scene of a plain ``toolcog demo``: Table S2's first placement, out of the hand's reach.
@@ -91,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
 
     check_nsim(args.nsim, "--nsim")
     check_timeout(args.timeout, "--timeout")
+    if args.record is not None and args.record.suffix != ".rrd":
+        raise ToolcogError(f"--record: a Rerun recording is a .rrd file, got {args.record}")
     if args.seed is not None:
         check_seed(args.seed, "--seed")
     scene_path = args.scene or PROJECT_ROOT / DEFAULT_SCENE

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from toolcog.errors import ToolcogError
 from toolcog.limits import check_nsim, check_seed
 from toolcog.tooluse.motion_templates import TEMPLATE_SOURCES
 
@@ -32,6 +33,12 @@ def register(subparsers: Any) -> None:
         "--report", type=Path, default=None, help="report folder (default toolcog-reports/SCENE)"
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+    parser.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        help="also write the report folder as a Rerun recording (FILE.rrd)",
+    )
     parser.add_argument(
         "--seed",
         type=int,
@@ -72,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     check_nsim(args.nsim, "--nsim")
     if args.seed is not None:
         check_seed(args.seed, "--seed")
+    if args.record is not None and args.record.suffix != ".rrd":
+        raise ToolcogError(f"--record: a Rerun recording is a .rrd file, got {args.record}")
     scene = load_scene(args.scene, layout=WorldLayout())
     folder = check_output_dir("--report", args.report or Path("toolcog-reports") / scene.name)
     seed = args.seed if args.seed is not None else (scene.seed or 0)
@@ -79,6 +88,10 @@ def run(args: argparse.Namespace) -> int:
     outcome = run_scene(
         scene, seed, args.nsim, templates, not args.open_loop, folder, not args.no_hand
     )
+    if args.record is not None:
+        from toolcog.recording import record_report
+
+        record_report(folder, args.record)
     if args.json:
         json.dump(outcome, sys.stdout)
         sys.stdout.write("\n")
