@@ -20,9 +20,8 @@ import numpy as np
 
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.messages import Keys, MessageError, decode, encode
+from toolcog.messages import Keys, encode
 from toolcog.messages.codec import Message
-from toolcog.messages.common import ErrorReport
 from toolcog.messages.robot_io import (
     CloseGripper,
     ContactInfo,
@@ -44,6 +43,7 @@ from toolcog.motion.joint_drive import Contact
 from toolcog.motion.robot_io import RobotIO
 from toolcog.motion.slip import Slip
 from toolcog.motion.trajectory import TimedTrajectory
+from toolcog_services.ask import ServiceError, ask
 from toolcog_services.bus import Bus
 from toolcog_services.node import ServiceNode
 
@@ -160,20 +160,13 @@ class RemoteRobotIO:
             self.on_command(op, commanded_s)
         timeout = self.timeout_s + self.slowdown * commanded_s
         started = time.perf_counter()
-        replies = self.bus.query(self.keys.sim_robot(op), encode(request), timeout_s=timeout)
-        waited = time.perf_counter() - started
-        count, total = self.round_trips.get(op, (0, 0.0))
-        self.round_trips[op] = (count + 1, total + waited)
-        if not replies or replies[0].timed_out:
-            why = f"within {timeout:.1f} s" if waited >= 0.9 * timeout else "(no sim serves it)"
-            raise RobotIOError(f"the sim did not answer robot/{op} {why}")
-        answer = replies[0]
-        if not answer.ok:
-            raise RobotIOError(f"robot/{op} failed: {_reason(answer.payload)}")
         try:
-            return decode(answer.payload, reply)
-        except MessageError as error:
-            raise RobotIOError(f"robot/{op}: bad reply: {error}") from error
+            return ask(self.bus, self.keys.sim_robot(op), request, reply, timeout_s=timeout)
+        except ServiceError as error:
+            raise RobotIOError(f"robot/{op}: {error}") from error
+        finally:
+            count, total = self.round_trips.get(op, (0, 0.0))
+            self.round_trips[op] = (count + 1, total + time.perf_counter() - started)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -220,14 +213,6 @@ class RemoteRobotIO:
     def worst_slip(self) -> Slip:
         reading = self._ask("worst_slip", RobotQuery(), SlipReading)
         return Slip(reading.mm, reading.deg)
-
-
-def _reason(payload: bytes) -> str:
-    """The reason in an error reply (an ErrorReport), else its text."""
-    try:
-        return decode(payload, ErrorReport).reason
-    except MessageError:
-        return payload.decode(errors="replace")[:300]
 
 
 # --- the answering side -------------------------------------------------------------------

@@ -32,9 +32,8 @@ from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.layout import WorldLayout
-from toolcog.messages import MessageError, decode, encode
+from toolcog.messages import MessageError, encode
 from toolcog.messages.codec import Message
-from toolcog.messages.common import ErrorReport
 from toolcog.messages.executor import (
     ActionInputs,
     ExecutorAction,
@@ -42,7 +41,7 @@ from toolcog.messages.executor import (
     ExecutorStatus,
     action_inputs,
 )
-from toolcog.messages.sim import FixtureBox, SceneInfo, Truth, TruthRequest
+from toolcog.messages.sim import FixtureBox
 from toolcog.messages.tree import from_tree, to_tree
 from toolcog.motion.picker import Picker
 from toolcog.motion.planning_scene import Box as PlanningBox
@@ -50,15 +49,13 @@ from toolcog.motion.planning_scene import Primitive, tabletop_obstacles
 from toolcog.perception.rack import SeenObject
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.task_actions import TaskActions
+from toolcog_services.ask import ServiceError
 from toolcog_services.node import Rejected, ServiceNode
 from toolcog_services.robot_io_remote import RemoteRobotIO, RobotIOError
+from toolcog_services.sim.client import scene_info, truth
 
 SERVICE = "executor"
 M = TypeVar("M", bound=Message)
-
-
-class SimUnavailable(ToolcogError):
-    """The sim did not answer, or answered with an error."""
 
 
 @dataclass(frozen=True)
@@ -142,7 +139,7 @@ class ExecutorService:
                 )
             else:
                 outcome = self._run(scene.actions, action, inputs)
-        except (RobotIOError, SimUnavailable) as error:
+        except (RobotIOError, ServiceError) as error:
             outcome = Outcome(False, f"sim: {error}", "execution")
         finally:
             self._action = None
@@ -191,17 +188,15 @@ class ExecutorService:
                 return action.body
             if label not in centres:
                 return None
-            x, y, z = (float(v) for v in centres[label])
-            request = TruthRequest(points={label: (x, y, z)})
-            truth = self._ask_sim(self.keys.sim_truth, encode(request), Truth)
-            return truth.names.get(label)
+            found = truth(self.bus, self.keys, {label: centres[label]}, self.timeouts.query_s)
+            return found.names.get(label)
 
         return body_of
 
     # -- the scene ----------------------------------------------------------------------------
     def _current_scene(self) -> _Scene:
         """The picker and actions of the scene the sim has loaded (built when it is new)."""
-        info = self._ask_sim(self.keys.sim_scene, b"", SceneInfo)
+        info = scene_info(self.bus, self.keys, self.timeouts.query_s)
         if self._scene is not None and self._scene.scene_id == info.scene_id:
             return self._scene
         self._scene = None  # a new scene: nothing is held in it
@@ -209,7 +204,7 @@ class ExecutorService:
             layout: WorldLayout = from_tree(WorldLayout, info.layout, "layout")
             config = load_robot_config(info.robot)
         except ToolcogError as error:
-            raise SimUnavailable(f"scene {info.scene_id}: {error}") from error
+            raise ServiceError(self.keys.sim_scene, f"scene {info.scene_id}: {error}") from error
         io = RemoteRobotIO(
             self.bus,
             self.keys,
@@ -222,25 +217,6 @@ class ExecutorService:
         actions = TaskActions(picker, layout, np.random.default_rng(0), fixtures, lambda _l: None)
         self._scene = _Scene(info.scene_id, io, actions)
         return self._scene
-
-    def _ask_sim(self, key: str, payload: bytes, cls: type[M]) -> M:
-        """The sim's answer on ``key``; SimUnavailable when none comes in time or it is an
-        error."""
-        timeout = self.timeouts.query_s
-        replies = self.bus.query(key, payload, timeout_s=timeout)
-        if not replies or replies[0].timed_out:
-            raise SimUnavailable(f"no answer on {key} (waited {timeout:g} s at most)")
-        reply = replies[0]
-        if not reply.ok:
-            try:
-                reason = decode(reply.payload, ErrorReport).reason
-            except MessageError:
-                reason = reply.payload.decode(errors="replace")[:300]
-            raise SimUnavailable(f"{key}: {reason}")
-        try:
-            return decode(reply.payload, cls)
-        except MessageError as error:
-            raise SimUnavailable(f"{key}: bad answer: {error}") from error
 
     # -- status -------------------------------------------------------------------------------
     def _on_command(self, op: str, commanded_s: float) -> None:
