@@ -22,22 +22,35 @@ class ServiceError(ToolcogError):
         self.key = key
 
 
-def ask(bus: Bus, key: str, question: Message | None, answer: type[M], *, timeout_s: float) -> M:
-    """Query ``key`` with ``question`` (None: an empty payload) and decode the answer as
-    ``answer``; ServiceError when no one answers, the query times out, or the service
-    rejected it (its reason)."""
-    payload = b"" if question is None else encode(question)
+def ask(
+    bus: Bus,
+    key: str,
+    question: Message | bytes | None,
+    answer: type[M],
+    *,
+    timeout_s: float,
+    who: str = "service",
+) -> M:
+    """Query ``key`` with ``question`` (a message, its encoded bytes, or None for an empty
+    payload) and decode the answer as ``answer``; ServiceError when no one answers, the
+    query times out, or the service rejected it (its reason). ``who`` names the service in
+    the messages (e.g. "augmentation instance")."""
+    payload = (
+        question if isinstance(question, bytes) else b"" if question is None else encode(question)
+    )
     started = time.monotonic()
     replies = bus.query(key, payload, timeout_s=timeout_s)
     if not replies:
         raise ServiceError(
             key,
-            f"no service answers {key} (no answer after {time.monotonic() - started:.1f} s; "
+            f"no {who} serves {key} (no answer after {time.monotonic() - started:.1f} s; "
             "is the stack up? see 'toolcog status')",
         )
     reply = replies[0]
     if reply.timed_out:
-        raise ServiceError(key, f"no answer on {key} within {timeout_s:g} s")
+        raise ServiceError(
+            key, f"no answer on {key} within {timeout_s:g} s (instance busy? see 'toolcog status')"
+        )
     if reply.transport:
         text = reply.payload.decode(errors="replace")[:200]
         raise ServiceError(key, f"the query on {key} failed in transport: {text}")

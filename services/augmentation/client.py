@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pydantic
 
 from toolcog.config import read_mapping
-from toolcog.errors import ConfigError, ToolcogError
-from toolcog.messages import Keys, MessageError, decode, encode
+from toolcog.errors import ConfigError
+from toolcog.messages import Keys, encode
 from toolcog.messages.augmentation import Plan, SolveRequest, ToolSpec
 from toolcog.messages.codec import M, describe_errors
-from toolcog.messages.common import ErrorReport
+from toolcog_services.ask import ask as ask_service
 from toolcog_services.bus import Bus
 
 
@@ -51,26 +50,6 @@ def request_plan(bus: Bus, keys: Keys, request: SolveRequest, *, timeout_s: floa
 def ask(bus: Bus, key: str, payload: bytes, reply_type: type[M], *, timeout_s: float) -> M:
     """The ``reply_type`` answer of the augmentation instance serving ``key``, or
     ToolcogError with the one-line reason (no instance, no answer in time, rejected)."""
-    start = time.monotonic()
-    replies = bus.query(key, payload, timeout_s=timeout_s)
-    if not replies:
-        raise ToolcogError(
-            f"no augmentation instance serves {key} (no answer after "
-            f"{time.monotonic() - start:.1f} s; is the stack up? see 'toolcog status')"
-        )
-    reply = replies[0]
-    if reply.timed_out:
-        raise ToolcogError(
-            f"no answer on {key} within {timeout_s} s (instance busy? "
-            "see 'toolcog status'; a larger --timeout waits longer)"
-        )
-    if reply.transport:
-        text = reply.payload.decode(errors="replace")[:200]
-        raise ToolcogError(f"the query on {key} failed in transport: {text}")
-    try:
-        if not reply.ok:
-            report = decode(reply.payload, ErrorReport)
-            raise ToolcogError(f"augmentation rejected the request: {report.reason}")
-        return decode(reply.payload, reply_type)
-    except MessageError as error:
-        raise ToolcogError(f"unreadable answer from augmentation: {error}") from error
+    return ask_service(
+        bus, key, payload, reply_type, timeout_s=timeout_s, who="augmentation instance"
+    )
