@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, FiniteFloat, model_validator
@@ -24,19 +24,23 @@ from toolcog.limits import MAX_SEED
 from toolcog.messages.augmentation import new_request_id
 from toolcog.messages.codec import Message, register
 from toolcog.messages.tree import from_tree, to_tree
-from toolcog.perception.rack import SeenObject
-from toolcog.planar.task import Circle
-from toolcog.tooluse.hand_check import HandPlan
-from toolcog.tooluse.perceived_tool import PerceivedTool
-from toolcog.tooluse.pipeline import Outcome
-from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
-ActionKind = Literal["by_hand", "grasp", "push"]
+if TYPE_CHECKING:  # the library's classes are imported on use: a worker without the
+    # perception and simulation extras reads these messages too
+    from toolcog.perception.rack import SeenObject
+    from toolcog.planar.task import Circle
+    from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.perceived_tool import PerceivedTool
+    from toolcog.tooluse.pipeline import Outcome
+    from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
+
+ActionKind = Literal["by_hand", "grasp", "push", "rise"]
 #: What each kind of action must carry.
 _NEEDS: dict[str, tuple[str, ...]] = {
     "by_hand": ("hand_plan",),
     "grasp": ("tool", "tool_plan"),
     "push": ("tool", "tool_plan", "push", "object_xy"),
+    "rise": ("height_m",),
 }
 #: seen objects of one action (a rack holds a handful).
 MAX_SEEN = 64
@@ -51,14 +55,15 @@ class ExecutorAction(Message):
     ``by_hand``: the bare hand's pushes of ``hand_plan`` among ``obstacles``; ``grasp``:
     take ``tool`` from the rack with ``tool_plan``'s grasp, every object ``seen`` on the
     rack an obstacle of the way there; ``push``: one ``push`` of ``tool_plan`` with the held
-    tool among ``obstacles``, the object seen at ``object_xy``.
+    tool among ``obstacles``, the object seen at ``object_xy``; ``rise``: the hand (and the
+    held tool) straight up by ``height_m`` (e.g. out of the table camera's view).
     """
 
     MESSAGE_TYPE: ClassVar[str] = "ExecutorAction"
     MESSAGE_VERSION: ClassVar[int] = 1
 
     request_id: str = Field(default_factory=new_request_id, min_length=1, description="Id.")
-    kind: ActionKind = Field(description="by_hand | grasp | push.")
+    kind: ActionKind = Field(description="by_hand | grasp | push | rise.")
     scene_id: str | None = Field(
         default=None,
         description="The sim scene the action was planned in: refused when the sim has "
@@ -83,6 +88,7 @@ class ExecutorAction(Message):
         "sim's truth for the rack object nearest the seen tool (the in-process pipeline's "
         "truth_name).",
     )
+    height_m: float | None = Field(default=None, gt=0, le=1.0, description="rise: how far [m].")
     seed: int = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the IK restarts.")
 
     @model_validator(mode="after")
@@ -108,6 +114,11 @@ class ActionInputs:
 
 def action_inputs(action: ExecutorAction) -> ActionInputs:
     """The library values of ``action``; MessageError naming the part that is wrong."""
+    from toolcog.perception.rack import SeenObject
+    from toolcog.planar.task import Circle
+    from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.perceived_tool import PerceivedTool
+    from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
     def tree(cls: type[Any], value: Any, name: str) -> Any:
         return None if value is None else from_tree(cls, value, name)
@@ -184,6 +195,8 @@ class ExecutorOutcome(Message):
 
 def outcome_of(message: ExecutorOutcome) -> Outcome:
     """The library Outcome of ``message``; MessageError when its tree is not one."""
+    from toolcog.tooluse.pipeline import Outcome
+
     return from_tree(Outcome, message.outcome, "outcome")
 
 
