@@ -161,5 +161,5 @@ def test_a_sim_that_stops_answering_mid_action_ends_it_with_the_reason(
     finally:
         watch.close()
     assert not outcome.ok and outcome.stage == "execution"
-    assert outcome.reason.startswith("sim: robot/") and "no service answers" in outcome.reason
+    assert outcome.reason.startswith("sim: robot/") and "no service serves" in outcome.reason
     assert time.perf_counter() - started < 60.0

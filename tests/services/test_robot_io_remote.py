@@ -161,5 +161,5 @@ def test_a_bad_request_is_refused_with_its_reason(served) -> None:
 
 
 def test_no_robot_on_the_bus_is_an_error_not_a_hang() -> None:
-    with pytest.raises(RobotIOError, match="robot/info: no service answers"):
+    with pytest.raises(RobotIOError, match="robot/info: no service serves"):
         RemoteRobotIO(LocalBus(), KEYS, timeout_s=0.5)
