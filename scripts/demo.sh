@@ -4,6 +4,6 @@
 # folder with a Rerun recording, and stops. Arguments go to `toolcog demo` (e.g. a scene file).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+scripts/setup.sh >&2  # stdout is the demo's (--json prints one object there)
 source scripts/env.sh
 exec .venv/bin/toolcog demo "$@"

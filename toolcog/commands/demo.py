@@ -114,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
     if ours:
         learn_templates(load_stack(config))
         stages["learn"] = time.perf_counter() - started
+    up_started = time.perf_counter()
     if ours:
         _say("toolcog demo: starting the stack (toolcog up)")
         result = control.up(run_dir, config, timeout_s=max(args.timeout, 300.0))
@@ -123,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
             return 1
     else:
         _say(f"toolcog demo: using the stack already running in {run_dir.path}")
-    stages["up"] = time.perf_counter() - started
+    stages["up"] = time.perf_counter() - up_started
     try:
         session = StackSession.connect(run_dir, timeout_s=args.timeout, progress=_say)
         try:
