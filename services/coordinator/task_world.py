@@ -81,9 +81,10 @@ class ServiceTaskWorld:
         self._seen = {s.label: s for s in seen}
         return seen
 
-    def seen_clouds(self) -> dict[str, np.ndarray]:
-        """Label -> the seen rack object's points (N, 3) [m], for the recording."""
-        return {label: s.points for label, s in self._seen.items()}
+    @property
+    def seen_labels(self) -> set[str]:
+        """The labels of the rack objects perception last saw."""
+        return set(self._seen)
 
     def snapshot(self, label: str) -> None:
         self.snapshots[label] = self.streams.pictures(SNAPSHOT_CAMERAS)
@@ -151,7 +152,7 @@ class StackPlanner:
 
     def rack_tools(self, seen: Sequence[SeenObject]) -> RackPerception:
         """The tools perception found among ``seen`` (the objects of its last rack answer)."""
-        rack, known = self.world.rack, set(self.world.seen_clouds())
+        rack, known = self.world.rack, self.world.seen_labels
         if rack is None or {s.label for s in seen} != known:
             raise ServiceError(self.world.keys.perception_rack, "no rack answer for these objects")
         return rack

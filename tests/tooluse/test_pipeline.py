@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.layout import WorldLayout
 from toolcog.objects.library import make_object
@@ -175,3 +176,19 @@ def test_closed_loop_replans_when_the_object_falls_short(robot: ToolUseRobot) ->
     open_loop, _ = run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot, reach=0.7, closed_loop=False)
     assert open_loop.replans == 0 and not open_loop.success
     assert open_loop.failure_stage == "execution"
+
+
+class BlindRack(ScriptedWorld):
+    """Sees the table, but its rack camera answers nothing (a service gone)."""
+
+    def see_rack(self) -> list[SeenObject]:
+        raise ToolcogError("no frame of camera(s) rack came within 30 s")
+
+
+def test_a_world_that_cannot_answer_ends_the_task_in_its_stage(robot: ToolUseRobot) -> None:
+    sc = scene(*S2_TRIAL1, ("l_tool",))
+    world = BlindRack(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+    report = run_task(sc, world, LocalPlanner(robot, TEMPLATES), OPTIONS)
+    assert report.success is False and report.failure_stage == "perception"
+    assert "rack came within 30 s" in report.reason
+    assert report.final_distance_m is not None and report.final_distance_m > 0.2

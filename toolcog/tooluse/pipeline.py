@@ -182,11 +182,13 @@ class _Stages:
 
     def __init__(self, report: TaskReport, progress: Callable[[str], None] | None) -> None:
         self.report, self.progress = report, progress
+        self.current = STAGES[0]  # the stage running (or the last one run)
 
     def run(self, stage: str, work: Callable[..., T], *args: Any, **kwargs: Any) -> T:
         """``work(*args, **kwargs)``, its wall time added to ``stage``'s."""
         if self.progress is not None:
             self.progress(stage)
+        self.current = stage
         started = time.perf_counter()
         try:
             return work(*args, **kwargs)
@@ -226,6 +228,10 @@ def run_task(
     stages = _Stages(report, progress)
     try:
         _run(scene, world, planner, options, report, stages)
+    except ToolcogError as error:
+        # a world or planner that cannot answer (a service gone, a camera that sees nothing)
+        # ends the task in the stage it was in, with the reason
+        report.fail(stages.current, str(error))
     finally:
         _measure_outcome(world, options, report)
         report.elapsed_s = time.perf_counter() - started
