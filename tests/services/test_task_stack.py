@@ -84,6 +84,31 @@ def statuses(recorder: Recorder) -> list[ExecutorStatus]:
     return [decode(p, ExecutorStatus) for p in list(recorder.samples)]
 
 
+def restarted(stack: Stack, service: str, old_pid: int) -> dict[str, Any]:
+    """The stack's state once ``service`` runs again under a new PID, alive."""
+    return stack.wait_for(
+        lambda s: any(
+            x["service"] == service and x["pid"] not in (None, old_pid) and x["alive"]
+            for x in s["services"]
+        ),
+        timeout=120,
+    )
+
+
+def task_until(
+    session: StackSession, path: Path, folder: Path, status: Recorder, phase: str
+) -> tuple[threading.Thread, dict[str, Any]]:
+    """A task started on a thread, returned once the executor has published ``phase``."""
+    result: dict[str, Any] = {}
+    task = threading.Thread(target=lambda: result.update(run(session, path, folder)))
+    task.start()
+    deadline = time.monotonic() + 300
+    while not any(s.phase == phase for s in statuses(status)):
+        assert time.monotonic() < deadline and task.is_alive(), result
+        time.sleep(0.02)
+    return task, result
+
+
 def test_a_tool_task_through_the_services(
     stack: Stack, session: StackSession, tmp_path: Path
 ) -> None:
@@ -114,23 +139,12 @@ def test_perception_killed_mid_task_is_restarted_and_the_next_task_succeeds(
         status = Recorder(client, KEYS.executor_status, stack)
         before = service_pid(stack, "perception")
         path = scene_file(tmp_path, HAND_SCENE)
-        result: dict[str, Any] = {}
-        task = threading.Thread(target=lambda: result.update(run(session, path, tmp_path / "a")))
-        task.start()
-        deadline = time.monotonic() + 300
-        while not any(s.phase == "started" for s in statuses(status)):  # perception has answered
-            assert time.monotonic() < deadline and task.is_alive(), result
-            time.sleep(0.05)
+        # the executor's first action has started: perception has answered the table
+        task, _ = task_until(session, path, tmp_path / "a", status, "started")
         os.kill(before, signal.SIGKILL)
         task.join(timeout=300)
         assert not task.is_alive()
-        state = stack.wait_for(
-            lambda s: any(
-                x["service"] == "perception" and x["pid"] not in (None, before) and x["alive"]
-                for x in s["services"]
-            ),
-            timeout=120,
-        )
+        state = restarted(stack, "perception", before)
         assert [x["restarts"] for x in state["services"] if x["service"] == "perception"] == [1]
         again = run(session, path, tmp_path / "b")
         assert again["success"] and again["tool"] is None, again["reason"]  # by hand
@@ -146,13 +160,7 @@ def test_sim_killed_mid_action_fails_with_a_reason_and_the_stack_recovers(
         status = Recorder(client, KEYS.executor_status, stack)
         sim = service_pid(stack, "sim")
         path = scene_file(tmp_path, HAND_SCENE)
-        result: dict[str, Any] = {}
-        task = threading.Thread(target=lambda: result.update(run(session, path, tmp_path / "a")))
-        task.start()
-        deadline = time.monotonic() + 300
-        while not any(s.phase == "progress" for s in statuses(status)):  # the robot moves
-            assert time.monotonic() < deadline and task.is_alive(), result
-            time.sleep(0.02)
+        task, result = task_until(session, path, tmp_path / "a", status, "progress")  # moving
         killed = time.monotonic()
         os.kill(sim, signal.SIGKILL)
         task.join(timeout=120)
@@ -162,13 +170,7 @@ def test_sim_killed_mid_action_fails_with_a_reason_and_the_stack_recovers(
         assert "sim" in result["reason"], result["reason"]
         [failed] = [s for s in statuses(status) if s.phase == "outcome"][-1:]
         assert failed.ok is False and failed.reason
-        stack.wait_for(
-            lambda s: any(
-                x["service"] == "sim" and x["pid"] not in (None, sim) and x["alive"]
-                for x in s["services"]
-            ),
-            timeout=120,
-        )
+        restarted(stack, "sim", sim)
         again = run(session, path, tmp_path / "b")  # the scene loads into the new sim
         assert again["success"], again["reason"]
     finally:
