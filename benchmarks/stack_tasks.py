@@ -11,7 +11,7 @@ the RSS of every service process is read from /proc. With ``--in-process`` the s
 then run in this process (``toolcog task``'s pipeline: SapienTaskWorld + LocalPlanner) for
 the success rate and the time per task beside the stack's. Prints figures, asserts nothing.
 
-Run: python benchmarks/stack_tasks.py [--n 10] [--seed 0] [--templates example] [--in-process]
+Run: python benchmarks/stack_tasks.py [--n 10] [--seed 0] [--templates example] [--in-process | --only-in-process]
 """
 
 from __future__ import annotations
@@ -172,12 +172,23 @@ def main() -> None:
     parser.add_argument("--nsim", type=int, default=800)
     parser.add_argument("--templates", default="example", choices=("learnt", "example", "both"))
     parser.add_argument("--in-process", action="store_true", help="also run them in one process")
+    parser.add_argument(
+        "--only-in-process", action="store_true", help="run them in one process only (no stack)"
+    )
     parser.add_argument("--port", type=int, default=17561)
     parser.add_argument("--out", type=Path, default=None, help="where the JSON goes")
     args = parser.parse_args()
     layout = WorldLayout()
     scenes = random_scenes(args.n, args.seed, load_robot_config("olivia"), layout)
     folder = Path(tempfile.mkdtemp(prefix="stack-tasks-"))
+    if args.only_in_process:
+        local = run_in_process(scenes, args, folder / "local")
+        ok = sum(r["success"] for r in local)
+        print(f"\nin process: {ok}/{len(local)} succeeded (seed {args.seed}, held out)")
+        out = args.out or folder / "stack_tasks.json"
+        out.write_text(json.dumps({"in_process": local}, indent=1))
+        print(f"details: {out}")
+        return
     stack = run_stack(scenes, args, folder / "stack")
     rss0 = stack.pop()["rss0_mb"]
     local = run_in_process(scenes, args, folder / "local") if args.in_process else []
