@@ -8,7 +8,7 @@ rack seen (``see_rack_objects``) and each tool, in turn in a fresh world, percei
 robot with ``toolcog.motion.picker.Picker`` from its perceived grasp
 (``toolcog.tooluse.grasp_sequence.plan_tool_grasp``, the fingers sinking half the
 thickness seen at the grasp past the seen surface, 1.5 cm short of the board:
-``depth_for_thickness``), the rack's pegs and every seen
+``fitted_grasp_pose``), the rack's pegs and every seen
 rack object (grown voxel cells of its cloud) as the planner's obstacles. A pick counts
 when the tool came up with the hand and stayed in it (``PickReport.lifted``).
 
@@ -30,14 +30,14 @@ import numpy as np
 
 from toolcog.kinematics.poses import SE3
 from toolcog.kinematics.tool_geometry import grown_cells
+from toolcog.layout import backstops
 from toolcog.motion.planning_scene import Box as PlanningBox
 from toolcog.motion.planning_scene import ConvexMesh, Primitive
 from toolcog.perception.template import example_template_sets
 from toolcog.sim.grasp import world_picker
-from toolcog.sim.object_scene import board_front_y
 from toolcog.sim.rack_views import see_rack_objects
 from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
-from toolcog.tooluse.grasp_sequence import GraspParams, depth_for_thickness, plan_tool_grasp
+from toolcog.tooluse.grasp_sequence import GraspParams, plan_tool_grasp, seen_depth
 from toolcog.tooluse.perceive_tools import perceive_tool
 
 
@@ -54,18 +54,6 @@ def obstacles(tw: TooluseWorld, clouds: list[np.ndarray]) -> list[Primitive]:
         for i, v in enumerate(grown_cells(c))
     ]
     return pegs + cells
-
-
-def local_depth(points: np.ndarray, T_world_grasp: SE3, tw: TooluseWorld) -> tuple[float, float]:
-    """At the grasp: twice the seen depth of the tool along the approach (the points within
-    1.5 cm of the grasp along the tool and within the gripper's opening across it; a round
-    section shows its front half) and the room from its seen surface to the rack board [m]."""
-    x, y, z = T_world_grasp.rotation.T
-    offset = np.asarray(points) - T_world_grasp.translation
-    slab = (np.abs(offset @ x) < 0.015) & (np.abs(offset @ y) < 0.5 * GraspParams().opening)
-    lo, hi = np.percentile(offset[slab] @ z, [2.0, 98.0])
-    surface = T_world_grasp.translation + lo * z
-    return 2.0 * float(hi - lo), float(surface[1] - board_front_y(tw.world.layout))
 
 
 def main() -> None:
@@ -94,14 +82,20 @@ def main() -> None:
                 obj = seen[mine]
                 tool = perceive_tool(obj.points, obj.normals, obj.viewpoint, templates, obj.label)
                 try:
-                    first = plan_tool_grasp(obj.points, tool.approach, GraspParams())
-                    thickness, room = local_depth(obj.points, first.grasp, tw)
-                    params = depth_for_thickness(thickness, GraspParams(), room)
-                    sequence = plan_tool_grasp(obj.points, tool.approach, params)
+                    sequence = plan_tool_grasp(
+                        obj.points,
+                        tool.approach,
+                        GraspParams(),
+                        planes=backstops(tw.world.layout),
+                    )
                 except Exception as exc:  # a benchmark reports, never stops
                     tally[(name, k)].append(False)
                     reasons[(name, k)].append(f"grasp plan: {exc}")
                     continue
+                _, surface = seen_depth(obj.points, sequence.grasp, GraspParams())
+                depth = float(
+                    (sequence.grasp.translation - surface) @ sequence.grasp.rotation[:, 2]
+                )
                 picker = world_picker(tw.world)
                 report = picker.pick(
                     name,
@@ -115,7 +109,7 @@ def main() -> None:
                     reasons[(name, k)].append(report.reason)
                 print(
                     f"order {order} seed {seed}: {name} from row {k} "
-                    f"(depth {100 * params.depth:.1f} cm): "
+                    f"(depth {100 * depth:.1f} cm): "
                     f"{'picked' if report.lifted else 'FAILED ' + report.reason} "
                     f"(rise {100 * report.tool_rise:.1f} cm, slip {report.slip_carry.mm:.1f} mm "
                     f"{report.slip_carry.deg:.1f} deg)",

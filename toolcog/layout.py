@@ -8,11 +8,15 @@ origin on the floor under the robot, x towards the table, y left, z up; metres, 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from toolcog.functionality.objects import ObjectSpec
 from toolcog.kinematics.poses import SE3, FloatArray
+
+if TYPE_CHECKING:
+    from toolcog.motion.planning_scene import TabletopLayout
 
 
 @dataclass(frozen=True)
@@ -89,9 +93,18 @@ class WorldLayout:
         return self.table_boxes() + self.rack_boxes()
 
 
-def board_front_y(layout: WorldLayout) -> float:
+def board_front_y(layout: WorldLayout | TabletopLayout) -> float:
     """World y [m] of the rack board's front face (the board stands on the shelf's -y edge)."""
     return layout.rack_center[1] - 0.5 * layout.rack_size[1]
+
+
+def backstops(layout: WorldLayout | TabletopLayout) -> tuple[tuple[FloatArray, FloatArray], ...]:
+    """The surfaces a tool to be grasped rests against, as (point, normal) planes facing
+    the gripper, world frame [m]: the rack board's front face (normal +y) and the table top
+    (normal +z). A grasp sinks no deeper than its fingertips have room before them."""
+    board = np.array([layout.rack_center[0], board_front_y(layout), layout.rack_z])
+    table = np.array([*layout.table_center, layout.table_z])
+    return (board, np.array([0.0, 1.0, 0.0])), (table, np.array([0.0, 0.0, 1.0]))
 
 
 @dataclass(frozen=True)

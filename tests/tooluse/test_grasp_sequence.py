@@ -153,3 +153,27 @@ def test_the_grasp_sinks_half_a_thick_tool_in() -> None:
     # a flat tool 3 cm from the board behind it: the fingertips stay 1.5 cm short of it
     assert depth_for_thickness(0.05, params, room=0.03).depth == pytest.approx(0.015)
     assert depth_for_thickness(0.05, params, room=0.02).depth == params.depth
+
+
+def test_a_round_tool_is_grasped_at_its_widest_chord_short_of_what_is_behind_it() -> None:
+    """The seen front half of a 6 cm tube lying along x on z = 0 (its axis at z = 0.03):
+    the fitted grasp sinks 3 cm (half its thickness) past the seen top; with the table
+    only 4 cm below the seen top the TCP stops 2.5 cm short of it."""
+    from toolcog.tooluse.grasp_sequence import fitted_grasp_pose, room_behind
+
+    rng = np.random.default_rng(0)
+    angle = rng.uniform(0.0, np.pi, 6000)  # the upper half of the section
+    x = rng.uniform(0.0, 0.4, 6000)
+    cloud = np.column_stack([x, 0.03 * np.cos(angle), 0.03 + 0.03 * np.sin(angle)])
+    candidate = GraspCandidate(np.array([0.2, 0.0, 0.06]), np.array([1.0, 0.0, 0.0]))
+    params = GraspParams()
+    table = [(np.zeros(3), np.array([0.0, 0.0, 1.0]))]
+    shallow = grasp_pose(candidate, cloud, (0, 0, -1), params)
+    assert shallow.translation[2] == pytest.approx(0.06 - params.depth, abs=2e-3)
+    free = fitted_grasp_pose(candidate, cloud, (0, 0, -1), params)  # nothing behind it
+    assert free.translation[2] == pytest.approx(0.03, abs=3e-3)
+    assert room_behind([0.2, 0.0, 0.06], (0, 0, -1), table) == pytest.approx(0.06)
+    assert room_behind([0.2, 0.0, 0.06], (1, 0, 0), table) == np.inf  # parallel to it
+    raised = [(np.array([0.0, 0.0, 0.02]), np.array([0.0, 0.0, 1.0]))]
+    short = fitted_grasp_pose(candidate, cloud, (0, 0, -1), params, raised)
+    assert short.translation[2] == pytest.approx(0.02 + 0.025, abs=3e-3)

@@ -38,6 +38,22 @@ from toolcog.motion.timing import TimingOptions
 from toolcog.motion.trajectory import TimedTrajectory, robot_limits
 from toolcog.motion.trajectory_checks import time_path_checked
 
+#: A push whose far end is out of reach is done as far as it is tracked when that is at
+#: least this part of its duration.
+MIN_PUSH_PART = 0.5
+
+
+def tracked_head(path: JointPath, tol: float) -> JointPath | None:
+    """The samples of ``path`` before the first whose IK error exceeds ``tol`` [m, rad], as
+    a successful path; None when fewer than two are."""
+    bad = (path.position_error >= tol) | (path.rotation_error >= tol)
+    n = int(np.argmax(bad)) if bad.any() else len(bad)
+    if n < 2:
+        return None
+    return JointPath(
+        path.times[:n], path.q[:n], path.position_error[:n], path.rotation_error[:n], True
+    )
+
 
 @dataclass(frozen=True)
 class GraspSequence:
@@ -57,7 +73,8 @@ class PickReport:
         lifted: the tool left its support and stayed in the hand to the end.
         slip_carry: worst slip while lifting, retreating and holding (after closing).
         slip_hold: worst slip during the final hold.
-        tool_rise: height the tool's origin rose from where it rested [m].
+        tool_rise: height the tool's origin rose from where it was when the fingers had
+            closed [m] (closing may turn a tool held off its centre about the grasp).
         tracking_error: largest joint tracking error of the arm over the moves [rad].
         reason: why it failed ("" when it did not).
         T_tcp_tool_grasped: the tool's pose in the TCP frame right after closing.
@@ -294,7 +311,6 @@ class Picker:
         report = PickReport()
         self.tracking_error = 0.0
         lift_height = float(sequence.lifted.translation[2] - sequence.grasp.translation[2])
-        start_z = self.io.object_pose(tool).translation[2]
         self.io.open_gripper()
         planner = self.planner(obstacles=obstacles)
         inward = self.straight_in(
@@ -312,6 +328,7 @@ class Picker:
             report.reason = f"approach: {result.message}"
             return report
         self.io.close_gripper()
+        start_z = self.io.object_pose(tool).translation[2]
         report.T_tcp_tool_grasped = self.in_hand(tool)
         self.io.watch(tool)
         for T_start, T_end in (
@@ -328,12 +345,60 @@ class Picker:
         report.slip_carry = report.slip_carry.worst(self.slip(tool, report.T_tcp_tool_grasped))
         report.tracking_error = self.tracking_error
         report.tool_rise = float(self.io.object_pose(tool).translation[2] - start_z)
-        report.lifted = report.tool_rise > 0.5 * lift_height and report.slip_carry.mm < 20.0
+        # Held, the tool went out with the hand (a tool left on its pegs slips by the whole
+        # retreat); it rises by less than the lift where the arm sags under its weight.
+        report.lifted = report.tool_rise > 0.25 * lift_height and report.slip_carry.mm < 20.0
         if not report.lifted:
             report.reason = "the tool did not come up with the hand"
         return report
 
     # -- tool use ----------------------------------------------------------------------------
+    def _push_paths(
+        self,
+        held: RobotModel,
+        frame: str,
+        motion: TaskMotion,
+        rng: np.random.Generator,
+        clearance: float,
+        speed: float,
+        planner: MotionPlanner,
+        q_seed: FloatArray | None,
+        attempts: int = 4,
+    ) -> tuple[JointPath, JointPath] | str:
+        """The straight descent to a push's start from ``clearance`` [m] above it and the
+        push's own IK path from where the descent ends, or why there are none. The IK at
+        the start that :meth:`straight_in` finds first (from ``q_seed``) may lie on a branch
+        from which the push runs into a joint limit: the next attempts start elsewhere."""
+        start = motion.pose_at(0.0)
+        above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
+        reason = ""
+        best: tuple[JointPath, JointPath] | None = None  # the longest tracked start of it
+        for attempt in range(attempts):
+            seed = q_seed if attempt == 0 else None
+            down = self.straight_in(
+                start, above, rng, speed, held, frame, valid=planner.is_valid, q_seed=seed
+            )
+            if down is None:
+                why = ", ".join(sorted(set(self.straight_in_failures)))
+                reason = reason or f"no collision-free IK path down to the push's start ({why})"
+                continue
+            end = down.q[-1]
+            fixed = {n: float(end[self.robot.joint_names.index(n)]) for n in self.held}
+            # 1 mm / 1 mrad, as the augmentation's IK along the same push: near the far end of
+            # the reach the IK converges no closer, and a millimetre does not spoil a push.
+            path = track_motion(held, frame, motion, end, fixed_joints=fixed, tol=1e-3)
+            if path.success:
+                return down, path
+            reason = "the push has no IK path"
+            head = tracked_head(path, 1e-3)
+            if head is not None and (best is None or len(head.times) > len(best[1].times)):
+                best = down, head
+        # Most of the push within reach: do that much; the closed loop sees where the
+        # object went and re-plans the rest.
+        if best is not None and best[1].times[-1] >= MIN_PUSH_PART * motion.duration:
+            return best
+        return reason
+
     def push(
         self,
         tool: str,
@@ -356,16 +421,12 @@ class Picker:
         frames are. The slip is measured while carrying and during the push. ``q_seed``
         (nq,): where to start the IK of the push's start (e.g. the plan's joints there)."""
         report = PushReport()
-        start = motion.pose_at(0.0)
-        above = SE3(start.rotation, start.translation + np.array([0.0, 0.0, clearance]))
         planner = self.planner(attachment, obstacles)
-        down = self.straight_in(
-            start, above, rng, speed, held, frame, valid=planner.is_valid, q_seed=q_seed
-        )
-        if down is None:
-            why = ", ".join(sorted(set(self.straight_in_failures)))
-            report.reason = f"no collision-free IK path down to the push's start ({why})"
+        found = self._push_paths(held, frame, motion, rng, clearance, speed, planner, q_seed)
+        if isinstance(found, str):
+            report.reason = found
             return report
+        down, path = found
         self.io.watch(tool)
         report.reason = self.move_to(down.q[0], planner, allowed={tool})
         if not report.reason:
@@ -373,11 +434,6 @@ class Picker:
             report.reason = "" if result.success else f"descent: {result.message}"
         report.slip_carry = self.io.worst_slip()
         if report.reason:
-            return report
-        fixed = {n: float(down.q[-1][self.robot.joint_names.index(n)]) for n in self.held}
-        path = track_motion(held, frame, motion, down.q[-1], fixed_joints=fixed, tol=1e-5)
-        if not path.success:
-            report.reason = "the push has no IK path"
             return report
         self.io.watch(tool)
         result = self.follow(path, allowed={tool, target})

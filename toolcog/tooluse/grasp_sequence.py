@@ -27,6 +27,11 @@ from toolcog.perception.tool_grasps import grasp_candidates, local_axis
 from toolcog.validation import require_non_negative, require_positive
 
 
+#: How far short of a surface behind the tool the TCP stops [m]: the fingers' collision
+#: hulls reach about 1 cm past the TCP and the planners keep 5 mm or more from the world.
+FINGERTIP_ROOM = 0.025
+
+
 @dataclass(frozen=True)
 class GraspParams:
     """Distances and speed of a grasp.
@@ -132,6 +137,57 @@ def grasp_pose(
     return SE3(R, centre + (surface + params.depth) * z)
 
 
+def seen_depth(
+    points: ArrayLike, T_world_grasp: SE3, params: GraspParams
+) -> tuple[float, FloatArray]:
+    """At the grasp: twice the tool's seen depth along the approach (the points within
+    ``params.neighbourhood`` along the tool and within the gripper's opening across it; a
+    round section shows only its front half) [m], and the seen surface point there (3,),
+    world frame. (0, the grasp's position) when fewer than 10 points are there."""
+    x, y, z = T_world_grasp.rotation.T
+    offset = np.asarray(points, dtype=float).reshape(-1, 3) - T_world_grasp.translation
+    slab = (np.abs(offset @ x) < params.neighbourhood) & (np.abs(offset @ y) < params.opening / 2)
+    if np.count_nonzero(slab) < 10:
+        return 0.0, T_world_grasp.translation.copy()
+    lo, hi = np.percentile(offset[slab] @ z, [2.0, 98.0])
+    return 2.0 * float(hi - lo), T_world_grasp.translation + float(lo) * z
+
+
+def room_behind(
+    surface: ArrayLike, approach: ArrayLike, planes: Sequence[tuple[ArrayLike, ArrayLike]]
+) -> float:
+    """Free depth [m] from ``surface`` (3,) along ``approach`` (3,) to the nearest of
+    ``planes`` ((point, normal) each, world frame, the normal facing the gripper; e.g. the
+    rack board's front face, the table top) the approach runs into; inf when none."""
+    s = np.asarray(surface, dtype=float)
+    a = unit_vector(approach, "approach")
+    room = np.inf
+    for point, normal in planes:
+        n = unit_vector(normal, "plane normal")
+        into = -float(a @ n)
+        if into > 0.5:  # runs into it within 60 deg of head-on
+            room = min(room, float((s - np.asarray(point, dtype=float)) @ n) / into)
+    return room
+
+
+def fitted_grasp_pose(
+    candidate: GraspCandidate,
+    points: ArrayLike,
+    approach: ArrayLike,
+    params: GraspParams,
+    planes: Sequence[tuple[ArrayLike, ArrayLike]] = (),
+) -> SE3:
+    """:func:`grasp_pose` sunk to the tool's widest chord: the depth past the seen surface
+    from :func:`depth_for_thickness` with the thickness seen at the grasp and the room to
+    the nearest of ``planes`` behind it (:func:`room_behind`), the TCP FINGERTIP_ROOM short
+    of it."""
+    shallow = grasp_pose(candidate, points, approach, params)
+    thickness, surface = seen_depth(points, shallow, params)
+    room = room_behind(surface, approach, planes)
+    fitted = depth_for_thickness(thickness, params, room, fingertip=FINGERTIP_ROOM)
+    return grasp_pose(candidate, points, approach, fitted)
+
+
 def plan_grasp_sequence(
     T_world_grasp: SE3,
     params: GraspParams,
@@ -161,11 +217,17 @@ def plan_tool_grasp(
     T_cloud_plane: SE3 | None = None,
     lift_direction: ArrayLike = (0.0, 0.0, 1.0),
     retreat_direction: ArrayLike | None = None,
+    planes: Sequence[tuple[ArrayLike, ArrayLike]] | None = None,
 ) -> GraspSequence:
     """The grasp sequence of a perceived tool cloud (N, 3), world frame: the medial-axis
     candidate nearest its centroid, approached along ``approach``; ``T_cloud_plane`` as in
-    :func:`toolcog.perception.tool_grasps.grasp_candidates`."""
+    :func:`toolcog.perception.tool_grasps.grasp_candidates`. With ``planes`` (the surfaces
+    behind the tool, :func:`toolcog.layout.backstops`) the fingers sink to the tool's
+    widest chord (:func:`fitted_grasp_pose`); without, ``params.depth`` past its surface."""
     candidates, _ = grasp_candidates(points, T_cloud_plane)
     candidate = choose_candidate(candidates, points)
-    T_world_grasp = grasp_pose(candidate, points, approach, params)
+    if planes is None:
+        T_world_grasp = grasp_pose(candidate, points, approach, params)
+    else:
+        T_world_grasp = fitted_grasp_pose(candidate, points, approach, params, planes)
     return plan_grasp_sequence(T_world_grasp, params, lift_direction, retreat_direction)

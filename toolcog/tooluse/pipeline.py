@@ -389,8 +389,13 @@ def _use_tool(
             options.seed + report.replans,
         )
         if again.plan is None:
-            report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
-            return
+            if not pushes:
+                report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
+                return
+            # The rest of the plan still pushes on from where the object is seen (each push
+            # aims from the seen position at its planned end): carry on with it.
+            report.replan_reasons[-1] += f" (no new plan: {again.reason}; the old one goes on)"
+            continue
         plan = again.plan
         report.plan = plan
         pushes = list(plan.pushes)

@@ -38,11 +38,12 @@ from numpy.typing import NDArray
 
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_z, wrap_angle
 from toolcog.kinematics.tool_geometry import convex_hull, grown_cells
+from toolcog.layout import backstops
 from toolcog.perception.detect import GraspCandidate, grasps_from_tool2d
 from toolcog.planar.routes import plan_routes
 from toolcog.planar.sweep import ToolSweep, outline_clear_of_object, tool_hits_task, tool_sweep
 from toolcog.planar.task import PlanarTask
-from toolcog.tooluse.grasp_sequence import grasp_pose
+from toolcog.tooluse.grasp_sequence import fitted_grasp_pose, plan_grasp_sequence
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.robot_params import ToolUseParams
 from toolcog.tooluse.tooluse_robot import RigidShapes, ToolUseRobot, shapes_overlap
@@ -59,6 +60,8 @@ FAIL_JUMP = "IK jumps between branches along the push"
 FAIL_COLLISION = "robot collides with the world or itself"
 FAIL_TOOL_ARM = "held tool hits the arm"
 FAIL_OBJECT = "robot hits the pushed object"
+#: Index of the grasp among :meth:`RobotToolProblem._pick_poses`.
+PICK_GRASP_SAMPLE = 3
 
 
 @dataclass(frozen=True)
@@ -179,40 +182,58 @@ class RobotToolProblem:
 
     # --- the rack grasp -------------------------------------------------------------------
     def rack_grasp(self, go: int) -> RackGrasp:
-        """Grasp ``go`` on the rack, checked once: IK at the pre-grasp (from home, with
-        seeded restarts) and warm-started in a straight line to the grasp, collision-free."""
+        """Grasp ``go`` on the rack, checked once along the whole pick: IK at the pre-grasp
+        (from home, with seeded restarts), then warm-started in straight lines in to the
+        grasp, up by the lift and out by the retreat (:func:`plan_grasp_sequence`; a hand
+        as wide as olivia's, rising beside a peg, hits it), collision-free throughout."""
         grasp = self._rack.get(go)
         if grasp is not None:
             return grasp
-        robot, prm, tool = self.robot, self.params, self.tool
+        robot, tool = self.robot, self.tool
         T_world_tcp = self._world_tcp(go)
         T_plane_tcp = tool.T_world_plane.inverse() @ T_world_tcp
-        approach = T_world_tcp.rotation[:, 2]
         rng = np.random.default_rng(1000 + go)
         start = robot.config.home.copy()
         gripper = robot.config.gripper
-        # The hand comes in with its fingers open: check them where they will be.
+        # The hand comes in with its fingers open: check them where they will be (open
+        # fingers are wider than closed ones, so the lift and retreat are checked so too).
         start[np.asarray(gripper.q_indices, dtype=int)] = gripper.joint_positions(
             gripper.open_width
         )
-        q: FloatArray | None = start
-        for s in np.linspace(1.0, 0.0, 4):  # pre-grasp, then in to the grasp
-            assert q is not None
-            target = SE3(
-                T_world_tcp.rotation, T_world_tcp.translation - s * prm.grasp.pre_grasp * approach
-            )
-            restarts = prm.ik_restarts if s == 1.0 else 0
-            previous = q
-            q = robot.solve_tcp(target, q, rng, restarts)
-            if q is None or robot.collides_with_world(q) or (s < 1.0 and _jump(q, previous, robot)):
-                q = None
+        q, q_grasp = start, None
+        for k, target in enumerate(self._pick_poses(T_world_tcp)):
+            found = robot.solve_tcp(target, q, rng, self.params.ik_restarts if k == 0 else 0)
+            if (
+                found is None
+                or robot.collides_with_world(found)
+                or (k > 0 and _jump(found, q, robot))
+            ):
+                q_grasp = None
                 break
-        if q is None:
+            q = found
+            if k == PICK_GRASP_SAMPLE:
+                q_grasp = q
+        if q_grasp is None:
             self.failures[FAIL_RACK] += 1
-        planning = None if q is None else robot.config.planning_from_full(q)
+        planning = None if q_grasp is None else robot.config.planning_from_full(q_grasp)
         grasp = RackGrasp(T_world_tcp, T_plane_tcp, planning)
         self._rack[go] = grasp
         return grasp
+
+    def _pick_poses(self, T_world_tcp: SE3) -> list[SE3]:
+        """The TCP poses a pick passes, in order: the pre-grasp and 3 samples in to the
+        grasp (the grasp at PICK_GRASP_SAMPLE), 2 up the lift, 2 out along the retreat."""
+        sequence = plan_grasp_sequence(T_world_tcp, self.params.grasp)
+        legs = (
+            (sequence.pre_grasp, sequence.grasp, 3),
+            (sequence.grasp, sequence.lifted, 2),
+            (sequence.lifted, sequence.retreated, 2),
+        )
+        poses = [sequence.pre_grasp]
+        for a, b, samples in legs:
+            for s in np.arange(1, samples + 1) / samples:
+                poses.append(SE3(a.rotation, (1.0 - s) * a.translation + s * b.translation))
+        return poses
 
     # --- the cheap stages, per leg --------------------------------------------------------
     def leg_sweep(self, leg: int) -> tuple[ToolSweep, BoolArray]:
@@ -260,16 +281,19 @@ class RobotToolProblem:
         return self.tool.T_world_plane.inverse() @ self._world_tcp(go)
 
     def _world_tcp(self, go: int) -> SE3:
-        """``T_world_tcp`` of grasp ``go`` on the rack: :func:`grasp_pose` of candidate
-        go // 2 (once per candidate, from the cloud near it), turned by pi about the
-        approach for orientation 1."""
+        """``T_world_tcp`` of grasp ``go`` on the rack: :func:`fitted_grasp_pose` of
+        candidate go // 2 (once per candidate, from the cloud near it; sunk to the tool's
+        widest chord, short of the board), turned by pi about the approach for orientation
+        1."""
         g, o = divmod(go, 2)
         T = self._grasp_poses.get(g)
         if T is None:
             tool, candidate = self.tool, self._grasps[g]
             # grasp_pose reads the cloud within 8 cm of the candidate at most
             near = tool.points[np.linalg.norm(tool.points - candidate.position, axis=1) < 0.15]
-            T = grasp_pose(candidate, near, tool.approach, self.params.grasp)
+            T = fitted_grasp_pose(
+                candidate, near, tool.approach, self.params.grasp, backstops(self.robot.layout)
+            )
             self._grasp_poses[g] = T
         return T @ SE3(rotation_z(np.pi), np.zeros(3)) if o == 1 else T
 

@@ -22,6 +22,7 @@ from toolcog.kinematics.tool_geometry import grown_cells
 from toolcog.layout import WorldLayout
 from toolcog.motion.cartesian_tracking import track_motion
 from toolcog.motion.picker import Picker
+from toolcog.motion.planning import ToolAttachment
 from toolcog.motion.planning_scene import ConvexMesh, Cylinder, Primitive
 from toolcog.perception.rack import SeenObject
 from toolcog.planar.task import Circle
@@ -42,6 +43,9 @@ LIFT_OFF = 0.05
 CLEAR_VIEW = 0.2
 #: The bare hand comes down onto a push's start from this high above it [m].
 HAND_ABOVE = 0.1
+#: A planned move off the object keeps every planning joint within this of where it is
+#: [rad or m] (the same IK branch).
+NEAR_BRANCH = 0.3
 #: The body the task pushes (its name to the robot's contact sensing).
 OBJECT = "object"
 #: Reasons of the Picker that mean no motion was found (rather than a motion that failed).
@@ -197,7 +201,37 @@ class TaskActions:
         # A push's tool backs off the object; a pull's hook would run back into it, and the
         # hand holding the shaft beside it too: it only rises.
         back = -BACK_OFF * direction[:2] if plan.motion == "push" else np.zeros(2)
-        why = picker.move_by(np.array([*back, LIFT_OFF]), {self.held, OBJECT})
+        why = self._get_clear(back, attachment, obstacles)
         if why:
             return Outcome(False, f"backing off after the push: {why}", "execution", slip)
         return Outcome(True, slip_mm=slip, T_tcp_plane=self.in_hand())
+
+    def _get_clear(
+        self, back: FloatArray, attachment: ToolAttachment, obstacles: Sequence[Circle]
+    ) -> str:
+        """Take the held tool off the object after a push: straight back by ``back`` (2,)
+        and up by LIFT_OFF; where that straight line has no IK path (a wrist at its limit),
+        straight up alone; else a planned move (the tool attached) to LIFT_OFF above where
+        the hand is. "" or why none of them ran."""
+        picker = self.picker
+        allowed = {self.held, OBJECT} if self.held else {OBJECT}
+        up = np.array([0.0, 0.0, LIFT_OFF])
+        offsets = [np.array([*back, LIFT_OFF]), up] if np.any(back) else [up]
+        tried = []
+        for offset in offsets:
+            why = picker.move_by(offset, allowed)
+            if not why:
+                return ""
+            tried.append(why)
+            if not why.startswith("no IK path"):
+                return why  # it moved and hit something: not a reach problem
+        # The planned move may not swing the tool round to another IK branch: the object
+        # is not among the planner's obstacles, and the tool would sweep it off the table.
+        here, q_now = picker.io.tcp_pose(), picker.io.joint_positions()
+        lifted = SE3(here.rotation, here.translation + up)
+        q = picker.solve(lifted, self.rng, restarts=0, q_seed=q_now)
+        if q is None or np.max(np.abs(q - q_now)[picker.arm]) > NEAR_BRANCH:
+            return f"{tried[-1]}; no IK {LIFT_OFF:.2f} m above the hand on the same branch"
+        planner = picker.planner(attachment, self._cylinders(obstacles))
+        why = picker.move_to(q, planner, {self.held} if self.held else ())
+        return f"{tried[-1]}; planned move up: {why}" if why else ""
