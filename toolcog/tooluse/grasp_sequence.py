@@ -26,7 +26,6 @@ from toolcog.perception.detect import GraspCandidate
 from toolcog.perception.tool_grasps import grasp_candidates, local_axis
 from toolcog.validation import require_non_negative, require_positive
 
-
 #: How far short of a surface behind the tool the TCP stops [m]: the fingers' collision
 #: hulls reach about 1 cm past the TCP and the planners keep 5 mm or more from the world.
 FINGERTIP_ROOM = 0.025
