@@ -31,13 +31,16 @@ from toolcog.tooluse.hand_check import HandPlan
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
-from toolcog.tooluse.scene import OBSTACLE_HEIGHT
+from toolcog.tooluse.scene import OBJECT_HEIGHT, OBJECT_RADIUS, OBSTACLE_HEIGHT
 from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
 
 #: After a push the held tool goes back and up by this much [m], out of the object's way and
-#: of the table camera's view of it (after a pull, only up).
+#: of the table camera's view of it (after a pull, only up); the bare hand only rises
+#: LIFT_OFF. TOOL_LIFT_OFF takes a tool used 2.5 cm above the table over the 10 cm object,
+#: which the next planned move (the object an obstacle) then goes round.
 BACK_OFF = 0.10
 LIFT_OFF = 0.05
+TOOL_LIFT_OFF = 0.10
 #: When the object is hidden (by the arm, the held tool), the hand rises this much [m] and
 #: the camera looks again.
 CLEAR_VIEW = 0.2
@@ -184,6 +187,14 @@ class TaskActions:
             return Outcome(True)
         direction = motion.rotation[:, 2]
         held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
+        # The object is an obstacle of the move to the push's start (not of the push): the
+        # tool carried over the table would sweep it away.
+        the_object = Cylinder(
+            "seen_object",
+            OBJECT_RADIUS,
+            OBJECT_HEIGHT,
+            SE3.from_translation([*object_xy, self.layout.table_z + OBJECT_HEIGHT / 2]),
+        )
         report = picker.push(
             self.held,
             held,
@@ -192,7 +203,7 @@ class TaskActions:
             motion,
             self.rng,
             OBJECT,
-            self._cylinders(obstacles),
+            [*self._cylinders(obstacles), the_object],
             q_seed=self._seed(push.q_start),
         )
         slip = max(report.slip.mm, report.slip_carry.mm)
@@ -210,13 +221,13 @@ class TaskActions:
         self, back: FloatArray, attachment: ToolAttachment, obstacles: Sequence[Circle]
     ) -> str:
         """Take the held tool off the object after a push: straight back by ``back`` (2,)
-        and up by LIFT_OFF; where that straight line has no IK path (a wrist at its limit),
-        straight up alone; else a planned move (the tool attached) to LIFT_OFF above where
-        the hand is. "" or why none of them ran."""
+        and up by TOOL_LIFT_OFF; where that straight line has no IK path (a wrist at its
+        limit), straight up alone; else a planned move (the tool attached) to TOOL_LIFT_OFF
+        above where the hand is. "" or why none of them ran."""
         picker = self.picker
         allowed = {self.held, OBJECT} if self.held else {OBJECT}
-        up = np.array([0.0, 0.0, LIFT_OFF])
-        offsets = [np.array([*back, LIFT_OFF]), up] if np.any(back) else [up]
+        up = np.array([0.0, 0.0, TOOL_LIFT_OFF])
+        offsets = [np.array([*back, TOOL_LIFT_OFF]), up] if np.any(back) else [up]
         tried = []
         for offset in offsets:
             why = picker.move_by(offset, allowed)
@@ -231,7 +242,7 @@ class TaskActions:
         lifted = SE3(here.rotation, here.translation + up)
         q = picker.solve(lifted, self.rng, restarts=0, q_seed=q_now)
         if q is None or np.max(np.abs(q - q_now)[picker.arm]) > NEAR_BRANCH:
-            return f"{tried[-1]}; no IK {LIFT_OFF:.2f} m above the hand on the same branch"
+            return f"{tried[-1]}; no IK {TOOL_LIFT_OFF:.2f} m above the hand on the same branch"
         planner = picker.planner(attachment, self._cylinders(obstacles))
         why = picker.move_to(q, planner, {self.held} if self.held else ())
         return f"{tried[-1]}; planned move up: {why}" if why else ""
