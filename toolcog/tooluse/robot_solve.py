@@ -9,6 +9,7 @@ reason, never an exception. World frame, metres, radians.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -21,7 +22,7 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
 from toolcog.tooluse.robot_params import ToolUseParams
-from toolcog.tooluse.robot_problem import PushOutcome, RobotToolProblem
+from toolcog.tooluse.robot_problem import FAIL_2D, FAIL_REACH, PushOutcome, RobotToolProblem
 from toolcog.tooluse.robot_space import DEFAULT_BOUNDS, RobotToolSpace
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
@@ -318,12 +319,29 @@ def infeasible_reason(problem: RobotToolProblem) -> str:
         return f"no {problem.motion} functionality detected on the tool"
     if problem.n_go == 0:
         return "no grasp candidate on the tool"
-    if not problem.failures:
+    seen = problem.failures + _cheap_exclusions(problem)
+    if not seen:
         if any(problem.candidates(go).any() for go in range(problem.n_go)):
             return "every candidate push fails at its first pose (out of reach or in collision)"
         return "no candidate push point outside the hand"
-    counts = ", ".join(f"{why} ({n})" for why, n in problem.failures.most_common())
+    counts = ", ".join(f"{why} ({n})" for why, n in seen.most_common())
     return f"no feasible push: {counts}"
+
+
+def _cheap_exclusions(problem: RobotToolProblem) -> Counter[str]:
+    """How many candidate pushes (grasp, orientation, point, leg) the checks without IK
+    ruled out: the tool's outline hitting the object or an obstacle in 2D, then the hand
+    beyond the arm's reach (the search never looks at them, so ``problem.failures`` does
+    not count them)."""
+    counts: Counter[str] = Counter()
+    for leg in range(len(problem.legs)):
+        _, clear = problem.leg_sweep(leg)
+        for go in range(problem.n_go):
+            candidates = problem.candidates(go)
+            counts[FAIL_2D] += int(np.count_nonzero(candidates & ~clear))
+            reach = problem.reachable(go, leg)
+            counts[FAIL_REACH] += int(np.count_nonzero(candidates & clear & ~reach))
+    return +counts
 
 
 def describe_plan(problem: RobotToolProblem, action: tuple[int, ...], utility: float) -> ToolPlan:
