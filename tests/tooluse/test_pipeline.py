@@ -4,6 +4,7 @@ told (or short of it) instead of simulating physics. SAPIEN runs it in test_task
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -192,3 +193,56 @@ def test_a_world_that_cannot_answer_ends_the_task_in_its_stage(robot: ToolUseRob
     assert report.success is False and report.failure_stage == "perception"
     assert "rack came within 30 s" in report.reason
     assert report.final_distance_m is not None and report.final_distance_m > 0.2
+
+
+POST = (0.915, 0.035)  # half way from S2 trial 1's object to its target
+
+
+@dataclass
+class PostedWorld(ScriptedWorld):
+    """A scripted world with obstacles on the table."""
+
+    obstacles: tuple[tuple[float, float], ...] = ()
+
+    def see_table(self) -> TablePerception:
+        seen = super().see_table()
+        xy = np.array(self.obstacles, dtype=float).reshape(-1, 2)
+        return TablePerception(
+            seen.object_xy, seen.target_xy, xy, np.full(len(xy), 0.02), 0.72, 0.1
+        )
+
+
+class NoReplans(LocalPlanner):
+    """Plans as LocalPlanner, but a re-plan never finds anything."""
+
+    def replan(self, task, tool, motion, grasp, orientation, T_tcp_plane, q_grasp, nsim, seed):  # type: ignore[no-untyped-def, override]
+        found = super().replan(
+            task, tool, motion, grasp, orientation, T_tcp_plane, q_grasp, nsim, seed
+        )
+        return dataclasses.replace(found, feasible=False, plan=None, reason="nothing (test)")
+
+
+def test_a_failed_replan_with_pushes_to_do_carries_on_with_the_plan(robot: ToolUseRobot) -> None:
+    """Table S2 trial 1 with an obstacle on the way (two pushes through a via point); the
+    first push falls 30% short, the re-plan finds nothing, and the second push of the plan,
+    aimed from where the object is seen, still takes it to the target."""
+    world = PostedWorld(
+        np.array(S2_TRIAL1[0]), np.array(S2_TRIAL1[1]), ("mug", "l_tool"), obstacles=(POST,)
+    )
+    pushes: list[int] = []
+    push = world.push_with_tool
+
+    def short_first(*args: object) -> Outcome:
+        pushes.append(1)
+        world.reach = 0.7 if len(pushes) == 1 else 1.0
+        return push(*args)  # type: ignore[arg-type]
+
+    world.push_with_tool = short_first  # type: ignore[method-assign]
+    sc = Scene(
+        "posted", world.object_xy.copy(), world.target_xy.copy(), np.array([POST]), world.rack
+    )
+    report = run_task(sc, world, NoReplans(robot, TEMPLATES), TaskOptions(nsim=800, seed=0))
+    assert report.plan is not None and len(report.plan.pushes) == 2, report.reason
+    assert report.replans == 1 and "the old one goes on" in report.replan_reasons[0]
+    assert len(pushes) == 2
+    assert report.success, report.reason
