@@ -246,3 +246,40 @@ def test_a_failed_replan_with_pushes_to_do_carries_on_with_the_plan(robot: ToolU
     assert report.replans == 1 and "the old one goes on" in report.replan_reasons[0]
     assert len(pushes) == 2
     assert report.success, report.reason
+
+
+@dataclass
+class FirstPushUnreachable(ScriptedWorld):
+    """Finds no motion to the start of its first push; then pushes as told."""
+
+    tries: int = 0
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        self.tries += 1
+        if self.tries == 1:
+            return Outcome(False, "no collision-free IK path down to the push's start", "planning")
+        return super().push_with_tool(tool, plan, push, object_xy, obstacles)
+
+
+def test_a_push_that_cannot_be_started_is_planned_again(robot: ToolUseRobot) -> None:
+    """The first push finds no motion to its start (the tool a few millimetres elsewhere in
+    the hand than planned): the pipeline re-plans with the tool in the hand, and the new
+    plan's push takes the object to the target; with no re-plans allowed it fails there."""
+    for max_replans, succeeds in ((2, True), (0, False)):
+        sc = scene(*S2_TRIAL1, ("mug", "l_tool"))
+        world = FirstPushUnreachable(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+        options = TaskOptions(nsim=200, seed=0, max_replans=max_replans)
+        report = run_task(sc, world, LocalPlanner(robot, TEMPLATES), options)
+        assert report.success is succeeds, report.reason
+        if succeeds:
+            assert report.replans == 1 and "could not be started" in report.replan_reasons[0]
+            assert world.log.count("grasp rack1") == 1  # the tool stayed in the hand
+        else:
+            assert report.failure_stage == "planning" and world.tries == 1

@@ -326,7 +326,9 @@ def _use_tool(
 ) -> None:
     """The plan's pushes, one by one; after each, look again and re-plan from what is seen
     (with the same grasp: the tool stays in the hand) when the object is not where the plan
-    expected it or the tool slipped."""
+    expected it or the tool slipped; and re-plan when a push cannot be started (no motion
+    to its start with the tool where it is in the hand, which may be millimetres from where
+    the plan had it)."""
     pushes = list(plan.pushes)
     object_xy = np.asarray(pushes[0].object_from, dtype=float)
     while pushes:
@@ -341,35 +343,26 @@ def _use_tool(
             task.obstacles,
         )
         if not done.ok:
-            report.fail(done.stage, done.reason)
-            return
-        object_xy = np.asarray(push.object_to, dtype=float)
-        if not options.closed_loop:
-            continue
-        try:
-            object_xy = np.asarray(stages.run("perception", world.see_object), dtype=float)
-        except ToolcogError as error:
-            report.fail("perception", f"table after a push: {error}")
-            return
-        off = float(np.linalg.norm(object_xy - push.object_to))
-        report.pushes.append(
-            {
-                "expected": [float(v) for v in push.object_to],
-                "seen": [float(v) for v in object_xy],
-                "off_m": off,
-                "slip_mm": done.slip_mm,
-            }
-        )
-        why = ""
-        if off > options.replan_distance:
-            why = f"object {off:.3f} m from where the plan expected it"
-        elif done.slip_mm > options.replan_slip_mm:
-            why = f"the tool slipped {done.slip_mm:.1f} mm in the hand"
-        at_target = float(np.linalg.norm(object_xy - task.target))
-        if not why or (at_target <= options.success_radius and not pushes):
-            continue
-        if report.replans >= options.max_replans:
-            return  # the outcome tells how far it got
+            can_replan = options.closed_loop and report.replans < options.max_replans
+            if done.stage != "planning" or not can_replan:
+                report.fail(done.stage, done.reason)
+                return
+            why = f"the push could not be started: {done.reason}"
+        else:
+            object_xy = np.asarray(push.object_to, dtype=float)
+            if not options.closed_loop:
+                continue
+            try:
+                object_xy = np.asarray(stages.run("perception", world.see_object), dtype=float)
+            except ToolcogError as error:
+                report.fail("perception", f"table after a push: {error}")
+                return
+            why = _why_replan(push, object_xy, done, options, report)
+            at_target = float(np.linalg.norm(object_xy - task.target))
+            if not why or (at_target <= options.success_radius and not pushes):
+                continue
+            if report.replans >= options.max_replans:
+                return  # the outcome tells how far it got
         report.replans += 1
         report.replan_reasons.append(why)
         # The obstacles stand still: keep the ones seen before the robot's arm and the held
@@ -389,7 +382,7 @@ def _use_tool(
             options.seed + report.replans,
         )
         if again.plan is None:
-            if not pushes:
+            if not pushes or not done.ok:
                 report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
                 return
             # The rest of the plan still pushes on from where the object is seen (each push
@@ -399,6 +392,27 @@ def _use_tool(
         plan = again.plan
         report.plan = plan
         pushes = list(plan.pushes)
+
+
+def _why_replan(
+    push: ToolPush, object_xy: FloatArray, done: Outcome, options: TaskOptions, report: TaskReport
+) -> str:
+    """Why the plan must be made again after ``push`` (the object seen at ``object_xy``), ""
+    when it need not; records what was seen in ``report.pushes``."""
+    off = float(np.linalg.norm(object_xy - push.object_to))
+    report.pushes.append(
+        {
+            "expected": [float(v) for v in push.object_to],
+            "seen": [float(v) for v in object_xy],
+            "off_m": off,
+            "slip_mm": done.slip_mm,
+        }
+    )
+    if off > options.replan_distance:
+        return f"object {off:.3f} m from where the plan expected it"
+    if done.slip_mm > options.replan_slip_mm:
+        return f"the tool slipped {done.slip_mm:.1f} mm in the hand"
+    return ""
 
 
 def _describe_task(task: PlanarTask) -> dict[str, Any]:

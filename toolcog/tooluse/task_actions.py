@@ -207,8 +207,8 @@ class TaskActions:
             q_seed=self._seed(push.q_start),
         )
         slip = max(report.slip.mm, report.slip_carry.mm)
-        if not report.done:
-            return Outcome(False, report.reason, _stage(report.reason), slip)
+        if not report.done:  # where the tool is in the hand, for a re-plan
+            return Outcome(False, report.reason, _stage(report.reason), slip, self.in_hand())
         # A push's tool backs off the object; a pull's hook would run back into it, and the
         # hand holding the shaft beside it too: it only rises.
         back = -BACK_OFF * direction[:2] if plan.motion == "push" else np.zeros(2)
