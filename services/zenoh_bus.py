@@ -188,7 +188,7 @@ class ZenohBus(Bus):
                 error = reply.err
                 ours = str(error.encoding) == SERVICE_ERROR_ENCODING
                 out.append(Reply(False, error.payload.to_bytes(), key, transport=not ours))
-        return out
+        return _one_timeout(out)
 
     def declare_alive(self, key: str) -> Closeable:
         return self._keep(self._session.liveliness().declare_token(key))
@@ -214,3 +214,10 @@ class ZenohBus(Bus):
             publisher.undeclare()
         if not self._session.is_closed():
             self._session.close()
+
+
+def _one_timeout(replies: list[Reply]) -> list[Reply]:
+    """``replies`` with at most one transport timeout: through a router a query that runs
+    out of time may be told so twice (by the router and by the session), under load."""
+    first = next((k for k, r in enumerate(replies) if r.timed_out), None)
+    return [r for k, r in enumerate(replies) if not r.timed_out or k == first]

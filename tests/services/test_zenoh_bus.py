@@ -108,3 +108,13 @@ def test_liveliness_appears_and_vanishes(buses: tuple[ZenohBus, ZenohBus]) -> No
 def test_bad_endpoint_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match="endpoint"):
         ZenohBus.connect(["localhost"])
+
+
+def test_a_query_that_ran_out_of_time_is_told_so_once() -> None:
+    from toolcog_services.bus import Reply
+    from toolcog_services.zenoh_bus import _one_timeout
+
+    late = Reply(False, b"Timeout", "k", transport=True)
+    answer = Reply(True, b"x", "k")
+    assert _one_timeout([late, answer, late]) == [late, answer]
+    assert _one_timeout([answer]) == [answer]
