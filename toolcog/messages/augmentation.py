@@ -18,6 +18,13 @@ from toolcog.messages.codec import Message, register
 _TIMEOUT_ADDED = frozenset({"timeout_s"})
 
 
+def check_part_indices(indices: list[int], n_tools: int) -> None:
+    """A part of a split request names one position >= 0 in the original per tool it holds;
+    ValueError (pydantic's validation error) otherwise."""
+    if len(indices) != n_tools or any(i < 0 for i in indices):
+        raise ValueError("indices must give one position >= 0 per tool")
+
+
 def new_request_id() -> str:
     """A fresh random request id (random, not seeded: it names a request, not a result)."""
     return uuid.uuid4().hex
@@ -104,8 +111,7 @@ class SolvePart(_Problem):
 
     @model_validator(mode="after")
     def _indices_match_tools(self) -> SolvePart:
-        if len(self.indices) != len(self.tools) or any(i < 0 for i in self.indices):
-            raise ValueError("indices must give one position >= 0 per tool")
+        check_part_indices(self.indices, len(self.tools))
         return self
 
 

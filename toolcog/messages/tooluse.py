@@ -23,7 +23,7 @@ from typing import Any, ClassVar, Literal
 from pydantic import Field, field_validator, model_validator
 
 from toolcog.limits import MAX_NSIM, MAX_SEED
-from toolcog.messages.augmentation import new_request_id
+from toolcog.messages.augmentation import check_part_indices, new_request_id
 from toolcog.messages.codec import Message, register
 from toolcog.messages.sim import FixtureBox
 
@@ -128,8 +128,7 @@ class RobotSolvePart(_Tools):
 
     @model_validator(mode="after")
     def _indices_match_tools(self) -> RobotSolvePart:
-        if len(self.indices) != len(self.tools) or any(i < 0 for i in self.indices):
-            raise ValueError("indices must give one position >= 0 per tool")
+        check_part_indices(self.indices, len(self.tools))
         return self
 
 
@@ -184,17 +183,22 @@ class HandRequest(_RobotProblem):
     MESSAGE_VERSION: ClassVar[int] = 1
 
 
+class _Answer(Message):
+    """What every answer of one instance carries: the request, who answered, how long."""
+
+    request_id: str = Field(description="Id of the request answered.")
+    instance: str = Field(description="Instance that answered.")
+    elapsed_s: float = Field(ge=0, description="Wall time from receipt to answer [s].")
+
+
 @register
-class HandReply(Message):
+class HandReply(_Answer):
     """Answer to a HandRequest."""
 
     MESSAGE_TYPE: ClassVar[str] = "HandReply"
     MESSAGE_VERSION: ClassVar[int] = 1
 
-    request_id: str = Field(description="Id of the request answered.")
     plan: dict[str, Any] = Field(description="to_tree(HandPlan).")
-    instance: str = Field(description="Instance that answered.")
-    elapsed_s: float = Field(ge=0, description="Wall time from receipt to answer [s].")
 
 
 @register
@@ -213,16 +217,13 @@ class ReplanRequest(_Search):
 
 
 @register
-class ReplanReply(Message):
+class ReplanReply(_Answer):
     """Answer to a ReplanRequest."""
 
     MESSAGE_TYPE: ClassVar[str] = "ReplanReply"
     MESSAGE_VERSION: ClassVar[int] = 1
 
-    request_id: str = Field(description="Id of the request answered.")
     augmentation: dict[str, Any] = Field(description="to_tree(ToolAugmentation).")
-    instance: str = Field(description="Instance that answered.")
-    elapsed_s: float = Field(ge=0, description="Wall time from receipt to answer [s].")
 
 
 @register
