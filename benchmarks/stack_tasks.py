@@ -35,8 +35,9 @@ from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.layout import WorldLayout
 from toolcog.messages import decode, peek_type
 from toolcog.messages.executor import ExecutorStatus
+from toolcog.sim.true_tools import ToolReach
 from toolcog.tooluse.pipeline import TaskOptions
-from toolcog.tooluse.placements import random_scenes
+from toolcog.tooluse.placements import DEFAULT_RACK, random_scenes
 from toolcog_services import control
 from toolcog_services.coordinator.session import StackSession
 from toolcog_services.run_dir import RunDir
@@ -175,11 +176,16 @@ def main() -> None:
     parser.add_argument(
         "--only-in-process", action="store_true", help="run them in one process only (no stack)"
     )
+    parser.add_argument(
+        "--box-only", action="store_true", help="placements not checked against the true tools"
+    )
     parser.add_argument("--port", type=int, default=17561)
     parser.add_argument("--out", type=Path, default=None, help="where the JSON goes")
     args = parser.parse_args()
     layout = WorldLayout()
-    scenes = random_scenes(args.n, args.seed, load_robot_config("olivia"), layout)
+    olivia = load_robot_config("olivia")
+    reach = None if args.box_only else ToolReach(olivia, layout, DEFAULT_RACK)
+    scenes = random_scenes(args.n, args.seed, olivia, layout, tool_can_do=reach)
     folder = Path(tempfile.mkdtemp(prefix="stack-tasks-"))
     if args.only_in_process:
         local = run_in_process(scenes, args, folder / "local")

@@ -43,6 +43,17 @@ def test_push_meets_the_object_and_moves_it_the_distance():
     np.testing.assert_allclose(m.body_pose_at(0.0, T_touch_body).translation, m.start - [0.1, 0, 0])
 
 
+def test_push_runs_at_the_height_asked_for_unless_the_body_would_touch_the_table():
+    body = np.array([[0.0, 0.0, 0.0], [-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]])  # a thin tool
+    params = MotionParams(table_clearance=0.01)
+    middle = plan_push((1, 0, 0), (0.8, 0.1, 0.75), 0.04, 0.1, 0.7, body, 0.1, params)
+    assert middle.start[2] == pytest.approx(0.7 + 0.05)  # the object's mid-height
+    low = plan_push((1, 0, 0), (0.8, 0.1, 0.75), 0.04, 0.1, 0.7, body, 0.1, params, height=0.03)
+    assert low.start[2] == pytest.approx(0.7 + 0.03)
+    floor = plan_push((1, 0, 0), (0.8, 0.1, 0.75), 0.04, 0.1, 0.7, body, 0.1, params, height=0.0)
+    assert floor.start[2] == pytest.approx(0.7 + 0.02)  # 1 cm below the origin, 1 cm clear
+
+
 def test_lift_goes_straight_up():
     m = plan_lift((0.7, -0.2, 1.0), 0.1, MotionParams(speed=0.2, hold=0.3))
     np.testing.assert_allclose(m.end - m.start, [0, 0, 0.1])

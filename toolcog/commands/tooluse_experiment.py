@@ -1,8 +1,9 @@
 """``toolcog tooluse-experiment``: Tables S2-S4 and seeded random placements, end to end.
 
 Runs every scene of ``config/scenes/`` (the 12 placements of Tables S2-S4) and ``--random
-N`` seeded placements out of the hand's reach and within a tool's, each as ``toolcog task``
-does (one report folder per scene under ``--out``), then writes a summary table and
+N`` seeded placements out of the hand's reach and within a tool's (one of the rack's tools,
+its true shape, has a plan: :class:`toolcog.sim.true_tools.ToolReach`; ``--box-only``: only
+in the tools' box), each as ``toolcog task`` does (one report folder per scene under ``--out``), then writes a summary table and
 figures (``summary.md``, ``summary.json``, ``success.png``, ``stages.png``).
 """
 
@@ -30,6 +31,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--out", type=Path, default=Path("tooluse-experiment"))
     parser.add_argument("--random", type=int, default=0, help="seeded random placements (0)")
+    parser.add_argument(
+        "--box-only",
+        action="store_true",
+        help="random placements anywhere in the tools' box, not only where a rack tool "
+        "(its true shape) has a plan",
+    )
     parser.add_argument("--near", type=int, default=0, help="placements within the hand's reach")
     parser.add_argument("--seed", type=int, default=0, help="seed of the placements and runs")
     parser.add_argument("--only", nargs="*", default=None, help="scene names to run (all)")
@@ -56,8 +63,12 @@ def run(args: argparse.Namespace) -> int:
     scenes = [load_scene(p, layout=layout) for p in sorted(SCENES.glob("*.yaml"))]
     if args.random:
         from toolcog.kinematics.robot_config import load_robot_config
+        from toolcog.sim.true_tools import ToolReach
+        from toolcog.tooluse.placements import DEFAULT_RACK
 
-        scenes += random_scenes(args.random, args.seed, load_robot_config("olivia"), layout)
+        olivia = load_robot_config("olivia")
+        reach = None if args.box_only else ToolReach(olivia, layout, DEFAULT_RACK)
+        scenes += random_scenes(args.random, args.seed, olivia, layout, tool_can_do=reach)
     scenes += near_scenes(args.near, args.seed, layout) if args.near else []
     if args.only is not None:
         scenes = [s for s in scenes if s.name in set(args.only)]

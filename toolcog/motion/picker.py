@@ -41,6 +41,10 @@ from toolcog.motion.trajectory_checks import time_path_checked
 #: A push whose far end is out of reach is done as far as it is tracked when that is at
 #: least this part of its duration.
 MIN_PUSH_PART = 0.5
+#: IK threshold of a push's start and path, position [m] and rotation [rad]: the
+#: augmentation's (``ik_tol``); near the far end of the reach the IK converges no closer,
+#: and a millimetre does not spoil a push.
+PUSH_TOL = 1e-3
 
 
 def tracked_head(path: JointPath, tol: float) -> JointPath | None:
@@ -213,12 +217,14 @@ class Picker:
         restarts: int = 30,
         random_start: bool = False,
         q_seed: FloatArray | None = None,
+        tol: float = 1e-4,
     ) -> FloatArray | None:
         """An IK solution (nq,) putting ``frame`` (default the TCP) of ``model`` (default the
         robot's) at ``T_world_frame``, non-arm joints as commanded now; the search starts
         from the arm's commanded joints, or (``random_start``) from random ones; None when
         none is found; ``q_seed`` (nq,) replaces the commanded joints as the start (e.g. a
-        plan's configuration there)."""
+        plan's configuration there); ``tol`` the IK's position [m] and rotation [rad]
+        threshold."""
         model = model or self.robot
         q0 = self.io.joint_targets() if q_seed is None else np.array(q_seed, dtype=float)
         if random_start:
@@ -227,7 +233,7 @@ class Picker:
         held = {n: float(q0[self.robot.joint_names.index(n)]) for n in self.held}
         reduced, kept = lock_joints(model, held) if held else (model, np.arange(len(q0)))
         result = solve_ik(
-            reduced, frame or self.tcp, T_world_frame, q0[kept], rng=rng, restarts=restarts
+            reduced, frame or self.tcp, T_world_frame, q0[kept], rng=rng, restarts=restarts, tol=tol
         )
         if not result.success:
             return None
@@ -246,17 +252,18 @@ class Picker:
         valid: Callable[[FloatArray], bool] | None = None,
         attempts: int = 8,
         q_seed: FloatArray | None = None,
+        tol: float = 1e-4,
     ) -> JointPath | None:
         """A straight joint path of ``frame`` from ``T_outside`` in to ``T_target``, found
         from an IK solution at the target tracked back out (so the target is reached on
         the branch it was solved on), whose outside end passes ``valid`` (e.g. the
         planner's collision check: it is the planner's goal); None after ``attempts``. The
-        first attempt starts from ``q_seed`` when given."""
+        first attempt starts from ``q_seed`` when given; ``tol`` is the target IK's."""
         failures: list[str] = []
         for attempt in range(attempts):
             seed = q_seed if attempt == 0 else None
             q_target = self.solve(
-                T_target, rng, model, frame, random_start=attempt > 0, q_seed=seed
+                T_target, rng, model, frame, random_start=attempt > 0, q_seed=seed, tol=tol
             )
             if q_target is None:
                 failures.append("no IK")
@@ -376,7 +383,15 @@ class Picker:
         for attempt in range(attempts):
             seed = q_seed if attempt == 0 else None
             down = self.straight_in(
-                start, above, rng, speed, held, frame, valid=planner.is_valid, q_seed=seed
+                start,
+                above,
+                rng,
+                speed,
+                held,
+                frame,
+                valid=planner.is_valid,
+                q_seed=seed,
+                tol=PUSH_TOL,
             )
             if down is None:
                 why = ", ".join(sorted(set(self.straight_in_failures)))
@@ -384,13 +399,11 @@ class Picker:
                 continue
             end = down.q[-1]
             fixed = {n: float(end[self.robot.joint_names.index(n)]) for n in self.held}
-            # 1 mm / 1 mrad, as the augmentation's IK along the same push: near the far end of
-            # the reach the IK converges no closer, and a millimetre does not spoil a push.
-            path = track_motion(held, frame, motion, end, fixed_joints=fixed, tol=1e-3)
+            path = track_motion(held, frame, motion, end, fixed_joints=fixed, tol=PUSH_TOL)
             if path.success:
                 return down, path
             reason = "the push has no IK path"
-            head = tracked_head(path, 1e-3)
+            head = tracked_head(path, PUSH_TOL)
             if head is not None and (best is None or len(head.times) > len(best[1].times)):
                 best = down, head
         # Most of the push within reach: do that much; the closed loop sees where the

@@ -140,6 +140,7 @@ def plan_push(
     distance: float,
     params: MotionParams,
     lateral_band: tuple[float, float] | None = None,
+    height: float | None = None,
 ) -> TaskMotion:
     """Push (or pull) an object on the table by ``distance`` [m] along a horizontal direction.
 
@@ -160,6 +161,9 @@ def plan_push(
         lateral_band: the span [m] of the object across the direction, as y of the touching
             frame: only the body's points there can meet it (None: any, the object being
             as wide as the body), so a finger beside the object is no part of the face.
+        height: the touching frame's origin above the table [m] (e.g. where a plan checked
+            the push); None: the object's mid-height. Either is raised where the body would
+            otherwise come closer to the table than ``params.table_clearance``.
     """
     d = np.asarray(direction, dtype=float)
     if abs(d[2]) > 1e-9:
@@ -176,7 +180,8 @@ def plan_push(
         raise ToolcogError(
             f"a push needs finite points on the moving body's surface, got {len(pts)} points"
         )
-    height = max(0.5 * object_height, clear_height(pts, rotation, params.table_clearance))
+    wanted = 0.5 * object_height if height is None else height
+    height = max(wanted, clear_height(pts, rotation, params.table_clearance))
     # The part of the body that meets the object is the one at the object's heights: its
     # most advanced point along the push may lie ahead of or behind the frame's origin.
     z_rel = pts @ rotation[2]

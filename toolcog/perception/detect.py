@@ -149,7 +149,12 @@ def detect(
     check_tool_cloud(p)
     rng = np.random.default_rng(params.thin_seed)
     p, normals = thin_cloud(p, normals, params.max_points, rng)
-    candidates = detect_functionality(p, normals, templates, params.match, params.viewpoint)
+    # no templates: the outline and grasps alone (e.g. a tool's shape without its functions)
+    candidates = (
+        detect_functionality(p, normals, templates, params.match, params.viewpoint)
+        if templates
+        else []
+    )
     outline, frame = tool_outline(p, params.T_cloud_plane, resolution=params.outline_resolution)
     try:
         tool = Tool2D.from_outline(outline, name, grasp_spacing=params.grasp_spacing)

@@ -2,7 +2,8 @@
 
 :func:`random_scenes` draws placements like those of Tables S2-S3: the object out of the
 bare hand's reach (the bare-hand check fails) and within a tool's (the object and the
-target no farther than a held tool reaches), with no obstacle or one across the path.
+target no farther than a held tool reaches; with a ``tool_can_do`` check, one of the rack's
+tools has a plan), with no obstacle or one across the path.
 :func:`near_scenes` draws placements near the robot, in front of its arm, that the hand is
 expected to do alone.
 
@@ -10,6 +11,8 @@ World frame of Tables S2-S4: x towards the table, y left; metres.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -43,10 +46,16 @@ def random_scenes(
     layout: TabletopLayout,
     rack: tuple[str, ...] = DEFAULT_RACK,
     params: HandParams | None = None,
+    tool_can_do: Callable[[Scene], bool] | None = None,
 ) -> list[Scene]:
     """``n`` placements the hand cannot do (the bare-hand check fails) and a tool can reach,
     each with no obstacle or one (half of them, seeded) near the middle of the path, with a
-    route round it (eq. 22's via points clear of it)."""
+    route round it (eq. 22's via points clear of it).
+
+    A tool reaches the placement when the object and target lie in the box
+    (:data:`TOOL_X`, :data:`TOOL_Y`) and, given ``tool_can_do`` (e.g.
+    :class:`toolcog.sim.true_tools.ToolReach`: the rack's tools as they truly are), that
+    says one of them has a plan."""
     rng = np.random.default_rng(seed)
     scenes: list[Scene] = []
     for k in range(n):
@@ -60,11 +69,13 @@ def random_scenes(
                 if scene is None or not has_route(scene, params):
                     continue
             plan = plan_by_hand(scene.planar_task(), robot_config, scene.motion, layout, params)
-            if not plan.feasible:
+            if not plan.feasible and (tool_can_do is None or tool_can_do(scene)):
                 scenes.append(scene)
                 break
         else:
-            raise ToolcogError(f"no placement out of the hand's reach in {MAX_DRAWS} draws")
+            raise ToolcogError(
+                f"no placement out of the hand's reach and within a tool's in {MAX_DRAWS} draws"
+            )
     return scenes
 
 

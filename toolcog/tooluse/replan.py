@@ -74,7 +74,8 @@ def replan_held(
     now at ``T_tcp_plane`` in the hand) for ``task``; infeasible with a reason when none
     works."""
     started = time.perf_counter()
-    problem = held_problem(task, tool, robot, motion, 2 * grasp + orientation, T_tcp_plane, q_grasp)
+    go = 2 * grasp + orientation
+    problem = held_problem(task, tool, robot, motion, go, T_tcp_plane, q_grasp)
     space = HeldGraspSpace(problem, grasp, orientation)
     rewards: dict[tuple[int, ...], float] = {}
     evaluations = bounded = 0
@@ -89,4 +90,6 @@ def replan_held(
         )
         rewards = {space.to_problem_action(a): r for a, r in result.rewards.items()}
         evaluations, bounded = result.evaluations, result.bounds
-    return augmentation_result(problem, "mcts", nsim, seed, rewards, evaluations, bounded, started)
+    return augmentation_result(
+        problem, "mcts", nsim, seed, rewards, evaluations, bounded, started, gos=[go]
+    )

@@ -231,9 +231,11 @@ def augmentation_result(
     evaluations: int,
     bounded: int,
     started: float,
+    gos: Sequence[int] | None = None,
 ) -> ToolAugmentation:
     """The search's answer: the best evaluated action's plan (ties: the lowest indices), or
-    infeasible with the reason its checks saw; ``started`` the search's perf_counter."""
+    infeasible with the reason its checks saw; ``started`` the search's perf_counter,
+    ``gos`` the grasp-orientations it searched (default: all)."""
     feasible = {a: u for a, u in utilities.items() if u > 0.0}
     best = max(feasible, key=lambda a: (feasible[a], [-i for i in a]), default=None)
     plan = describe_plan(problem, best, feasible[best]) if best is not None else None
@@ -247,7 +249,7 @@ def augmentation_result(
         n_solutions=len(feasible),
         evaluations=evaluations,
         elapsed_s=time.perf_counter() - started,
-        reason="" if plan is not None else infeasible_reason(problem),
+        reason="" if plan is not None else infeasible_reason(problem, gos),
         utilities=utilities,
         pushes_checked=problem.pushes_checked,
         failures=dict(problem.failures),
@@ -311,24 +313,26 @@ def _search_mcts(
     return utilities, result.evaluations, result.bounds
 
 
-def infeasible_reason(problem: RobotToolProblem) -> str:
-    """Why no action of ``problem`` scored above 0, from what its checks saw."""
+def infeasible_reason(problem: RobotToolProblem, gos: Sequence[int] | None = None) -> str:
+    """Why no action of ``problem`` scored above 0, from what its checks saw of the
+    grasp-orientations ``gos`` (default: all; a re-plan searches the held one only)."""
+    searched = range(problem.n_go) if gos is None else gos
     if not problem.routes:
         return "no route to the target clear of the obstacles"
     if not problem.usable.any():
         return f"no {problem.motion} functionality detected on the tool"
     if problem.n_go == 0:
         return "no grasp candidate on the tool"
-    seen = problem.failures + _cheap_exclusions(problem)
+    seen = problem.failures + _cheap_exclusions(problem, searched)
     if not seen:
-        if any(problem.candidates(go).any() for go in range(problem.n_go)):
+        if any(problem.candidates(go).any() for go in searched):
             return "every candidate push fails at its first pose (out of reach or in collision)"
         return "no candidate push point outside the hand"
     counts = ", ".join(f"{why} ({n})" for why, n in seen.most_common())
     return f"no feasible push: {counts}"
 
 
-def _cheap_exclusions(problem: RobotToolProblem) -> Counter[str]:
+def _cheap_exclusions(problem: RobotToolProblem, gos: Sequence[int]) -> Counter[str]:
     """How many candidate pushes (grasp, orientation, point, leg) the checks without IK
     ruled out: the tool's outline hitting the object or an obstacle in 2D, then the hand
     beyond the arm's reach (the search never looks at them, so ``problem.failures`` does
@@ -336,7 +340,7 @@ def _cheap_exclusions(problem: RobotToolProblem) -> Counter[str]:
     counts: Counter[str] = Counter()
     for leg in range(len(problem.legs)):
         _, clear = problem.leg_sweep(leg)
-        for go in range(problem.n_go):
+        for go in gos:
             candidates = problem.candidates(go)
             counts[FAIL_2D] += int(np.count_nonzero(candidates & ~clear))
             reach = problem.reachable(go, leg)

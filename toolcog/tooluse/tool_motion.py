@@ -69,6 +69,19 @@ def push_motion(
     body = body[(np.abs(body[:, 1]) < OBJECT_RADIUS) & (np.abs(body[:, 2]) < CONTACT_DEPTH)]
     if len(body) == 0:
         raise ToolcogError(f"{tool.label}: no tool point at the push's contact")
+    # The object is a cylinder: a point beside the contact line meets its face that much
+    # later (the plan's 2D check knows the circle; a flat face would start the push short).
+    body[:, 2] -= OBJECT_RADIUS - np.sqrt(OBJECT_RADIUS**2 - body[:, 1] ** 2)
+    # At the height the plan checked (its IK and collisions), not the object's middle.
+    height = push.T_world_plane_start.translation[2] + push.T_plane_touch.translation[2]
     return plan_push(
-        direction, centre, OBJECT_RADIUS, OBJECT_HEIGHT, table_z, body, distance, params
+        direction,
+        centre,
+        OBJECT_RADIUS,
+        OBJECT_HEIGHT,
+        table_z,
+        body,
+        distance,
+        params,
+        height=float(height - table_z),
     )
