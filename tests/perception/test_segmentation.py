@@ -63,6 +63,25 @@ def test_table_scene_positions_within_a_centimetre() -> None:
     assert scene.obstacles[0].height == pytest.approx(0.15, abs=0.01)
 
 
+def test_an_obstacle_touching_the_object_is_told_apart_by_colour() -> None:
+    rng = np.random.default_rng(1)
+    table_z = 0.75
+    xy = rng.uniform([0.3, -0.5], [1.3, 0.5], (30000, 2))
+    table = np.column_stack([xy, table_z + rng.normal(0, 0.001, len(xy))])
+    obj = _cylinder(rng, (0.7, 0.1), 0.04, 0.1, table_z, 1200)
+    obstacle = _cylinder(rng, (0.7, 0.161), 0.02, 0.15, table_z, 600)  # 1 mm gap
+    rim = obj[obj[:, 2] > table_z + 0.099][:60]  # shaded rim points, not yellow
+    goal = np.column_stack([rng.uniform(1.08, 1.12, (400, 2)), np.full(400, table_z + 0.002)])
+    parts = ((BROWN, table), (YELLOW, obj), (GREY, obstacle), (GREY, rim), (RED, goal))
+    points = np.vstack([p for _, p in parts])
+    colours = np.vstack([np.tile(c, (len(p), 1)) for c, p in parts])
+    scene = segment_table_scene(points, colours + rng.normal(0, 0.03, colours.shape))
+    assert scene.object is not None
+    assert np.linalg.norm(scene.object.position[:2] - [0.7, 0.1]) < 0.01
+    assert len(scene.obstacles) == 1  # the rim is no obstacle
+    assert np.linalg.norm(scene.obstacles[0].position[:2] - [0.7, 0.161]) < 0.01
+
+
 def test_table_scene_accepts_8_bit_colours_and_reports_missing_ones() -> None:
     rng = np.random.default_rng(1)
     points, colours = _table_scene(rng)

@@ -189,8 +189,49 @@ def segment_table_scene(
     goal = _pick(clusters, goal_rgb, colour_tolerance)
     rest = [k for k in clusters if k is not goal]
     obj = _pick(rest, object_rgb, colour_tolerance)
+    if obj is None:  # touching an obstacle, their cluster is not of the object's colour
+        rest, obj = _split_by_colour(rest, p, c, table, object_rgb, colour_tolerance, cluster_eps)
     obstacles = tuple(k for k in rest if k is not obj)
     return TableScene(table, obj, goal, obstacles)
+
+
+def _split_by_colour(
+    clusters: list[Cluster],
+    points: FloatArray,
+    colours: FloatArray,
+    table: Plane,
+    colour: FloatArray,
+    tolerance: float,
+    eps: float,
+    min_points: int = 20,
+) -> tuple[list[Cluster], Cluster | None]:
+    """The cluster holding the most ``colour`` points split into its largest cluster of
+    them (returned as the second item) and the clusters of its other points outside that
+    one's footprint (with the untouched ``clusters``, the first item); ``clusters`` and
+    None when none holds at least ``min_points`` of them."""
+    matching = [
+        np.flatnonzero(colour_match(colours[k.indices], colour, tolerance)) for k in clusters
+    ]
+    if not clusters or max(len(m) for m in matching) < min_points:
+        return clusters, None
+    i = int(np.argmax([len(m) for m in matching]))
+    merged, of_colour = clusters[i], clusters[i].indices[matching[i]]
+    parts = euclidean_clusters(points[of_colour], eps, min_points)
+    if not parts:
+        return clusters, None
+    found = _cluster(of_colour[parts[0]], points, colours, table)
+    # Its points off its colour (shaded, at its rim) stand within its footprint.
+    u, v = plane_axes(table.normal)
+    flat = np.column_stack([found.points @ u, found.points @ v])
+    radius = 0.5 * float((flat.max(axis=0) - flat.min(axis=0)).max()) + 0.005
+    others = np.setdiff1d(merged.indices, of_colour)
+    offset = points[others] - found.position
+    others = others[np.hypot(offset @ u, offset @ v) > radius]
+    split = [
+        _cluster(others[g], points, colours, table)
+        for g in euclidean_clusters(points[others], eps, min_points)
+    ]
+    return [*clusters[:i], *split, *clusters[i + 1 :], found], found
 
 
 def _pick(clusters: list[Cluster], colour: FloatArray, tolerance: float) -> Cluster | None:
