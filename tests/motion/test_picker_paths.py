@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolcog.motion.cartesian_tracking import JointPath
-from toolcog.motion.picker import tracked_head
+from toolcog.motion.picker import LIFT_CLEAR_STEPS, Picker, tracked_head
 
 
 def _path(errors: list[float]) -> JointPath:
@@ -26,3 +26,42 @@ def test_no_head_when_the_start_is_already_out_of_reach() -> None:
     assert tracked_head(_path([2e-3, 0.0]), 1e-3) is None
     whole = tracked_head(_path([0.0, 0.0]), 1e-3)
     assert whole is not None and len(whole.times) == 2
+
+
+class _Planner:
+    """Says the start collides until the hand has risen ``clear_after`` times."""
+
+    def __init__(self, picker: Picker, clear_after: int) -> None:
+        self.picker, self.clear_after = picker, clear_after
+
+    def is_valid(self, q: np.ndarray) -> bool:
+        return len(self.picker.rises) >= self.clear_after
+
+
+def _picker(move_error: str = "") -> Picker:
+    picker = object.__new__(Picker)
+    picker.rises = []  # type: ignore[attr-defined]
+    picker._measured_in_limits = lambda tolerance=0.02: np.zeros(3)  # type: ignore[method-assign]
+
+    def move_by(offset: np.ndarray, allowed: object = (), speed: float = 0.08) -> str:
+        picker.rises.append(offset)  # type: ignore[attr-defined]
+        return move_error
+
+    picker.move_by = move_by  # type: ignore[method-assign]
+    return picker
+
+
+def test_a_tool_reaching_into_the_table_is_raised_until_the_planner_can_start() -> None:
+    picker = _picker()
+    assert picker._lift_clear(_Planner(picker, 1), "tool") == ""  # type: ignore[arg-type]
+    assert len(picker.rises) == 1  # type: ignore[attr-defined]
+    np.testing.assert_allclose(picker.rises[0], [0.0, 0.0, 0.1])  # type: ignore[attr-defined]
+    clear = _picker()
+    assert clear._lift_clear(_Planner(clear, 0), "tool") == ""  # type: ignore[arg-type]
+    assert clear.rises == []  # type: ignore[attr-defined]
+    stuck = _picker()
+    assert stuck._lift_clear(_Planner(stuck, 9), "tool") == ""  # type: ignore[arg-type]
+    assert len(stuck.rises) == LIFT_CLEAR_STEPS  # type: ignore[attr-defined]
+    blocked = _picker("no IK path for a straight move")
+    why = blocked._lift_clear(_Planner(blocked, 9), "tool")  # type: ignore[arg-type]
+    assert why.startswith("lifting the tool clear: no IK path")

@@ -45,6 +45,8 @@ MIN_PUSH_PART = 0.5
 #: augmentation's (``ik_tol``); near the far end of the reach the IK converges no closer,
 #: and a millimetre does not spoil a push.
 PUSH_TOL = 1e-3
+#: How many times a held tool reaching into the world is raised before a planned move.
+LIFT_CLEAR_STEPS = 2
 
 
 def tracked_head(path: JointPath, tol: float) -> JointPath | None:
@@ -412,6 +414,18 @@ class Picker:
             return best
         return reason
 
+    def _lift_clear(self, planner: MotionPlanner, tool: str, step: float = 0.1) -> str:
+        """Raise the TCP straight up by ``step`` [m], at most twice, until the planner can
+        start from where the arm is: a tool that turned in the hand (the in-hand measurement
+        shows it tilted) may reach into the table where the hand left it. "" or why not."""
+        for _ in range(LIFT_CLEAR_STEPS):
+            if planner.is_valid(self._measured_in_limits()):
+                return ""
+            why = self.move_by(np.array([0.0, 0.0, step]), allowed={tool})
+            if why:
+                return f"lifting the tool clear: {why}"
+        return ""  # the planner says what still collides
+
     def push(
         self,
         tool: str,
@@ -441,7 +455,9 @@ class Picker:
             return report
         down, path = found
         self.io.watch(tool)
-        report.reason = self.move_to(down.q[0], planner, allowed={tool})
+        report.reason = self._lift_clear(planner, tool) or self.move_to(
+            down.q[0], planner, allowed={tool}
+        )
         if not report.reason:
             result = self.follow(down, allowed={tool})
             report.reason = "" if result.success else f"descent: {result.message}"
