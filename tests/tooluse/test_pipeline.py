@@ -179,6 +179,20 @@ def test_closed_loop_replans_when_the_object_falls_short(robot: ToolUseRobot) ->
     assert open_loop.failure_stage == "execution"
 
 
+def test_a_long_push_is_done_in_pieces_each_aimed_from_where_the_object_is(
+    robot: ToolUseRobot,
+) -> None:
+    """S2 trial 1's push of 25 cm in pieces of at most 12 cm; each falls 10% short, the next
+    aims from where the object is seen, and only the last piece's shortfall is left (no
+    re-plan in between); whole, the one push leaves 2.5 cm and is re-planned."""
+    pieces, world = run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot, reach=0.9)
+    assert pieces.plan is not None and len(pieces.plan.pushes) == 1
+    assert world.log.count("push") == 3 and pieces.replans == 0
+    assert pieces.success, pieces.reason
+    whole, world = run(scene(*S2_TRIAL1, ("mug", "l_tool")), robot, reach=0.9, max_push_m=None)
+    assert world.log.count("push") >= 2 and whole.replans >= 1
+
+
 class BlindRack(ScriptedWorld):
     """Sees the table, but its rack camera answers nothing (a service gone)."""
 
@@ -241,7 +255,8 @@ def test_a_failed_replan_with_pushes_to_do_carries_on_with_the_plan(robot: ToolU
     sc = Scene(
         "posted", world.object_xy.copy(), world.target_xy.copy(), np.array([POST]), world.rack
     )
-    report = run_task(sc, world, NoReplans(robot, TEMPLATES), TaskOptions(nsim=800, seed=0))
+    whole = TaskOptions(nsim=800, seed=0, max_push_m=None)  # two pushes, not their pieces
+    report = run_task(sc, world, NoReplans(robot, TEMPLATES), whole)
     assert report.plan is not None and len(report.plan.pushes) == 2, report.reason
     assert report.replans == 1 and "the old one goes on" in report.replan_reasons[0]
     assert len(pushes) == 2

@@ -27,6 +27,7 @@ from toolcog.tooluse.hand_check import HandPlan
 from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.planner import TaskPlanner
+from toolcog.tooluse.push_segments import split_pushes
 from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush
 from toolcog.tooluse.scene import OBJECT_RADIUS, Scene, default_motion
 
@@ -114,6 +115,8 @@ class TaskOptions:
         closed_loop: False executes the plan open-loop, as the paper does.
         try_hand: False skips the bare-hand check and goes to the rack at once (to test
             tool use where the hand could do the task).
+        max_push_m: a planned push longer than this is done in equal pieces, each looked
+            at and aimed from where the object is seen (closed loop only; None: whole) [m].
     """
 
     nsim: int = 800
@@ -124,6 +127,7 @@ class TaskOptions:
     max_replans: int = 2
     closed_loop: bool = True
     try_hand: bool = True
+    max_push_m: float | None = 0.12
 
 
 @dataclass
@@ -329,10 +333,11 @@ def _use_tool(
     expected it or the tool slipped; and re-plan when a push cannot be started (no motion
     to its start with the tool where it is in the hand, which may be millimetres from where
     the plan had it)."""
-    pushes = list(plan.pushes)
-    object_xy = np.asarray(pushes[0].object_from, dtype=float)
+    pieces = options.max_push_m if options.closed_loop else None
+    pushes = split_pushes(plan.pushes, pieces)
+    object_xy = np.asarray(pushes[0].push.object_from, dtype=float)
     while pushes:
-        push = pushes.pop(0)
+        push, last = pushes.pop(0)
         done = stages.run(
             "execution",
             world.push_with_tool,
@@ -357,7 +362,7 @@ def _use_tool(
             except ToolcogError as error:
                 report.fail("perception", f"table after a push: {error}")
                 return
-            why = _why_replan(push, object_xy, done, options, report)
+            why = _why_replan(push, object_xy, done, options, report, last)
             at_target = float(np.linalg.norm(object_xy - task.target))
             if not why or (at_target <= options.success_radius and not pushes):
                 continue
@@ -391,14 +396,21 @@ def _use_tool(
             continue
         plan = again.plan
         report.plan = plan
-        pushes = list(plan.pushes)
+        pushes = split_pushes(plan.pushes, pieces)
 
 
 def _why_replan(
-    push: ToolPush, object_xy: FloatArray, done: Outcome, options: TaskOptions, report: TaskReport
+    push: ToolPush,
+    object_xy: FloatArray,
+    done: Outcome,
+    options: TaskOptions,
+    report: TaskReport,
+    last: bool = True,
 ) -> str:
     """Why the plan must be made again after ``push`` (the object seen at ``object_xy``), ""
-    when it need not; records what was seen in ``report.pushes``."""
+    when it need not; records what was seen in ``report.pushes``. Short of the ``last``
+    piece of a planned push, the next piece aims from where the object is: only a slip of
+    the tool asks for a new plan."""
     off = float(np.linalg.norm(object_xy - push.object_to))
     report.pushes.append(
         {
@@ -408,7 +420,7 @@ def _why_replan(
             "slip_mm": done.slip_mm,
         }
     )
-    if off > options.replan_distance:
+    if last and off > options.replan_distance:
         return f"object {off:.3f} m from where the plan expected it"
     if done.slip_mm > options.replan_slip_mm:
         return f"the tool slipped {done.slip_mm:.1f} mm in the hand"
