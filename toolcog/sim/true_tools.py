@@ -102,7 +102,9 @@ def true_rack_tools(
 
 class ToolReach:
     """Whether one of the rack's true tools (:func:`true_rack_tools`) has a plan for a
-    scene: the augmentation over them at ``nsim`` simulations, the scene's own seed."""
+    scene: the augmentation over them at ``nsim`` simulations, the scene's own seed, among
+    the table, the rack's boxes and the scene's obstacles (not the pegs: the rack grasp is
+    checked a little more leniently than the robot's own)."""
 
     def __init__(
         self,

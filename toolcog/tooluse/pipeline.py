@@ -328,13 +328,13 @@ def _use_tool(
     report: TaskReport,
     stages: _Stages,
 ) -> None:
-    """The plan's pushes, one by one; after each, look again and re-plan from what is seen
-    (with the same grasp: the tool stays in the hand) when the object is not where the plan
-    expected it or the tool slipped; and re-plan when a push cannot be started (no motion
-    to its start with the tool where it is in the hand, which may be millimetres from where
-    the plan had it)."""
-    pieces = options.max_push_m if options.closed_loop else None
-    pushes = split_pushes(plan.pushes, pieces)
+    """The plan's pushes, one by one (a long one in pieces: :mod:`.push_segments`); after
+    each, look again and re-plan from what is seen (with the same grasp: the tool stays in
+    the hand) when the object is not where the plan expected it or the tool slipped; and
+    re-plan when a push cannot be started (no motion to its start with the tool where it is
+    in the hand, which may be millimetres from where the plan had it)."""
+    piece_m = options.max_push_m if options.closed_loop else None
+    pushes = split_pushes(plan.pushes, piece_m)
     object_xy = np.asarray(pushes[0].push.object_from, dtype=float)
     while pushes:
         push, last = pushes.pop(0)
@@ -396,7 +396,7 @@ def _use_tool(
             continue
         plan = again.plan
         report.plan = plan
-        pushes = split_pushes(plan.pushes, pieces)
+        pushes = split_pushes(plan.pushes, piece_m)
 
 
 def _why_replan(
