@@ -82,6 +82,27 @@ def test_an_obstacle_touching_the_object_is_told_apart_by_colour() -> None:
     assert np.linalg.norm(scene.obstacles[0].position[:2] - [0.7, 0.161]) < 0.01
 
 
+def test_a_target_beside_the_object_is_told_apart_by_colour() -> None:
+    rng = np.random.default_rng(2)
+    table_z = 0.75
+    xy = rng.uniform([0.3, -0.5], [1.3, 0.5], (30000, 2))
+    table = np.column_stack([xy, table_z + rng.normal(0, 0.001, len(xy))])
+    obj = _cylinder(rng, (0.7, 0.1), 0.04, 0.1, table_z, 1200)
+    r = 0.025 * np.sqrt(rng.uniform(0, 1, 500))
+    b = rng.uniform(0, 2 * np.pi, 500)
+    goal = np.column_stack(  # 1.5 cm from the object's seen side
+        [0.62 + r * np.cos(b), 0.1 + r * np.sin(b), np.full(500, table_z + 0.002)]
+    )
+    parts = ((BROWN, table), (YELLOW, obj), (RED, goal))
+    points = np.vstack([p for _, p in parts])
+    colours = np.vstack([np.tile(c, (len(p), 1)) for c, p in parts])
+    scene = segment_table_scene(points, colours + rng.normal(0, 0.03, colours.shape))
+    assert scene.goal is not None and scene.object is not None
+    assert np.linalg.norm(scene.goal.position[:2] - [0.62, 0.1]) < 0.01
+    assert np.linalg.norm(scene.object.position[:2] - [0.7, 0.1]) < 0.01
+    assert scene.obstacles == ()
+
+
 def test_table_scene_accepts_8_bit_colours_and_reports_missing_ones() -> None:
     rng = np.random.default_rng(1)
     points, colours = _table_scene(rng)

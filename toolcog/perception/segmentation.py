@@ -187,6 +187,10 @@ def segment_table_scene(
         for g in euclidean_clusters(p[candidate], cluster_eps, min_cluster_points)
     ]
     goal = _pick(clusters, goal_rgb, colour_tolerance)
+    if goal is None:  # beside the object or an obstacle, their cluster is of neither colour
+        clusters, goal = _split_by_colour(
+            clusters, p, c, table, goal_rgb, colour_tolerance, cluster_eps
+        )
     rest = [k for k in clusters if k is not goal]
     obj = _pick(rest, object_rgb, colour_tolerance)
     if obj is None:  # touching an obstacle, their cluster is not of the object's colour
