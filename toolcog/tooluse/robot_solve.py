@@ -333,10 +333,10 @@ def infeasible_reason(problem: RobotToolProblem, gos: Sequence[int] | None = Non
 
 
 def _cheap_exclusions(problem: RobotToolProblem, gos: Sequence[int]) -> Counter[str]:
-    """How many candidate pushes (grasp, orientation, point, leg) the checks without IK
-    ruled out: the tool's outline hitting the object or an obstacle in 2D, then the hand
-    beyond the arm's reach (the search never looks at them, so ``problem.failures`` does
-    not count them)."""
+    """How many candidate pushes (point, leg) of the grasp-orientations ``gos`` the checks
+    without IK ruled out: the tool's outline hitting the object or an obstacle in 2D, then
+    the hand beyond the arm's reach (the search never looks at them, so
+    ``problem.failures`` does not count them)."""
     counts: Counter[str] = Counter()
     for leg in range(len(problem.legs)):
         _, clear = problem.leg_sweep(leg)
