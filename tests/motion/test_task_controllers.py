@@ -52,6 +52,8 @@ def test_push_runs_at_the_height_asked_for_unless_the_body_would_touch_the_table
     assert low.start[2] == pytest.approx(0.7 + 0.03)
     floor = plan_push((1, 0, 0), (0.8, 0.1, 0.75), 0.04, 0.1, 0.7, body, 0.1, params, height=0.0)
     assert floor.start[2] == pytest.approx(0.7 + 0.02)  # 1 cm below the origin, 1 cm clear
+    with pytest.raises(ToolcogError, match="height above the table must be finite"):
+        plan_push((1, 0, 0), (0.8, 0.1, 0.75), 0.04, 0.1, 0.7, body, 0.1, params, height=np.nan)
 
 
 def test_lift_goes_straight_up():

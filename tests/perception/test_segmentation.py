@@ -26,17 +26,34 @@ def _cylinder(rng, centre_xy, radius, height, z0, n):
     return np.vstack([side, top])
 
 
+def _table(rng: np.random.Generator, table_z: float) -> np.ndarray:
+    """The table top's points, 1 mm of noise in height."""
+    xy = rng.uniform([0.3, -0.5], [1.3, 0.5], (30000, 2))
+    return np.column_stack([xy, table_z + rng.normal(0, 0.001, len(xy))])
+
+
+def _disc(rng: np.random.Generator, centre_xy, table_z: float, n: int = 500) -> np.ndarray:
+    """A flat target disc of 2.5 cm radius lying on the table."""
+    r = 0.025 * np.sqrt(rng.uniform(0, 1, n))
+    b = rng.uniform(0, 2 * np.pi, n)
+    return np.column_stack(
+        [centre_xy[0] + r * np.cos(b), centre_xy[1] + r * np.sin(b), np.full(n, table_z + 0.002)]
+    )
+
+
+def _segment(rng: np.random.Generator, parts):
+    """segment_table_scene of the (colour, points) parts, colours with noise."""
+    points = np.vstack([p for _, p in parts])
+    colours = np.vstack([np.tile(c, (len(p), 1)) for c, p in parts])
+    return segment_table_scene(points, colours + rng.normal(0, 0.03, colours.shape))
+
+
 def _table_scene(rng: np.random.Generator):
     table_z = 0.75
-    xy = rng.uniform([0.3, -0.5], [1.3, 0.5], (30000, 2))
-    table = np.column_stack([xy, table_z + rng.normal(0, 0.001, len(xy))])
+    table = _table(rng, table_z)
     obj = _cylinder(rng, (0.7, 0.1), 0.04, 0.1, table_z, 800)
     obstacle = _cylinder(rng, (0.9, -0.2), 0.02, 0.15, table_z, 600)
-    r = 0.025 * np.sqrt(rng.uniform(0, 1, 500))
-    b = rng.uniform(0, 2 * np.pi, 500)
-    goal = np.column_stack(
-        [1.1 + r * np.cos(b), 0.3 + r * np.sin(b), np.full(500, table_z + 0.002)]
-    )
+    goal = _disc(rng, (1.1, 0.3), table_z)
     points = np.vstack([table, obj, obstacle, goal]) + rng.normal(
         0, 0.001, (len(table) + len(obj) + len(obstacle) + len(goal), 3)
     )
@@ -66,16 +83,13 @@ def test_table_scene_positions_within_a_centimetre() -> None:
 def test_an_obstacle_touching_the_object_is_told_apart_by_colour() -> None:
     rng = np.random.default_rng(1)
     table_z = 0.75
-    xy = rng.uniform([0.3, -0.5], [1.3, 0.5], (30000, 2))
-    table = np.column_stack([xy, table_z + rng.normal(0, 0.001, len(xy))])
+    table = _table(rng, table_z)
     obj = _cylinder(rng, (0.7, 0.1), 0.04, 0.1, table_z, 1200)
     obstacle = _cylinder(rng, (0.7, 0.161), 0.02, 0.15, table_z, 600)  # 1 mm gap
     rim = obj[obj[:, 2] > table_z + 0.099][:60]  # shaded rim points, not yellow
-    goal = np.column_stack([rng.uniform(1.08, 1.12, (400, 2)), np.full(400, table_z + 0.002)])
+    goal = _disc(rng, (1.1, 0.1), table_z)
     parts = ((BROWN, table), (YELLOW, obj), (GREY, obstacle), (GREY, rim), (RED, goal))
-    points = np.vstack([p for _, p in parts])
-    colours = np.vstack([np.tile(c, (len(p), 1)) for c, p in parts])
-    scene = segment_table_scene(points, colours + rng.normal(0, 0.03, colours.shape))
+    scene = _segment(rng, parts)
     assert scene.object is not None
     assert np.linalg.norm(scene.object.position[:2] - [0.7, 0.1]) < 0.01
     assert len(scene.obstacles) == 1  # the rim is no obstacle
@@ -85,18 +99,10 @@ def test_an_obstacle_touching_the_object_is_told_apart_by_colour() -> None:
 def test_a_target_beside_the_object_is_told_apart_by_colour() -> None:
     rng = np.random.default_rng(2)
     table_z = 0.75
-    xy = rng.uniform([0.3, -0.5], [1.3, 0.5], (30000, 2))
-    table = np.column_stack([xy, table_z + rng.normal(0, 0.001, len(xy))])
+    table = _table(rng, table_z)
     obj = _cylinder(rng, (0.7, 0.1), 0.04, 0.1, table_z, 1200)
-    r = 0.025 * np.sqrt(rng.uniform(0, 1, 500))
-    b = rng.uniform(0, 2 * np.pi, 500)
-    goal = np.column_stack(  # 1.5 cm from the object's seen side
-        [0.62 + r * np.cos(b), 0.1 + r * np.sin(b), np.full(500, table_z + 0.002)]
-    )
-    parts = ((BROWN, table), (YELLOW, obj), (RED, goal))
-    points = np.vstack([p for _, p in parts])
-    colours = np.vstack([np.tile(c, (len(p), 1)) for c, p in parts])
-    scene = segment_table_scene(points, colours + rng.normal(0, 0.03, colours.shape))
+    goal = _disc(rng, (0.62, 0.1), table_z)  # 1.5 cm from the object's seen side
+    scene = _segment(rng, ((BROWN, table), (YELLOW, obj), (RED, goal)))
     assert scene.goal is not None and scene.object is not None
     assert np.linalg.norm(scene.goal.position[:2] - [0.62, 0.1]) < 0.01
     assert np.linalg.norm(scene.object.position[:2] - [0.7, 0.1]) < 0.01

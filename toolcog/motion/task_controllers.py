@@ -180,6 +180,8 @@ def plan_push(
         raise ToolcogError(
             f"a push needs finite points on the moving body's surface, got {len(pts)} points"
         )
+    if height is not None and not np.isfinite(height):
+        raise ToolcogError(f"a push's height above the table must be finite, got {height}")
     wanted = 0.5 * object_height if height is None else height
     height = max(wanted, clear_height(pts, rotation, params.table_clearance))
     # The part of the body that meets the object is the one at the object's heights: its
