@@ -16,7 +16,9 @@ on the same clouds (a task's candidates are the union over its templates):
   turned towards the known camera;
 * ``example``: the example template sets, same normals;
 * ``learnt/frame``: the learnt templates on the cloud moved into a random rigid frame,
-  without normals or camera (matched from both sides, see perception/matching.py).
+  without normals or camera (matched from both sides, see perception/matching.py);
+* ``learnt+sil``: the learnt templates as ``learnt``, a hook's wall also held by the cloud's
+  silhouette in its dominant plane (perception/silhouette.py), as ``toolcog detect`` does.
 
 Recall: of the true regions the camera sees, the fraction with a candidate within 1.5 cm and
 20°; distractors: the fraction of clouds with any candidate, per task; time per cloud and
@@ -45,7 +47,9 @@ from toolcog.objects.sampling import Camera, cast_view, look_at_camera, region_v
 from toolcog.perception.from_acquisition import load_surface_templates
 from toolcog.perception.match_params import params_for_template
 from toolcog.perception.matching import match_templates
+from toolcog.perception.outline2d import dominant_plane_frame
 from toolcog.perception.prepared_template import prepare_template
+from toolcog.perception.silhouette import Silhouette
 
 TASKS = {"push": "push-forward", "pull": "pull-back", "lift": "lift"}
 PLACEMENTS = ("rack", "table")
@@ -135,6 +139,7 @@ def main() -> None:
                         continue
                     runs = {
                         "learnt": ("learnt", points, cam.position, SE3.identity()),
+                        "learnt+sil": ("learnt", points, cam.position, SE3.identity()),
                         "example": ("example", points, cam.position, SE3.identity()),
                         "learnt/frame": (
                             "learnt",
@@ -146,7 +151,14 @@ def main() -> None:
                     for label, (method, cloud, viewpoint, T_frame) in runs.items():
                         prepared, params = methods[method][task]
                         t0 = time.perf_counter()
-                        cands = match_templates(cloud, None, prepared, params, viewpoint)
+                        silhouette = (
+                            Silhouette(cloud, dominant_plane_frame(cloud))
+                            if label == "learnt+sil"
+                            else None
+                        )
+                        cands = match_templates(
+                            cloud, None, prepared, params, viewpoint, silhouette
+                        )
                         times[label].append(time.perf_counter() - t0)
                         back = T_frame.inverse()
                         pos = back.apply(np.array([c.position for c in cands]).reshape(-1, 3))
@@ -159,7 +171,7 @@ def main() -> None:
                         s[2] += bool(cands)
                         s[3] += 1
 
-    labels = ("learnt", "example", "learnt/frame")
+    labels = ("learnt", "learnt+sil", "example", "learnt/frame")
     print(
         f"clouds: {len(n_points)}, points per cloud: median {int(np.median(n_points))}, max {max(n_points)}"
     )

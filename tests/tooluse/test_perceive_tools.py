@@ -13,6 +13,7 @@ from toolcog.objects.sampling import cast_view, look_at_camera
 from toolcog.perception.matching import FunctionalityCandidate
 from toolcog.perception.template import example_template_sets
 from toolcog.tooluse.perceive_tools import (
+    BackingRule,
     NotATool,
     SeenObject,
     backed_push_points,
@@ -145,6 +146,27 @@ def test_the_backing_rule() -> None:
     # too far away
     assert not backed_push_points(square, frame, [cand([0.2, 0.05, 0], [1, 0, 0])]).any()
     assert not backed_push_points(square, frame, []).any()
+
+
+def test_a_pull_backs_the_whole_face_its_candidate_is_on() -> None:
+    from toolcog.planar.tool2d import Tool2D
+
+    # a 30 cm long side (+x normal) and the short ones round it
+    bar = Tool2D.from_outline([[0, 0], [0.04, 0], [0.04, 0.3], [0, 0.3]], "bar")
+    frame = SE3(np.eye(3), np.zeros(3))
+    near_corner = FunctionalityCandidate(
+        np.array([0.04, 0.01, 0.0]), np.array([1.0, 0.0, 0.0]), 1.0, frame
+    )
+    side = bar.push_normals @ [1, 0] > 0.99
+    only_near = backed_push_points(bar, frame, [near_corner])
+    assert only_near.any() and not np.all(only_near[side])
+    whole = backed_push_points(bar, frame, [near_corner], BackingRule(along_face=0.4, face_reach=1))
+    # the whole +x side and nothing round the corners
+    assert np.array_equal(whole, side)
+    # within the reach of the points the candidate backs
+    near = backed_push_points(bar, frame, [near_corner], BackingRule(along_face=0.4))
+    assert near[side].any() and not near[side].all()
+    assert bar.push_points[near, 1].max() <= bar.push_points[only_near, 1].max() + 0.06 + 1e-9
 
 
 def test_umbrella_crook_pulls(templates) -> None:

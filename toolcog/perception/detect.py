@@ -22,6 +22,7 @@ from toolcog.perception.cloud import check_cloud, check_normals, check_tool_clou
 from toolcog.perception.match_params import MatchParams
 from toolcog.perception.matching import FunctionalityCandidate, detect_functionality
 from toolcog.perception.outline2d import tool_outline
+from toolcog.perception.silhouette import Silhouette
 from toolcog.perception.template import SurfaceTemplate, check_version
 
 if TYPE_CHECKING:
@@ -149,13 +150,15 @@ def detect(
     check_tool_cloud(p)
     rng = np.random.default_rng(params.thin_seed)
     p, normals = thin_cloud(p, normals, params.max_points, rng)
+    outline, frame = tool_outline(p, params.T_cloud_plane, resolution=params.outline_resolution)
     # no templates: the outline and grasps alone (e.g. a tool's shape without its functions)
     candidates = (
-        detect_functionality(p, normals, templates, params.match, params.viewpoint)
+        detect_functionality(
+            p, normals, templates, params.match, params.viewpoint, Silhouette(p, frame)
+        )
         if templates
         else []
     )
-    outline, frame = tool_outline(p, params.T_cloud_plane, resolution=params.outline_resolution)
     try:
         tool = Tool2D.from_outline(outline, name, grasp_spacing=params.grasp_spacing)
     except ToolcogError as exc:

@@ -26,6 +26,7 @@ from toolcog.perception.free_space import OccupancyGrid
 from toolcog.perception.match_params import MatchParams, params_for_template
 from toolcog.perception.ppf import Quantisation
 from toolcog.perception.prepared_template import PreparedTemplate, prepare_template
+from toolcog.perception.silhouette import Silhouette, bend_width_axis
 from toolcog.perception.suppression import checked_suppression, non_maximum_suppression
 from toolcog.perception.surfels import Surfels, compute_surfels
 from toolcog.perception.template import SurfaceTemplate
@@ -65,10 +66,13 @@ def match(
     params: MatchParams,
     pairs: ScenePairs | None = None,
     grids: dict[float, OccupancyGrid] | None = None,
+    silhouette: Silhouette | None = None,
 ) -> list[FunctionalityCandidate]:
     """Alg. 2 on scene surfels cut at the template's voxel size: candidates, best first
     (``pairs``, ``grids``: scene pairs and occupancy grids to share between templates, see
-    :func:`vote` and :func:`checked_suppression`)."""
+    :func:`vote` and :func:`checked_suppression`). With a ``silhouette``, a wall the seen
+    surfels do not hold may be held by the tool's outline instead
+    (:class:`~toolcog.perception.silhouette.Silhouette`)."""
     if not np.isclose(scene.voxel_size, prepared.surfels.voxel_size):
         raise ToolcogError(
             f"scene surfels ({scene.voxel_size} m) and template surfels "
@@ -81,7 +85,13 @@ def match(
     ok = score >= params.acceptance
     wall = wall_surfels(prepared)
     if params.wall_acceptance > 0 and wall.any():
-        ok &= matched[:, wall].mean(axis=1) >= params.wall_acceptance
+        held = matched[:, wall].mean(axis=1) >= params.wall_acceptance
+        if silhouette is not None:
+            rot, trans, score, held = _walls_on_silhouette(
+                scene, prepared, params, silhouette, rot, trans, score, ok & ~held, held
+            )
+            ok = score >= params.acceptance
+        ok &= held
     rot, trans, score, votes = rot[ok], trans[ok], score[ok], votes[ok]
     direction = rot @ prepared.template.direction
     # ties in the matched fraction are broken by the votes
@@ -101,16 +111,67 @@ def match(
     ]
 
 
+def _walls_on_silhouette(
+    scene: Surfels,
+    prepared: PreparedTemplate,
+    params: MatchParams,
+    silhouette: Silhouette,
+    rot: FloatArray,
+    trans: FloatArray,
+    score: FloatArray,
+    unseen: NDArray[np.bool_],
+    held: NDArray[np.bool_],
+) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    """The hypotheses with each ``unseen`` one (matched, wall not seen, its direction along
+    the tool's plane) replaced by the best of its turns into the plane and slides along its
+    face (:meth:`Silhouette.in_plane_turns`, :meth:`Silhouette.slid`), scored again on the
+    seen surface, whose wall the silhouette holds (the nearest slide among equal scores; the
+    hypothesis as it was, not held, when none is). Returns rotations, translations, scores
+    and the wall-held mask."""
+    direction = prepared.template.direction
+    idx = np.flatnonzero(unseen & silhouette.along_plane(rot @ direction))
+    if len(idx) == 0:
+        return rot, trans, score, held
+    wall = wall_surfels(prepared)
+    walls = prepared.surfels
+    across = bend_width_axis(walls.normals[wall], direction)
+    h = len(idx)
+    turned = silhouette.in_plane_turns(rot[idx], direction, across)  # (2h, 3, 3)
+    moved = silhouette.slid(turned, np.concatenate([trans[idx], trans[idx]]), direction)
+    n_slides = len(moved)
+    all_rot = np.broadcast_to(turned, (n_slides, *turned.shape)).reshape(-1, 3, 3)
+    all_trans = moved.reshape(-1, 3)
+    tried = matched_surfels(scene, prepared, all_rot, all_trans, params).mean(axis=1)
+    ok = tried >= params.acceptance
+    ok[ok] = silhouette.holds_walls(
+        all_rot[ok], all_trans[ok], walls.centroids[wall], walls.normals[wall], across
+    )
+    # (slide, turn, hypothesis) -> per hypothesis the best held try, the nearest slide first
+    slide_cost = np.abs(np.asarray(silhouette.slides))[:, None, None] * 1e-3
+    rank = np.where(ok, tried, -1.0).reshape(n_slides, 2, h) - slide_cost
+    best = rank.reshape(n_slides * 2, h).argmax(axis=0)
+    pick = best * h + np.arange(h)  # index into the (slide, turn) x h tries
+    found = ok[pick]
+    rot, trans, score, held = rot.copy(), trans.copy(), score.copy(), held.copy()
+    rot[idx[found]] = all_rot[pick[found]]
+    trans[idx[found]] = all_trans[pick[found]]
+    score[idx[found]] = tried[pick[found]]
+    held[idx] = found
+    return rot, trans, score, held
+
+
 def detect_functionality(
     points: FloatArray,
     normals: FloatArray | None,
     templates: SurfaceTemplate | Sequence[SurfaceTemplate],
     params: MatchParams | None = None,
     viewpoint: FloatArray | None = None,
+    silhouette: Silhouette | None = None,
 ) -> list[FunctionalityCandidate]:
     """Functionality candidates of a template, or of a task's template set (the union of
     each one's candidates, best score first), on a cloud (N, 3) [m], normals optional
-    (estimated ones face ``viewpoint`` (3,) [m] when it is given).
+    (estimated ones face ``viewpoint`` (3,) [m] when it is given); ``silhouette``: the
+    tool's outline, which may hold a bent template's wall (see :func:`match`).
 
     ``params`` applies to every template; None: :func:`params_for_template` of each.
     """
@@ -120,7 +181,7 @@ def detect_functionality(
         raise ToolcogError("detection needs at least one template")
     chosen = [params or params_for_template(t.name, t.learnt) for t in templates]
     prepared = [prepare_template(t, p) for t, p in zip(templates, chosen, strict=True)]
-    return match_templates(points, normals, prepared, chosen, viewpoint)
+    return match_templates(points, normals, prepared, chosen, viewpoint, silhouette)
 
 
 def match_templates(
@@ -129,18 +190,22 @@ def match_templates(
     prepared: Sequence[PreparedTemplate],
     params: Sequence[MatchParams],
     viewpoint: FloatArray | None = None,
+    silhouette: Silhouette | None = None,
 ) -> list[FunctionalityCandidate]:
     """The union of the candidates of prepared templates (with their ``params``) on a cloud
     (N, 3) [m], best score first. The cloud is cut into surfels once per voxel size, and
     templates of one voxel size and quantisation share its scene pairs (computed out to the
     largest of their radii) and occupancy grids."""
     if normals is None and viewpoint is None:
-        return _match_either_side(points, prepared, params)
-    return _match_oriented(points, normals, prepared, params, viewpoint)
+        return _match_either_side(points, prepared, params, silhouette)
+    return _match_oriented(points, normals, prepared, params, viewpoint, silhouette)
 
 
 def _match_either_side(
-    points: FloatArray, prepared: Sequence[PreparedTemplate], params: Sequence[MatchParams]
+    points: FloatArray,
+    prepared: Sequence[PreparedTemplate],
+    params: Sequence[MatchParams],
+    silhouette: Silhouette | None = None,
 ) -> list[FunctionalityCandidate]:
     """Candidates on a cloud whose normals' signs nothing tells (no normals, no camera).
 
@@ -159,7 +224,7 @@ def _match_either_side(
         turned = {
             size: dataclasses.replace(s, normals=sign * s.normals) for size, s in scenes.items()
         }
-        found += _match_surfels(turned, prepared, params)
+        found += _match_surfels(turned, prepared, params, silhouette)
     return sorted(found, key=lambda c: -c.score)
 
 
@@ -169,6 +234,7 @@ def _match_oriented(
     prepared: Sequence[PreparedTemplate],
     params: Sequence[MatchParams],
     viewpoint: FloatArray | None,
+    silhouette: Silhouette | None = None,
 ) -> list[FunctionalityCandidate]:
     """Candidates on a cloud with normals, or whose camera ``viewpoint`` orients them."""
     scenes: dict[float, Surfels] = {}
@@ -176,13 +242,14 @@ def _match_oriented(
         size = prep.surfels.voxel_size
         if size not in scenes:
             scenes[size] = compute_surfels(points, normals, size, viewpoint=viewpoint)
-    return _match_surfels(scenes, prepared, params)
+    return _match_surfels(scenes, prepared, params, silhouette)
 
 
 def _match_surfels(
     scenes: dict[float, Surfels],
     prepared: Sequence[PreparedTemplate],
     params: Sequence[MatchParams],
+    silhouette: Silhouette | None = None,
 ) -> list[FunctionalityCandidate]:
     """The union of the templates' candidates on scene surfels cut at each voxel size."""
     shared: dict[tuple[float, Quantisation], ScenePairs] = {}
@@ -202,5 +269,5 @@ def _match_surfels(
     found: list[FunctionalityCandidate] = []
     for prep, par in zip(prepared, params, strict=True):
         size, q = prep.surfels.voxel_size, prep.table.quantisation
-        found += match(scenes[size], prep, par, shared[(size, q)], grids[size])
+        found += match(scenes[size], prep, par, shared[(size, q)], grids[size], silhouette)
     return sorted(found, key=lambda c: -c.score)

@@ -49,11 +49,27 @@ class BackingRule:
     The candidate's contact position, projected into the tool's plane, lies within
     ``distance`` [m] of the push point, and its 3D task direction lies within ``angle``
     [rad] of the push point's outward normal (an in-plane vector), so a candidate pointing
-    mostly out of the plane (a flat face towards the camera) backs nothing.
+    mostly out of the plane (a flat face towards the camera) backs nothing. With
+    ``along_face`` the backing spreads over the rest of the face (see the field).
     """
 
     distance: float = 0.03
     angle: float = np.deg2rad(45.0)
+    #: [rad] or None: a backed push point also backs its neighbours along the outline, both
+    #: ways, while their normals stay within this of its own and they lie within
+    #: ``face_reach`` [m] of it (the rest of the face a candidate found: a hook's template
+    #: lies at a fixed distance from the bay's wall, but the object may touch the face
+    #: farther out, and a wide one must)
+    along_face: float | None = None
+    face_reach: float = 0.06
+
+
+#: How a candidate backs push points, per motion: a pull's template marks where a hook's
+#: face is, and the object may touch all of it.
+MOTION_BACKING: dict[str, BackingRule] = {
+    "push": BackingRule(),
+    "pull": BackingRule(along_face=np.deg2rad(25.0)),
+}
 
 
 class NotATool(ToolcogError):
@@ -130,7 +146,35 @@ def backed_push_points(
     )
     # the normals are unit and in-plane, so this is the cosine of the 3D angle
     aligned = tool2d.push_normals @ directions[:, :2].T > np.cos(rule.angle)
-    return np.asarray(np.any(near & aligned, axis=1), dtype=bool)
+    mask = np.asarray(np.any(near & aligned, axis=1), dtype=bool)
+    if rule.along_face is not None:
+        mask = spread_along_face(
+            mask, tool2d.push_points, tool2d.push_normals, rule.along_face, rule.face_reach
+        )
+    return mask
+
+
+def spread_along_face(
+    mask: NDArray[np.bool_], points: FloatArray, normals: FloatArray, angle: float, reach: float
+) -> NDArray[np.bool_]:
+    """(P,) ``mask`` grown from each marked push point along the closed outline (push
+    points (P, 2) [m] in outline order, unit normals (P, 2)), both ways, while the normals
+    stay within ``angle`` [rad] of the marked point's own and the points within ``reach``
+    [m] of it."""
+    grown = mask.copy()
+    n = len(mask)
+    cos = np.cos(angle)
+    for seed in np.flatnonzero(mask):
+        for step in (1, -1):
+            i = (seed + step) % n
+            while (
+                i != seed
+                and normals[i] @ normals[seed] > cos
+                and np.linalg.norm(points[i] - points[seed]) <= reach
+            ):
+                grown[i] = True
+                i = (i + step) % n
+    return grown
 
 
 def perceive_tool(
@@ -148,7 +192,8 @@ def perceive_tool(
     ``detect`` runs once per motion of ``templates_by_motion`` (e.g. ``push``: push-forward
     and push-sideways; ``pull``: pull-back), all in the tool's plane facing the viewpoint
     (:func:`facing_plane_frame`); ``functional[motion]`` marks the push points a candidate
-    of that motion backs (:class:`BackingRule`). A motion without templates gets an
+    of that motion backs (``rule``, or the motion's rule of :data:`MOTION_BACKING` when
+    None). A motion without templates gets an
     all-False mask. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
     for a bad cloud or an unknown motion.
     """
@@ -174,7 +219,9 @@ def perceive_tool(
     first = next(iter(results.values()))
     functional = {
         motion: (
-            backed_push_points(first.tool2d, frame, results[motion].candidates, rule)
+            backed_push_points(
+                first.tool2d, frame, results[motion].candidates, rule or MOTION_BACKING[motion]
+            )
             if motion in results
             else np.zeros(first.tool2d.n_push, dtype=bool)
         )

@@ -139,6 +139,8 @@ def _with_obstacle(scene: Scene, rng: np.random.Generator, layout: TabletopLayou
     path = scene.target_xy - scene.object_xy
     normal = np.array([-path[1], path[0]]) / np.linalg.norm(path)
     centre = scene.object_xy + rng.uniform(0.4, 0.6) * path + rng.uniform(-0.03, 0.03) * normal
+    # checked where the scene file puts it (mm), or a draw just clear could overlap there
+    centre = np.round(centre, 3)
     gap = OBJECT_RADIUS + OBSTACLE_RADIUS
     if (
         min(np.linalg.norm(centre - scene.object_xy), np.linalg.norm(centre - scene.target_xy))
@@ -149,7 +151,7 @@ def _with_obstacle(scene: Scene, rng: np.random.Generator, layout: TabletopLayou
         "name": scene.name,
         "object": scene.object_xy.tolist(),
         "target": scene.target_xy.tolist(),
-        "obstacles": [[round(float(v), 3) for v in centre]],
+        "obstacles": [[float(v) for v in centre]],
         "rack": list(scene.rack),
         "seed": scene.seed,
     }
