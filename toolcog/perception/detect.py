@@ -134,7 +134,9 @@ def detect(
 
     points (N, 3) [m] in any frame; normals (N, 3) or None (then estimated). A cloud of
     more than ``toolcog.limits.MAX_DETECT_POINTS`` is first thinned on a grid of
-    ``DETECT_GRID_M``, as dense as the detector can use. Raises ToolcogError for an empty
+    ``DETECT_GRID_M``, as dense as the detector can use. A bent template's wall that the
+    cloud barely shows may be held by the cloud projected into the 2D tool's plane
+    (:mod:`toolcog.perception.silhouette`). Raises ToolcogError for an empty
     cloud, NaN/inf values, one beyond the limits or with no 3D extent, a template of
     another version, or a cloud whose outline gives no valid 2D tool.
     """

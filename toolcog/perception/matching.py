@@ -71,7 +71,7 @@ def match(
     """Alg. 2 on scene surfels cut at the template's voxel size: candidates, best first
     (``pairs``, ``grids``: scene pairs and occupancy grids to share between templates, see
     :func:`vote` and :func:`checked_suppression`). With a ``silhouette``, a wall the seen
-    surfels do not hold may be held by the tool's outline instead
+    surfels do not hold may be held by the tool's cloud projected into its plane instead
     (:class:`~toolcog.perception.silhouette.Silhouette`)."""
     if not np.isclose(scene.voxel_size, prepared.surfels.voxel_size):
         raise ToolcogError(
@@ -171,7 +171,7 @@ def detect_functionality(
     """Functionality candidates of a template, or of a task's template set (the union of
     each one's candidates, best score first), on a cloud (N, 3) [m], normals optional
     (estimated ones face ``viewpoint`` (3,) [m] when it is given); ``silhouette``: the
-    tool's outline, which may hold a bent template's wall (see :func:`match`).
+    tool's cloud in its plane, which may hold a bent template's wall (see :func:`match`).
 
     ``params`` applies to every template; None: :func:`params_for_template` of each.
     """
