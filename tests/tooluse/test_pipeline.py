@@ -263,6 +263,32 @@ def test_a_failed_replan_with_pushes_to_do_carries_on_with_the_plan(robot: ToolU
     assert report.success, report.reason
 
 
+class OffsetCamera(ScriptedWorld):
+    """A scripted world whose table camera sees the object 2.5 cm off (+x) its true place."""
+
+    def see_object(self) -> FloatArray:
+        return self.object_xy + np.array([0.025, 0.0])
+
+
+def test_a_failed_replan_after_the_last_push_leaves_the_outcome_to_the_object(
+    robot: ToolUseRobot,
+) -> None:
+    """The last push takes the object to the target, the camera sees it 2.5 cm off, and the
+    re-plan finds nothing: the task ends there, a success by the object's true place (the
+    re-plan's reason kept), not a failure of the augmentation."""
+    sc = scene(*S2_TRIAL1, ("mug", "l_tool"))
+    world = OffsetCamera(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+    whole = TaskOptions(nsim=200, seed=0, max_push_m=None)
+    report = run_task(sc, world, NoReplans(robot, TEMPLATES), whole)
+    assert report.replans == 1 and "no new plan: nothing (test)" in report.replan_reasons[0]
+    assert report.failure_stage is None and report.success, report.reason
+    # the same 2.5 cm off in truth is a failure of the outcome, not of the augmentation
+    world = ScriptedWorld(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack, reach=0.9)
+    report = run_task(sc, world, NoReplans(robot, TEMPLATES), whole)
+    assert report.replans == 1 and report.failure_stage == "execution", report.reason
+    assert "away" in report.reason
+
+
 @dataclass
 class FirstPushUnreachable(ScriptedWorld):
     """Finds no motion to the start of its first push; then pushes as told."""

@@ -387,8 +387,13 @@ def _use_tool(
             options.seed + report.replans,
         )
         if again.plan is None:
-            if not pushes or not done.ok:
+            if not done.ok:
                 report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
+                return
+            if not pushes:
+                # nothing left to push with: the object's true place decides the outcome
+                # (the camera's few millimetres may have put it just over the radius)
+                report.replan_reasons[-1] += f" (no new plan: {again.reason})"
                 return
             # The rest of the plan still pushes on from where the object is seen (each push
             # aims from the seen position at its planned end): carry on with it.
