@@ -108,8 +108,9 @@ class Silhouette:
         across: FloatArray,
     ) -> NDArray[np.bool_]:
         """(H,) whether each hypothesis T_cloud_template (``rot`` (H, 3, 3), ``trans``
-        (H, 3)) puts the template's wall points (W, 3, normals (W, 3) into the bay) on the
-        tool's edge, its ``across`` (3,) axis (template frame, unit) along the plane normal."""
+        (H, 3)) puts the template's wall points (W, 3), their normals (W, 3) pointing into
+        the bay, on the tool's edge, its ``across`` (3,) axis (template frame, unit) along the
+        plane normal."""
         from scipy.spatial import cKDTree
 
         h = len(rot)
