@@ -10,7 +10,7 @@ from toolcog.perception.detect import DetectParams, detect
 from toolcog.perception.match_params import MatchParams
 from toolcog.perception.matching import detect_functionality
 from toolcog.perception.silhouette import Silhouette, bend_width_axis
-from toolcog.perception.template import hook_template
+from toolcog.perception.template import SurfaceTemplate, hook_template
 
 SPACING = 0.0015
 #: a right-angled hook with a sharp corner whose wall counts (cf. the learnt pull)
@@ -55,7 +55,7 @@ def _l_tool(with_wall: bool, foot: bool = True) -> tuple[np.ndarray, np.ndarray]
     return np.vstack(points), np.vstack(normals)
 
 
-def _hook() -> object:
+def _hook() -> SurfaceTemplate:
     return hook_template(
         "pull-back", contact_length=0.02, wall_length=0.015, fillet_radius=0.001, width=0.01
     )

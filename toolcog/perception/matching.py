@@ -88,7 +88,7 @@ def match(
         held = matched[:, wall].mean(axis=1) >= params.wall_acceptance
         if silhouette is not None:
             rot, trans, score, held = _walls_on_silhouette(
-                scene, prepared, params, silhouette, rot, trans, score, ok & ~held, held
+                scene, prepared, params, silhouette, wall, rot, trans, score, ok & ~held, held
             )
             ok = score >= params.acceptance
         ok &= held
@@ -116,6 +116,7 @@ def _walls_on_silhouette(
     prepared: PreparedTemplate,
     params: MatchParams,
     silhouette: Silhouette,
+    wall: NDArray[np.bool_],
     rot: FloatArray,
     trans: FloatArray,
     score: FloatArray,
@@ -126,13 +127,12 @@ def _walls_on_silhouette(
     the tool's plane) replaced by the best of its turns into the plane and slides along its
     face (:meth:`Silhouette.in_plane_turns`, :meth:`Silhouette.slid`), scored again on the
     seen surface, whose wall the silhouette holds (the nearest slide among equal scores; the
-    hypothesis as it was, not held, when none is). Returns rotations, translations, scores
-    and the wall-held mask."""
+    hypothesis as it was, not held, when none is); ``wall``: the template's wall surfels
+    (:func:`wall_surfels`). Returns rotations, translations, scores and the wall-held mask."""
     direction = prepared.template.direction
     idx = np.flatnonzero(unseen & silhouette.along_plane(rot @ direction))
     if len(idx) == 0:
         return rot, trans, score, held
-    wall = wall_surfels(prepared)
     walls = prepared.surfels
     across = bend_width_axis(walls.normals[wall], direction)
     h = len(idx)
