@@ -116,6 +116,32 @@ def test_direct_tasks_have_one_direct_route(tasks: dict[str, PlanarTask]) -> Non
         np.testing.assert_allclose(legs[0].end, tasks[name].target)
 
 
+def test_a_farther_via_pair_is_used_only_when_the_nearest_leaves_no_route() -> None:
+    # random_17_32 as perceived: a 14 cm path with the obstacle 2 cm off its middle; the
+    # legs through the pair at 1.3 (r_obj + r_obs) pass within the clearance of it.
+    data = {
+        "object": {"position": [0.903, -0.362], "radius": 0.04},
+        "target": [1.014, -0.451],
+        "obstacles": [{"position": [0.937, -0.420], "radius": 0.02}],
+    }
+    task = parse_task(data)
+    assert plan_routes(task, 1.3)[1] == []
+    legs, routes = plan_routes(task, 1.3, (1.6, 2.0))
+    assert len(routes) == 1 and routes[0].via is not None
+    np.testing.assert_allclose(routes[0].via, via_points(task, 0, 1.6)[1], atol=1e-9)
+    obstacle = task.obstacles[0]
+    for i in routes[0].legs:
+        gap = shapely.LineString([legs[i].start, legs[i].end]).distance(
+            shapely.Point(obstacle.centre)
+        )
+        assert gap >= task.object.radius + obstacle.radius
+    # where the nearest pair gives routes, the farther ones are not used
+    task2 = parse_task(GOOD)
+    assert [r.via.tolist() for r in plan_routes(task2, 1.3, (1.6, 2.0))[1]] == [
+        r.via.tolist() for r in plan_routes(task2, 1.3)[1]
+    ]
+
+
 # --- bad input ---------------------------------------------------------------------------
 
 GOOD: dict[str, Any] = {

@@ -8,7 +8,7 @@ import shapely
 from numpy.typing import NDArray
 
 from toolcog.errors import ConfigError, GeometryError
-from toolcog.planar.tool2d import GripperSpec, Tool2D, load_tool, parse_tool
+from toolcog.planar.tool2d import GripperSpec, Tool2D, chord_across, load_tool, parse_tool
 
 FloatArray = NDArray[np.float64]
 
@@ -133,6 +133,30 @@ def test_straight_bar_grasps_are_evenly_spaced_between_the_margins(
     # Every sample of the axis further than a spacing plus the margin from an end is kept.
     assert xs[0] <= GRIPPER.end_margin + 0.045 + 1e-3
     assert xs[-1] >= length - GRIPPER.end_margin - 0.045 - 1e-3
+
+
+def test_the_chord_across_an_l_is_its_local_width() -> None:
+    # an L: a 30 x 3 cm shaft along x, a 3 x 12 cm foot down at its left end
+    outline = np.array(
+        [
+            [0.0, 0.0],
+            [0.30, 0.0],
+            [0.30, 0.03],
+            [-0.03, 0.03],
+            [-0.03, -0.09],
+            [0.0, -0.09],
+        ]
+    )
+    along_x = np.array([1.0, 0.0])
+    assert chord_across(outline, np.array([0.15, 0.015]), along_x, 0.05) == pytest.approx(
+        0.03, abs=0.0015
+    )
+    # across the foot (its axis along y) the chord is the foot's width
+    foot = chord_across(outline, np.array([-0.015, -0.05]), np.array([0.0, 1.0]), 0.05)
+    assert foot == pytest.approx(0.03, abs=0.0015)
+    # looked for no farther than the reach, and nothing outside the tool
+    assert chord_across(outline, np.array([0.15, 0.015]), along_x, 0.01) <= 0.0201
+    assert chord_across(outline, np.array([0.15, 0.2]), along_x, 0.05) == 0.0
 
 
 def test_a_bar_wider_than_the_gripper_gets_no_grasp() -> None:

@@ -49,6 +49,26 @@ def test_a_table_s2_placement_is_within_a_tool_and_a_far_one_is_not(reach: ToolR
     assert not reach(far)
 
 
+def test_a_placement_only_a_grasp_the_pegs_block_could_do_is_not_within_a_tool(
+    olivia: RobotConfig, reach: ToolReach
+) -> None:
+    # random_17_5: a far push the L does only held at its foot, over a peg on the rack
+    scene = parse_scene(
+        {
+            "object": [1.057, -0.01],
+            "target": [0.923, -0.212],
+            "rack": list(DEFAULT_RACK),
+            "seed": 5,
+        },
+        "random_17_5",
+        "random_17_5",
+        layout=LAYOUT,
+    )
+    assert [f.name for f in reach.robot.fixtures] == ["peg0", "peg1", "peg2", "peg3"]
+    assert not reach(scene)
+    assert ToolReach(olivia, LAYOUT, DEFAULT_RACK, nsim=200, pegs=False)(scene)
+
+
 def test_random_placements_keep_only_what_the_check_accepts(olivia: RobotConfig) -> None:
     asked: list[Scene] = []
 

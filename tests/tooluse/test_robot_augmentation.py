@@ -197,3 +197,42 @@ def test_a_fixture_in_front_of_the_rack_blocks_every_grasp(robot: ToolUseRobot) 
     blocked = ToolUseRobot(robot.config, robot.layout, (), robot.params, (wall,))
     result = solve_tool(task(S2_OBJECT, S2_TARGET), small_tool(), blocked, "push", nsim=50)
     assert not result.feasible and "rack grasp" in result.reason
+
+
+def test_the_pick_lifts_with_the_fingers_closed_on_the_tool(robot: ToolUseRobot) -> None:
+    from toolcog.motion.planning_scene import Box
+
+    # A peg-like box behind the blade's grasp (orientation 0 of grasp 7, the fingers
+    # closing along x), 6 cm to its left and above it: the open fingers rising by the lift
+    # would meet it, the fingers closed on the 3 cm blade clear it.
+    problem = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push")
+    go = 14
+    T = problem._world_tcp(go)
+    assert abs(T.rotation[0, 1]) > 0.9  # the fingers close along world x
+    assert problem._held_width(go // 2) == pytest.approx(0.04, abs=0.002)
+    centre = T.translation + np.array([-0.06, -0.03, 0.035])
+    peg = Box("peg", (0.02, 0.06, 0.02), SE3.from_translation(centre))
+    beside = ToolUseRobot(robot.config, robot.layout, (), robot.params, (peg,))
+    assert (
+        RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), beside, "push").rack_grasp(go).q
+        is not None
+    )
+    wide_open = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), beside, "push")
+    wide_open._held_width = lambda g: robot.config.gripper.open_width  # type: ignore[method-assign]
+    assert wide_open.rack_grasp(go).q is None
+
+
+def test_a_held_grasp_is_not_taken_from_the_rack_again(robot: ToolUseRobot) -> None:
+    from toolcog.tooluse.replan import HeldGraspSpace, held_problem
+
+    tool = rack_tool()
+    grasp, orientation = 3, 1
+    go = 2 * grasp + orientation
+    T_tcp_plane = SE3(np.eye(3), np.array([0.0, 0.0, 0.1]))
+    problem = held_problem(
+        task(S2_OBJECT, S2_TARGET), tool, robot, "push", go, T_tcp_plane, robot.config.home[:10]
+    )
+    space = HeldGraspSpace(problem, grasp, orientation)
+    space.bound((grasp,))
+    assert set(problem._rack) == {go}  # the other orientation's pick was never checked
+    assert not problem.failures

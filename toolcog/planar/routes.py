@@ -5,6 +5,7 @@ World frame: the arm's base at the origin; metres.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,10 +72,14 @@ def object_path_clear(task: PlanarTask, leg: Leg) -> bool:
     return bool(np.all(d >= task.object.radius - 1e-9))
 
 
-def plan_routes(task: PlanarTask, via_distance: float) -> tuple[list[Leg], list[Route]]:
+def plan_routes(
+    task: PlanarTask, via_distance: float, farther: Sequence[float] = ()
+) -> tuple[list[Leg], list[Route]]:
     """Direct route if the path is clear, else via points round the first blocking obstacle.
 
-    Routes whose own legs are blocked are dropped (the task may then have none).
+    Routes whose own legs are blocked are dropped (the task may then have none). When the
+    pair at ``via_distance`` leaves no route, the pairs at the ``farther`` distances (eq. 22's
+    d_i, i > 1) are tried in turn and the first that gives one is used.
     """
     direct = Leg(task.object.centre, task.target)
     blocked = np.nonzero(object_path_blocked(task, direct))[0]
@@ -85,9 +90,19 @@ def plan_routes(task: PlanarTask, via_distance: float) -> tuple[list[Leg], list[
             f"{task.name}: {len(blocked)} obstacles block the straight path; "
             "via points are generated around one obstacle only (N_v = 1)"
         )
+    for distance in (via_distance, *farther):
+        legs, routes = _routes_via(task, int(blocked[0]), distance)
+        if routes:
+            break
+    return legs, routes
+
+
+def _routes_via(task: PlanarTask, obstacle: int, distance: float) -> tuple[list[Leg], list[Route]]:
+    """The routes through the via pair at ``distance`` round ``obstacle`` whose legs are
+    clear."""
     legs: list[Leg] = []
     routes: list[Route] = []
-    for via in via_points(task, int(blocked[0]), via_distance):
+    for via in via_points(task, obstacle, distance):
         first, second = Leg(task.object.centre, via), Leg(via, task.target)
         if object_path_clear(task, first) and object_path_clear(task, second):
             legs += [first, second]

@@ -182,6 +182,24 @@ def jaws_fit(
     return True
 
 
+def chord_across(outline: FloatArray, point: FloatArray, axis: FloatArray, reach: float) -> float:
+    """Width [m] of the tool (outline (N, 2)) across ``axis`` (2,) at ``point`` (2,): the
+    contiguous stretch of it through the point along the normal, looked for within
+    ``reach`` [m] either side (1 mm steps); 0 when the point is outside."""
+    normal = np.array([-axis[1], axis[0]])
+    s = np.linspace(-reach, reach, 2 * round(reach / 0.001) + 1)
+    inside = points_in_polygons(point + s[:, None] * normal, outline)
+    centre = len(s) // 2
+    if not inside[centre]:
+        return 0.0
+    lo, hi = centre, centre
+    while lo > 0 and inside[lo - 1]:
+        lo -= 1
+    while hi < len(s) - 1 and inside[hi + 1]:
+        hi += 1
+    return float(s[hi] - s[lo])
+
+
 class _ToolFile(BaseModel):
     """The planar tool YAML: ``outline`` plus optional spacings (README, "File formats")."""
 

@@ -17,14 +17,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from toolcog.errors import ToolcogError
-from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.motion.planning_scene import Box as PlanningBox
+from toolcog.kinematics.poses import FloatArray
 from toolcog.motion.planning_scene import Primitive
 from toolcog.perception.rack import SeenObject
 from toolcog.planar.task import Circle
 from toolcog.sim.grasp import world_picker
 from toolcog.sim.rack_views import see_object, see_rack_objects, see_table
-from toolcog.sim.tooluse_world import TooluseWorld, tooluse_world
+from toolcog.sim.tooluse_world import TooluseWorld, peg_primitives, tooluse_world
 from toolcog.sim.world import WorldLayout
 from toolcog.tooluse.hand_check import HandPlan
 from toolcog.tooluse.perceive_tools import TablePerception
@@ -100,10 +99,7 @@ class SapienTaskWorld:
     # --- doing: the task's actions (toolcog.tooluse.task_actions) -------------------------
     def fixtures(self) -> list[Primitive]:
         """The rack's pegs, known fixtures like the board and the shelf, for planners."""
-        return [
-            PlanningBox(f"peg{i}", tuple(2.0 * b.half), SE3.from_translation(b.center))  # type: ignore[arg-type]
-            for i, b in enumerate(self.tw.fixtures)
-        ]
+        return peg_primitives(self.tw.fixtures)
 
     def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
         return self.actions.do_by_hand(plan, obstacles)

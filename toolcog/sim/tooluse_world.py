@@ -34,6 +34,8 @@ from toolcog.errors import ToolcogError
 from toolcog.functionality.objects import ObjectSpec
 from toolcog.kinematics.poses import SE3, FloatArray, rotation_z
 from toolcog.layout import PlacedObject
+from toolcog.motion.planning_scene import Box as PlanningBox
+from toolcog.motion.planning_scene import Primitive
 from toolcog.objects.fixtures import Box
 from toolcog.objects.library import OBJECT_NAMES, ObjectModel, make_object
 from toolcog.sim.contact_trial import PhysicsParams
@@ -44,7 +46,14 @@ from toolcog.sim.object_scene import (
     rack_cameras,
     table_cameras,
 )
-from toolcog.sim.tool_rack import PegParams, add_free_tool, add_pegs, peg_pose, settle
+from toolcog.sim.tool_rack import (
+    PegParams,
+    add_free_tool,
+    add_pegs,
+    peg_boxes,
+    peg_pose,
+    settle,
+)
 from toolcog.sim.world import World, WorldLayout
 
 #: The task's object: a yellow cylinder, 8 cm across, 10 cm high, 0.2 kg.
@@ -260,6 +269,14 @@ class RackPlan:
     rows: tuple[float, ...]
     standing: tuple[ObjectModel, ...]
 
+    def peg_params(self, layout: WorldLayout) -> tuple[PegParams, ...]:
+        """The pegs of each row, top row first."""
+        return tuple(PegParams(height=z - layout.rack_z) for z in self.rows)
+
+    def pegs(self, layout: WorldLayout) -> tuple[Box, ...]:
+        """Every row's pegs as boxes (world frame), as :func:`tooluse_world` builds them."""
+        return tuple(box for params in self.peg_params(layout) for box in peg_boxes(layout, params))
+
 
 def plan_rack(models: Sequence[ObjectModel], layout: WorldLayout) -> RackPlan:
     """Sort ``models`` into hanging tools (their rows: :func:`row_heights`) and shelf
@@ -280,8 +297,7 @@ def _fill_rack(
     models = [*tools, *standing]
     fixtures: list[Box] = []
     placed: dict[str, tuple[Place, int]] = {}
-    for row, (model, z) in enumerate(zip(tools, plan.rows, strict=True)):
-        params = PegParams(height=z - layout.rack_z)
+    for row, (model, params) in enumerate(zip(tools, plan.peg_params(layout), strict=True)):
         fixtures += add_pegs(world, params)
         pose = peg_pose(model, layout, rng, params, HANG_GAP, balanced=True)
         add_free_tool(world, model, pose, mesh_visual=True)
@@ -299,6 +315,14 @@ def _fill_rack(
         place, index = placed[model.name]
         slots.append(RackSlot(model.name, place, index, T, 0.5 * (v.min(axis=0) + v.max(axis=0))))
     return tuple(fixtures), tuple(slots)
+
+
+def peg_primitives(pegs: Sequence[Box]) -> list[Primitive]:
+    """The rack's pegs (world frame) as the planning scene's boxes, ``peg0``, ``peg1``, ..."""
+    return [
+        PlanningBox(f"peg{i}", tuple(2.0 * b.half), SE3.from_translation(b.center))  # type: ignore[arg-type]
+        for i, b in enumerate(pegs)
+    ]
 
 
 def hangs(model: ObjectModel) -> bool:

@@ -25,7 +25,7 @@ from toolcog.layout import WorldLayout
 from toolcog.objects.library import ObjectModel, make_object
 from toolcog.sim.object_scene import rack_cameras
 from toolcog.sim.tool_rack import PegParams, peg_pose
-from toolcog.sim.tooluse_world import HANG_GAP, plan_rack
+from toolcog.sim.tooluse_world import HANG_GAP, peg_primitives, plan_rack
 from toolcog.tooluse.grasp_balance import holdable_grasps
 from toolcog.tooluse.perceive_tools import NotATool, perceive_tool
 from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
@@ -103,8 +103,9 @@ def true_rack_tools(
 class ToolReach:
     """Whether one of the rack's true tools (:func:`true_rack_tools`) has a plan for a
     scene: the augmentation over them at ``nsim`` simulations, the scene's own seed, among
-    the table, the rack's boxes and the scene's obstacles (not the pegs: the rack grasp is
-    checked a little more leniently than the robot's own)."""
+    the table, the rack's boxes, the pegs the tools hang on and the scene's obstacles (a
+    grasp the pegs block cannot take the tool off the rack, for the robot either; without
+    ``pegs``, as before stop 21, they are left out)."""
 
     def __init__(
         self,
@@ -112,8 +113,10 @@ class ToolReach:
         layout: WorldLayout,
         rack: Sequence[str],
         nsim: int = 800,
+        pegs: bool = True,
     ) -> None:
-        self.robot = ToolUseRobot(robot_config, layout)
+        boxes = plan_rack([make_object(name) for name in rack], layout).pegs(layout) if pegs else ()
+        self.robot = ToolUseRobot(robot_config, layout, fixtures=peg_primitives(boxes))
         self.tools = true_rack_tools(rack, layout, robot_config.gripper.force)
         self.nsim = nsim
 

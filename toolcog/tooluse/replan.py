@@ -40,6 +40,13 @@ class HeldGraspSpace(RobotToolSpace):
             return (self.held[len(prefix)],)
         return super().children(prefix)
 
+    def bound(self, prefix: Action) -> float:
+        # the grasp's bound is the held orientation's: the other one is not taken from the
+        # rack again (its rack check would cost IKs and count as a failure of this search)
+        if len(prefix) == 1:
+            return self.bound((prefix[0], self.held[1]))
+        return super().bound(prefix)
+
 
 def held_problem(
     task: PlanarTask,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 from toolcog.errors import ToolcogError
 from toolcog.tooluse.grasp_sequence import GraspParams
@@ -21,6 +22,9 @@ class ToolUseParams:
         beta: weight of the via-point TCP pose and joint changes of eq. 23
             [1/m^2, 1/rad^2].
         via_distance: d_1 of eq. 22 (via points at d_1 (r_obj + r_obs) from the obstacle).
+        farther_vias: d_2, d_3, ... of eq. 22, increasing: a farther pair is used only when
+            the nearer ones leave no route whose legs clear the obstacle (an obstacle close
+            to a short path, seen a few millimetres off).
         sweep_step: spacing [m] of the object positions at which a push is checked (IK,
             Jacobian, collisions at each).
         contact_tolerance: how far [m] the tool may overlap the object's outline at the
@@ -45,6 +49,7 @@ class ToolUseParams:
     c2: float = 0.01
     beta: float = 0.05
     via_distance: float = 1.3
+    farther_vias: tuple[float, ...] = (1.6, 2.0)
     sweep_step: float = 0.04
     contact_tolerance: float = 0.002
     exploration: float = math.sqrt(2.0)
@@ -83,6 +88,11 @@ class ToolUseParams:
         )
         if self.via_distance <= 1.0:
             raise ToolcogError(f"tool use: via_distance must be > 1, got {self.via_distance}")
+        distances = (self.via_distance, *self.farther_vias)
+        if any(b <= a for a, b in pairwise(distances)):
+            raise ToolcogError(
+                f"tool use: farther_vias must increase beyond via_distance, got {distances}"
+            )
         require_at_least(
             "tool use",
             1,

@@ -43,6 +43,7 @@ from toolcog.perception.detect import GraspCandidate, grasps_from_tool2d
 from toolcog.planar.routes import plan_routes
 from toolcog.planar.sweep import ToolSweep, outline_clear_of_object, tool_hits_task, tool_sweep
 from toolcog.planar.task import PlanarTask
+from toolcog.planar.tool2d import chord_across
 from toolcog.tooluse.grasp_sequence import fitted_grasp_pose, plan_grasp_sequence
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.robot_params import ToolUseParams
@@ -62,6 +63,9 @@ FAIL_TOOL_ARM = "held tool hits the arm"
 FAIL_OBJECT = "robot hits the pushed object"
 #: Index of the grasp among :meth:`RobotToolProblem._pick_poses`.
 PICK_GRASP_SAMPLE = 3
+#: Opening [m] left beyond the tool's width by the fingers closed on it, in the pick's
+#: checks after the grasp (they close on the tool before it is lifted off the pegs).
+HELD_SLACK = 0.01
 
 
 @dataclass(frozen=True)
@@ -114,7 +118,9 @@ class RobotToolProblem:
         self.robot = robot
         self.motion = motion
         self.params = params or robot.params
-        self.legs, self.routes = plan_routes(task, self.params.via_distance)
+        self.legs, self.routes = plan_routes(
+            task, self.params.via_distance, self.params.farther_vias
+        )
         tool2d = tool.tool2d
         self.usable = tool.usable(motion)
         self._use_frame(tool)
@@ -184,8 +190,9 @@ class RobotToolProblem:
     def rack_grasp(self, go: int) -> RackGrasp:
         """Grasp ``go`` on the rack, checked once along the whole pick: IK at the pre-grasp
         (from home, with seeded restarts), then warm-started in straight lines in to the
-        grasp, up by the lift and out by the retreat (:func:`plan_grasp_sequence`; a hand
-        as wide as olivia's, rising beside a peg, hits it), collision-free throughout."""
+        grasp with the fingers open, up by the lift and out by the retreat with them closed
+        on the tool (:func:`plan_grasp_sequence`; a hand as wide as olivia's, rising beside
+        a peg, hits it), collision-free throughout."""
         grasp = self._rack.get(go)
         if grasp is not None:
             return grasp
@@ -195,13 +202,13 @@ class RobotToolProblem:
         rng = np.random.default_rng(1000 + go)
         start = robot.config.home.copy()
         gripper = robot.config.gripper
-        # The hand comes in with its fingers open: check them where they will be (open
-        # fingers are wider than closed ones, so the lift and retreat are checked so too).
-        start[np.asarray(gripper.q_indices, dtype=int)] = gripper.joint_positions(
-            gripper.open_width
-        )
+        fingers = np.asarray(gripper.q_indices, dtype=int)
+        start[fingers] = gripper.joint_positions(gripper.open_width)
         q, q_grasp = start, None
         for k, target in enumerate(self._pick_poses(T_world_tcp)):
+            if k == PICK_GRASP_SAMPLE + 1:
+                q = q.copy()
+                q[fingers] = gripper.joint_positions(self._held_width(go // 2))
             found = robot.solve_tcp(target, q, rng, self.params.ik_restarts if k == 0 else 0)
             if (
                 found is None
@@ -219,6 +226,14 @@ class RobotToolProblem:
         grasp = RackGrasp(T_world_tcp, T_plane_tcp, planning)
         self._rack[go] = grasp
         return grasp
+
+    def _held_width(self, g: int) -> float:
+        """The fingers' opening [m] once closed on the tool at grasp candidate ``g``: its
+        outline's width across the grasp axis, plus HELD_SLACK, at most fully open."""
+        tool2d, gripper = self.tool.tool2d, self.robot.config.gripper
+        reach = 0.5 * gripper.open_width
+        width = chord_across(tool2d.outline, tool2d.grasp_points[g], tool2d.grasp_axes[g], reach)
+        return min(gripper.open_width, width + HELD_SLACK)
 
     def _pick_poses(self, T_world_tcp: SE3) -> list[SE3]:
         """The TCP poses a pick passes, in order: the pre-grasp and 3 samples in to the
