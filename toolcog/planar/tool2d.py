@@ -160,21 +160,12 @@ def jaws_fit(
     one contiguous stretch through the point, no wider than the opening, with free space
     beyond it for the fingers.
     """
-    normal = np.array([-axis[1], axis[0]])
     reach = gripper.max_opening / 2 + gripper.finger_depth
-    s = np.linspace(-reach, reach, 2 * round(reach / 0.001) + 1)
     for offset in (-gripper.finger_width / 2, 0.0, gripper.finger_width / 2):
-        line = point + offset * axis + s[:, None] * normal
-        inside = points_in_polygons(line, outline)
-        centre = len(s) // 2
-        if not inside[centre]:
+        s, inside, stretch = _stretch_across(outline, point + offset * axis, axis, reach)
+        if stretch is None:
             return False
-        lo = centre
-        while lo > 0 and inside[lo - 1]:
-            lo -= 1
-        hi = centre
-        while hi < len(s) - 1 and inside[hi + 1]:
-            hi += 1
+        lo, hi = stretch
         if inside[:lo].any() or inside[hi + 1 :].any():
             return False
         if lo == 0 or hi == len(s) - 1 or (s[hi] - s[lo]) > gripper.max_opening:
@@ -186,18 +177,28 @@ def chord_across(outline: FloatArray, point: FloatArray, axis: FloatArray, reach
     """Width [m] of the tool (outline (N, 2)) across ``axis`` (2,) at ``point`` (2,): the
     contiguous stretch of it through the point along the normal, looked for within
     ``reach`` [m] either side (1 mm steps); 0 when the point is outside."""
+    s, _, stretch = _stretch_across(outline, point, axis, reach)
+    return 0.0 if stretch is None else float(s[stretch[1]] - s[stretch[0]])
+
+
+def _stretch_across(
+    outline: FloatArray, point: FloatArray, axis: FloatArray, reach: float
+) -> tuple[FloatArray, NDArray[np.bool_], tuple[int, int] | None]:
+    """The line across ``axis`` through ``point``, sampled every 1 mm within ``reach`` [m]
+    either side: the offsets s (M,), which samples are inside the outline, and the index
+    range (lo, hi) of the inside stretch through the point (None when it is outside)."""
     normal = np.array([-axis[1], axis[0]])
     s = np.linspace(-reach, reach, 2 * round(reach / 0.001) + 1)
     inside = points_in_polygons(point + s[:, None] * normal, outline)
     centre = len(s) // 2
     if not inside[centre]:
-        return 0.0
+        return s, inside, None
     lo, hi = centre, centre
     while lo > 0 and inside[lo - 1]:
         lo -= 1
     while hi < len(s) - 1 and inside[hi + 1]:
         hi += 1
-    return float(s[hi] - s[lo])
+    return s, inside, (lo, hi)
 
 
 class _ToolFile(BaseModel):

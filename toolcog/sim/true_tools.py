@@ -105,7 +105,7 @@ class ToolReach:
     scene: the augmentation over them at ``nsim`` simulations, the scene's own seed, among
     the table, the rack's boxes, the pegs the tools hang on and the scene's obstacles (a
     grasp the pegs block cannot take the tool off the rack, for the robot either; without
-    ``pegs``, as before stop 21, they are left out)."""
+    ``pegs`` they are left out, the more lenient check of earlier versions)."""
 
     def __init__(
         self,
