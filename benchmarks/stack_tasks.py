@@ -124,6 +124,8 @@ def run_stack(scenes: list[Any], args: argparse.Namespace, folder: Path) -> list
                 {
                     **{k2: outcome[k2] for k2 in ("scene", "success", "tool", "failure_stage")},
                     "reason": outcome["reason"][:120],
+                    "replans": outcome.get("replans", 0),
+                    "tool_switches": len(outcome.get("tool_switches", ())),
                     "wall_s": time.perf_counter() - started,
                     "elapsed_s": outcome["elapsed_s"],
                     "lost_plans": lost_plans,
@@ -205,6 +207,9 @@ def main() -> None:
     ok = sum(r["success"] for r in stack)
     print(f"stack:      {ok}/{len(stack)} succeeded; lost plans {sum(r['lost_plans'] for r in stack)}, "
           f"lost statuses {sum(r['lost_status'] for r in stack)}, restarts {stack[-1]['restarts']}")  # fmt: skip
+    switched = [r for r in stack if r["tool_switches"]]
+    print(f"            a tool hung back for another in {len(switched)} tasks, "
+          f"{sum(r['success'] for r in switched)} of them succeeded")  # fmt: skip
     if local:
         ok_local = sum(r["success"] for r in local)
         same = sum(a["success"] == b["success"] for a, b in zip(stack, local, strict=True))

@@ -24,6 +24,7 @@ from toolcog.messages.executor import (
     grasp_action,
     outcome_of,
     push_action,
+    put_back_action,
 )
 from toolcog.messages.sim import SceneInfo, planning_boxes
 from toolcog.perception.rack import SeenObject
@@ -131,6 +132,11 @@ class ServiceTaskWorld:
         obstacles: Sequence[Circle],
     ) -> Outcome:
         return self._do(push_action(tool, plan, push, object_xy, obstacles, **self._fields()))
+
+    def put_back(
+        self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
+    ) -> Outcome:
+        return self._do(put_back_action(tool, object_xy, obstacles, **self._fields()))
 
     def planner(self) -> StackPlanner:
         """The planner of this world's tasks: perception's tools, augmentation's plans."""

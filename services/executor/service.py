@@ -2,7 +2,8 @@
 run by the sim's robot over the bus.
 
 Input (queryable): ``…/executor/do``, an :class:`~toolcog.messages.executor.ExecutorAction`
-(by hand, grasp, push with the held tool, rise out of the camera's view), answered with an
+(by hand, grasp, push with the held tool, hang the held tool back on the rack, rise out
+of the camera's view), answered with an
 :class:`~toolcog.messages.executor.ExecutorOutcome` holding the action's
 :class:`~toolcog.tooluse.pipeline.Outcome`. One action at a time: another that comes
 meanwhile is refused (the asker waits for its answer).
@@ -157,6 +158,9 @@ class ExecutorService:
         if action.kind == "by_hand":
             assert inputs.hand_plan is not None
             return actions.do_by_hand(inputs.hand_plan, inputs.obstacles)
+        if action.kind == "put_back":
+            assert inputs.tool is not None and inputs.object_xy is not None
+            return actions.put_back(inputs.tool, inputs.object_xy, inputs.obstacles)
         assert inputs.tool is not None and inputs.tool_plan is not None
         if action.kind == "grasp":
             actions.body_of = self._body_finder(action, inputs.seen)

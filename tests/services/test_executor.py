@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+from robot_helpers import TOOLS
 
 from toolcog.kinematics.robot_config import load_robot_config
 from toolcog.layout import WorldLayout
@@ -24,6 +25,7 @@ from toolcog.messages.executor import (
 )
 from toolcog.messages.robot_io import PoseReading
 from toolcog.messages.sim import LoadScene, SceneInfo, Truth
+from toolcog.messages.tree import to_tree
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
 from toolcog.tooluse.scene import OBJECT_RADIUS, default_motion
@@ -109,6 +111,13 @@ def test_the_hand_rises(stack: Stack) -> None:
     assert hand_z() - before == pytest.approx(0.1, abs=0.005)
 
 
+def test_with_nothing_in_the_hand_nothing_is_put_back(stack: Stack) -> None:
+    tool = to_tree(TOOLS[0])
+    action = ExecutorAction(kind="put_back", tool=tool, object_xy=(0.9, 0.1))
+    outcome = outcome_of(stack.do(action))
+    assert not outcome.ok and "no tool in the hand" in outcome.reason
+
+
 def test_the_bare_hand_pushes_the_object_to_the_target(stack: Stack, plan: HandPlan) -> None:
     assert stack.distance() > 0.15
     action = by_hand_action(plan, (), scene_id=stack.info.scene_id, seed=0)
@@ -132,6 +141,10 @@ def test_a_bad_action_is_refused_with_its_reason(stack: Stack) -> None:
         ),
         (encode(ExecutorAction(kind="by_hand", hand_plan={"feasible": True})), "HandPlan needs"),
         (encode(ExecutorAction.model_construct(kind="rise", height_m=5.0)), "height_m"),
+        (
+            encode(ExecutorAction.model_construct(kind="put_back", request_id="r")),
+            "a put_back action needs tool, object_xy",
+        ),
     ]
     for payload, says in cases:
         (reply,) = stack.bus.query(KEYS.executor_do, payload, timeout_s=10)

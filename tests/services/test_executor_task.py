@@ -23,6 +23,7 @@ from toolcog.messages.executor import (
     grasp_action,
     outcome_of,
     push_action,
+    put_back_action,
 )
 from toolcog.messages.sim import LoadScene, SceneInfo
 from toolcog.perception.rack import SeenObject
@@ -103,6 +104,11 @@ class ExecutorWorld(SapienTaskWorld):
         obstacles: Sequence[Circle],
     ) -> Outcome:
         return self._do(push_action(tool, plan, push, object_xy, obstacles, **self._fields()))
+
+    def put_back(
+        self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
+    ) -> Outcome:
+        return self._do(put_back_action(tool, object_xy, obstacles, **self._fields()))
 
 
 def test_the_task_with_a_tool_done_by_the_executor() -> None:

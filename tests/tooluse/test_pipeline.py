@@ -92,6 +92,12 @@ class ScriptedWorld:
         self.object_xy = object_xy + self.reach * (np.asarray(push.object_to) - object_xy)
         return Outcome(True)
 
+    def put_back(
+        self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
+    ) -> Outcome:
+        self.log.append(f"put back {tool.label}")
+        return Outcome(True)
+
     def snapshot(self, label: str) -> None:
         pass
 
@@ -324,3 +330,60 @@ def test_a_push_that_cannot_be_started_is_planned_again(robot: ToolUseRobot) -> 
             assert world.log.count("grasp rack1") == 1  # the tool stayed in the hand
         else:
             assert report.failure_stage == "planning" and world.tries == 1
+
+
+@dataclass
+class FirstToolStuck(ScriptedWorld):
+    """Finds no motion to any push's start with the first tool it grasps; pushes as told
+    with any other."""
+
+    first: str | None = None
+
+    def grasp(self, tool: PerceivedTool, plan: ToolPlan) -> Outcome:
+        self.first = self.first or tool.label
+        return super().grasp(tool, plan)
+
+    def push_with_tool(
+        self,
+        tool: PerceivedTool,
+        plan: ToolPlan,
+        push: ToolPush,
+        object_xy: FloatArray,
+        obstacles: Sequence[Circle],
+    ) -> Outcome:
+        if tool.label == self.first:
+            self.log.append("stuck")
+            return Outcome(False, "no collision-free IK path down to the push's start", "planning")
+        return super().push_with_tool(tool, plan, push, object_xy, obstacles)
+
+
+def test_a_tool_that_cannot_go_on_is_hung_back_for_another(robot: ToolUseRobot) -> None:
+    """Two L tools on the rack; with the first one taken no push can be started and no
+    re-plan helps: it is hung back and the other one does the task. Without switches (or
+    open loop) the task ends where the first tool got stuck."""
+    sc = scene(*S2_TRIAL1, ("mug", "l_tool", "l_tool"))
+    world = FirstToolStuck(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+    report = run_task(sc, world, NoReplans(robot, TEMPLATES), OPTIONS)
+    assert report.success, report.reason
+    first = world.first
+    other = "rack2" if first == "rack1" else "rack1"
+    assert world.log[: world.log.index("push")] == [
+        f"grasp {first}",
+        "stuck",
+        f"put back {first}",
+        f"grasp {other}",
+    ]
+    assert report.tool_label == other and report.replans == 1
+    (switch,) = report.tool_switches
+    assert switch["label"] == first and "re-plan after" in switch["why"]
+
+    for options in (
+        dataclasses.replace(OPTIONS, tool_switches=0),
+        dataclasses.replace(OPTIONS, closed_loop=False),
+    ):
+        world = FirstToolStuck(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+        report = run_task(sc, world, NoReplans(robot, TEMPLATES), options)
+        assert report.success is False and not report.tool_switches
+        assert not any(entry.startswith("put back") for entry in world.log)
+        expected = "augmentation" if options.closed_loop else "planning"
+        assert report.failure_stage == expected, report.reason

@@ -34,12 +34,13 @@ if TYPE_CHECKING:  # the library's classes are imported on use: a worker without
     from toolcog.tooluse.pipeline import Outcome
     from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 
-ActionKind = Literal["by_hand", "grasp", "push", "rise"]
+ActionKind = Literal["by_hand", "grasp", "push", "put_back", "rise"]
 #: What each kind of action must carry.
 _NEEDS: dict[str, tuple[str, ...]] = {
     "by_hand": ("hand_plan",),
     "grasp": ("tool", "tool_plan"),
     "push": ("tool", "tool_plan", "push", "object_xy"),
+    "put_back": ("tool", "object_xy"),
     "rise": ("height_m",),
 }
 #: seen objects of one action (a rack holds a handful).
@@ -55,26 +56,30 @@ class ExecutorAction(Message):
     ``by_hand``: the bare hand's pushes of ``hand_plan`` among ``obstacles``; ``grasp``:
     take ``tool`` from the rack with ``tool_plan``'s grasp, every object ``seen`` on the
     rack an obstacle of the way there; ``push``: one ``push`` of ``tool_plan`` with the held
-    tool among ``obstacles``, the object seen at ``object_xy``; ``rise``: the hand (and the
-    held tool) straight up by ``height_m`` (e.g. out of the table camera's view).
+    tool among ``obstacles``, the object seen at ``object_xy``; ``put_back``: hang the held
+    ``tool`` back on the rack where it was taken from, clear of the object seen at
+    ``object_xy`` and the ``obstacles``; ``rise``: the hand (and the held tool) straight up
+    by ``height_m`` (e.g. out of the table camera's view).
     """
 
     MESSAGE_TYPE: ClassVar[str] = "ExecutorAction"
     MESSAGE_VERSION: ClassVar[int] = 1
 
     request_id: str = Field(default_factory=new_request_id, min_length=1, description="Id.")
-    kind: ActionKind = Field(description="by_hand | grasp | push | rise.")
+    kind: ActionKind = Field(description="by_hand | grasp | push | put_back | rise.")
     scene_id: str | None = Field(
         default=None,
         description="The sim scene the action was planned in: refused when the sim has "
         "another loaded. None: whatever the sim has loaded.",
     )
     hand_plan: dict[str, Any] | None = Field(default=None, description="HandPlan (by_hand).")
-    tool: dict[str, Any] | None = Field(default=None, description="PerceivedTool (grasp, push).")
+    tool: dict[str, Any] | None = Field(
+        default=None, description="PerceivedTool (grasp, push, put_back)."
+    )
     tool_plan: dict[str, Any] | None = Field(default=None, description="ToolPlan (grasp, push).")
     push: dict[str, Any] | None = Field(default=None, description="ToolPush (push).")
     object_xy: tuple[FiniteFloat, FiniteFloat] | None = Field(
-        default=None, description="Where the object is seen (push) [m]."
+        default=None, description="Where the object is seen (push, put_back) [m]."
     )
     obstacles: list[dict[str, Any]] = Field(
         default_factory=list, max_length=MAX_OBSTACLES, description="Circle each (perceived)."
@@ -171,6 +176,19 @@ def push_action(
         tool=to_tree(tool),
         tool_plan=to_tree(plan),
         push=to_tree(push),
+        object_xy=(float(object_xy[0]), float(object_xy[1])),
+        obstacles=[to_tree(o) for o in obstacles],
+        **fields,
+    )
+
+
+def put_back_action(
+    tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle], **fields: Any
+) -> ExecutorAction:
+    """The ``put_back`` action of the held ``tool`` (``fields``: request_id, scene_id, seed)."""
+    return ExecutorAction(
+        kind="put_back",
+        tool=to_tree(tool),
         object_xy=(float(object_xy[0]), float(object_xy[1])),
         obstacles=[to_tree(o) for o in obstacles],
         **fields,

@@ -116,3 +116,8 @@ class SapienTaskWorld:
         obstacles: Sequence[Circle],
     ) -> Outcome:
         return self.actions.push_with_tool(tool, plan, push, object_xy, obstacles)
+
+    def put_back(
+        self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
+    ) -> Outcome:
+        return self.actions.put_back(tool, object_xy, obstacles)

@@ -48,6 +48,10 @@ def _summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "replanned_and_succeeded": sum(
             r.get("replans", 0) > 0 and bool(r["success"]) for r in results
         ),
+        "switched_tool": sum(bool(r.get("tool_switches")) for r in results),
+        "switched_tool_and_succeeded": sum(
+            bool(r.get("tool_switches")) and bool(r["success"]) for r in results
+        ),
         "median_final_distance_m": float(np.median(distances)) if distances else None,
         "mean_stage_s": {s: float(np.mean(v)) for s, v in stages.items()},
         "mean_elapsed_s": float(np.mean([r["elapsed_s"] for r in results])) if results else 0.0,
@@ -57,15 +61,18 @@ def _summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
 def markdown_table(results: Sequence[dict[str, Any]], summary: dict[str, Any]) -> str:
     """One row per scene, then one per group."""
     lines = [
-        "| scene | success | tool | motion | failure stage | final distance [m] | re-plans | time [s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| scene | success | tool | motion | failure stage | final distance [m] | re-plans "
+        "| tools hung back | time [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         d = r["final_distance_m"]
         lines.append(
             f"| {r['scene']} | {'yes' if r['success'] else 'no'} | {_used(r)} | "
             f"{r.get('motion') or ''} | {r['failure_stage'] or ''} | "
-            f"{'' if d is None else f'{d:.3f}'} | {r.get('replans', 0)} | {r['elapsed_s']:.1f} |"
+            f"{'' if d is None else f'{d:.3f}'} | {r.get('replans', 0)} | "
+            f"{', '.join(str(t['tool']) for t in r.get('tool_switches', []))} | "
+            f"{r['elapsed_s']:.1f} |"
         )
     lines += ["", "| group | successes | failures by stage | mean time [s] |", "|---|---|---|---|"]
     for name, s in summary.items():

@@ -1,6 +1,9 @@
 """The Sec. 4.6 task, end to end: perceive the table, try the bare hand, else perceive the
 rack, choose a tool by utility, grasp it and do the task with it, re-planning when what is
-seen after a push differs from what the plan expected (closed loop, beyond the paper).
+seen after a push differs from what the plan expected (closed loop, beyond the paper). A
+held tool that can no longer do the task from where things are (no motion to its next push,
+and no new plan with it in the hand) is hung back on the rack and the best of the other
+tools is taken instead.
 
 The sequence runs against a :class:`TaskWorld`: what the robot can see and do. SAPIEN
 implements it (:class:`toolcog.sim.tooluse_task.SapienTaskWorld`); another simulator or a
@@ -87,6 +90,13 @@ class TaskWorld(Protocol):
         at ``object_xy`` (2,) [m]: it is pushed from there to the push's ``object_to``."""
         ...
 
+    def put_back(
+        self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
+    ) -> Outcome:
+        """Hang the held ``tool`` back on the rack where it was taken from and let go,
+        keeping clear of the object seen at ``object_xy`` (2,) [m] and the ``obstacles``."""
+        ...
+
     def snapshot(self, label: str) -> None:
         """Keep the cameras' pictures now, under ``label`` (for the report)."""
         ...
@@ -111,12 +121,14 @@ class TaskOptions:
         replan_distance: after a push, the object farther than this from where the plan
             expected it triggers a re-plan [m].
         replan_slip_mm: a tool slip in the hand beyond this triggers a re-plan [mm].
-        max_replans: re-plans allowed per task.
+        max_replans: re-plans allowed with each tool held.
         closed_loop: False executes the plan open-loop, as the paper does.
         try_hand: False skips the bare-hand check and goes to the rack at once (to test
             tool use where the hand could do the task).
         max_push_m: a planned push longer than this is done in equal pieces, each looked
             at and aimed from where the object is seen (closed loop only; None: whole) [m].
+        tool_switches: how many times a held tool that cannot go on is hung back for the
+            best of the others (closed loop only).
     """
 
     nsim: int = 800
@@ -128,6 +140,7 @@ class TaskOptions:
     closed_loop: bool = True
     try_hand: bool = True
     max_push_m: float | None = 0.12
+    tool_switches: int = 1
 
 
 @dataclass
@@ -148,6 +161,7 @@ class TaskReport:
     elapsed_s: float = 0.0
     replans: int = 0
     replan_reasons: list[str] = field(default_factory=list)
+    tool_switches: list[dict[str, Any]] = field(default_factory=list)
     pushes: list[dict[str, Any]] = field(default_factory=list)
     perceived: dict[str, Any] = field(default_factory=dict)
     choice: ToolChoice | None = None
@@ -175,6 +189,7 @@ class TaskReport:
             "elapsed_s": self.elapsed_s,
             "replans": self.replans,
             "replan_reasons": list(self.replan_reasons),
+            "tool_switches": list(self.tool_switches),
             "pushes": list(self.pushes),
             "perceived": self.perceived,
             "augmentation": self.choice.to_dict() if self.choice is not None else None,
@@ -304,17 +319,52 @@ def _run(
         report.fail("augmentation", choice.reason or "no tool can do this")
         return
     plan = choice.best.plan
-    tool = next(t for t in tools if t.label == plan.tool)
-    report.plan, report.tool_label = plan, tool.label
-    report.tool = world.truth_name(tool.label)
-
-    taken = stages.run("grasp", world.grasp, tool, plan)
-    world.snapshot("grasped")
-    if not taken.ok:
-        report.fail("grasp" if taken.stage == "execution" else taken.stage, taken.reason)
-        return
-    _use_tool(task, tool, plan, world, planner, motion, options, report, stages)
+    while True:
+        tool = next(t for t in tools if t.label == plan.tool)
+        report.plan, report.tool_label = plan, tool.label
+        report.tool = world.truth_name(tool.label)
+        taken = stages.run("grasp", world.grasp, tool, plan)
+        world.snapshot("grasped")
+        if not taken.ok:
+            report.fail("grasp" if taken.stage == "execution" else taken.stage, taken.reason)
+            return
+        stuck = _use_tool(task, tool, plan, world, planner, motion, options, report, stages)
+        if stuck is None:
+            break
+        # The held tool cannot go on: the best of the others from where the object is now,
+        # if one can do it, and only then is the held one hung back.
+        tools = [t for t in tools if t.label != tool.label]
+        if len(report.tool_switches) >= options.tool_switches or not tools:
+            report.fail(stuck.stage, stuck.reason)
+            return
+        task = PlanarTask(
+            task.name, Circle(stuck.object_xy, OBJECT_RADIUS), task.target, task.obstacles
+        )
+        other = stages.run(
+            "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed
+        )
+        if other.best is None or other.best.plan is None:
+            report.fail(stuck.stage, f"{stuck.reason}; no other tool can do it from here")
+            return
+        back = stages.run("grasp", world.put_back, tool, stuck.object_xy, task.obstacles)
+        report.tool_switches.append(
+            {"tool": report.tool, "label": tool.label, "why": stuck.reason, "put_back": back.reason}
+        )
+        if not back.ok:
+            report.fail(back.stage, f"{stuck.reason}; putting the tool back: {back.reason}")
+            return
+        plan = other.best.plan
     world.snapshot("end")
+
+
+@dataclass(frozen=True)
+class _Stuck:
+    """A held tool that cannot go on: why (and the stage that is), and where the object was
+    seen last (2,) [m]."""
+
+    stage: str
+    reason: str
+    object_xy: FloatArray
 
 
 def _use_tool(
@@ -327,15 +377,18 @@ def _use_tool(
     options: TaskOptions,
     report: TaskReport,
     stages: _Stages,
-) -> None:
+) -> _Stuck | None:
     """The plan's pushes, one by one (a long one in pieces: :mod:`.push_segments`); after
     each, look again and re-plan from what is seen (with the same grasp: the tool stays in
     the hand) when the object is not where the plan expected it or the tool slipped; and
     re-plan when a push cannot be started (no motion to its start with the tool where it is
-    in the hand, which may be millimetres from where the plan had it)."""
+    in the hand, which may be millimetres from where the plan had it). A push that cannot
+    be started and no new plan (or no re-plan left) returns the tool as stuck (closed loop
+    only); any other end is in ``report``."""
     piece_m = options.max_push_m if options.closed_loop else None
     pushes = split_pushes(plan.pushes, piece_m)
     object_xy = np.asarray(pushes[0].push.object_from, dtype=float)
+    replans = 0  # with this tool
     while pushes:
         push, last = pushes.pop(0)
         done = stages.run(
@@ -348,10 +401,11 @@ def _use_tool(
             task.obstacles,
         )
         if not done.ok:
-            can_replan = options.closed_loop and report.replans < options.max_replans
-            if done.stage != "planning" or not can_replan:
+            if done.stage != "planning" or not options.closed_loop:
                 report.fail(done.stage, done.reason)
-                return
+                return None
+            if replans >= options.max_replans:
+                return _Stuck(done.stage, done.reason, object_xy)
             why = f"the push could not be started: {done.reason}"
         else:
             object_xy = np.asarray(push.object_to, dtype=float)
@@ -361,13 +415,14 @@ def _use_tool(
                 object_xy = np.asarray(stages.run("perception", world.see_object), dtype=float)
             except ToolcogError as error:
                 report.fail("perception", f"table after a push: {error}")
-                return
+                return None
             why = _why_replan(push, object_xy, done, options, report, last)
             at_target = float(np.linalg.norm(object_xy - task.target))
             if not why or (at_target <= options.success_radius and not pushes):
                 continue
-            if report.replans >= options.max_replans:
-                return  # the outcome tells how far it got
+            if replans >= options.max_replans:
+                return None  # the outcome tells how far it got
+        replans += 1
         report.replans += 1
         report.replan_reasons.append(why)
         # The obstacles stand still: keep the ones seen before the robot's arm and the held
@@ -388,13 +443,12 @@ def _use_tool(
         )
         if again.plan is None:
             if not done.ok:
-                report.fail("augmentation", f"re-plan after '{why}': {again.reason}")
-                return
+                return _Stuck("augmentation", f"re-plan after '{why}': {again.reason}", object_xy)
             if not pushes:
                 # nothing left to push with: the object's true place decides the outcome
                 # (the camera's few millimetres may have put it just over the radius)
                 report.replan_reasons[-1] += f" (no new plan: {again.reason})"
-                return
+                return None
             # The rest of the plan still pushes on from where the object is seen (each push
             # aims from the seen position at its planned end): carry on with it.
             report.replan_reasons[-1] += f" (no new plan: {again.reason}; the old one goes on)"
@@ -402,6 +456,7 @@ def _use_tool(
         plan = again.plan
         report.plan = plan
         pushes = split_pushes(plan.pushes, piece_m)
+    return None
 
 
 def _why_replan(

@@ -1,5 +1,5 @@
 """The doing half of the Sec. 4.6 task: push by hand, take a tool from the rack, push with
-it, through a :class:`~toolcog.motion.picker.Picker` over any
+it, hang it back, through a :class:`~toolcog.motion.picker.Picker` over any
 :class:`~toolcog.motion.robot_io.RobotIO`.
 
 Free moves are planned (OMPL) among the known fixtures, the perceived obstacles (standing
@@ -13,15 +13,16 @@ planned. World frame [m].
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from toolcog.kinematics.poses import SE3, FloatArray
-from toolcog.kinematics.tool_extension import corrected_tool_pose
+from toolcog.kinematics.tool_extension import corrected_tool_pose, perceived_tool_pieces
 from toolcog.kinematics.tool_geometry import grown_cells
 from toolcog.layout import WorldLayout
 from toolcog.motion.cartesian_tracking import track_motion
-from toolcog.motion.picker import Picker
+from toolcog.motion.picker import GraspSequence, Picker
 from toolcog.motion.planning import ToolAttachment
 from toolcog.motion.planning_scene import ConvexMesh, Cylinder, Primitive
 from toolcog.perception.rack import SeenObject
@@ -32,7 +33,12 @@ from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
 from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
 from toolcog.tooluse.scene import OBJECT_HEIGHT, OBJECT_RADIUS, OBSTACLE_HEIGHT
-from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
+from toolcog.tooluse.tool_motion import (
+    TOUCH_FRAME,
+    held_tool,
+    push_motion,
+    tool_points_in_plane,
+)
 
 #: After a push the held tool goes back and up by this much [m], out of the object's way and
 #: of the table camera's view of it (after a pull, only up); the bare hand only rises
@@ -51,12 +57,27 @@ HAND_ABOVE = 0.1
 NEAR_BRANCH = 0.3
 #: The body the task pushes (its name to the robot's contact sensing).
 OBJECT = "object"
+#: After letting go of a tool put back on the rack, the hand waits this long [s] for it to
+#: settle on its pegs (or the shelf) before backing out; a tool whose origin then sits lower
+#: than where it was taken by more than FELL [m] fell off the rack.
+SETTLE_S = 0.3
+FELL = 0.05
 #: Reasons of the Picker that mean no motion was found (rather than a motion that failed).
 _PLANNING_REASONS = ("planning", "timing", "no collision-free", "the push has no IK path")
 
 
 def _stage(reason: str) -> str:
     return "planning" if reason.startswith(_PLANNING_REASONS) else "execution"
+
+
+@dataclass(frozen=True)
+class Taken:
+    """Where a held tool came from: its body's pose on the rack before the pick
+    (``T_world_body``, world frame), the pick's key poses, and every rack object seen then."""
+
+    T_world_body: SE3
+    sequence: GraspSequence
+    seen: tuple[SeenObject, ...]
 
 
 class TaskActions:
@@ -77,6 +98,7 @@ class TaskActions:
         self.fixtures, self.body_of = list(fixtures), body_of
         self.held: str | None = None  # the body in the hand
         self._planned: tuple[SE3, SE3] | None = None  # T_tcp_plane, T_tcp_body as planned
+        self._taken: Taken | None = None  # where the held tool came from
 
     def _cylinders(self, obstacles: Sequence[Circle]) -> list[Primitive]:
         """Perceived obstacles as standing cylinders for the planner."""
@@ -87,6 +109,11 @@ class TaskActions:
             )
             for i, o in enumerate(obstacles)
         ]
+
+    def _object_cylinder(self, object_xy: FloatArray) -> Cylinder:
+        """The object seen at ``object_xy`` (2,) [m] as a standing cylinder for the planner."""
+        centre = [*object_xy, self.layout.table_z + OBJECT_HEIGHT / 2]
+        return Cylinder("seen_object", OBJECT_RADIUS, OBJECT_HEIGHT, SE3.from_translation(centre))
 
     def do_by_hand(self, plan: HandPlan, obstacles: Sequence[Circle]) -> Outcome:
         """Each push as the tool's: a planned move to above its start, straight down, then
@@ -166,8 +193,56 @@ class TaskActions:
         if not report.lifted:
             return Outcome(False, f"grasp: {report.reason}", _stage(report.reason))
         self._planned = (plan.T_tcp_plane, plan.T_world_tcp_grasp.inverse() @ T_world_body_seen)
+        self._taken = Taken(T_world_body_seen, sequence, tuple(seen))
         self.held = name
         return Outcome(True, slip_mm=report.slip_carry.mm)
+
+    def put_back(
+        self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
+    ) -> Outcome:
+        """Put the held ``tool`` back where it was taken from (its pegs or the rack's shelf)
+        and let go: a planned move
+        (the tool attached; the object seen at ``object_xy`` (2,) [m], the ``obstacles``,
+        the other rack objects and the pegs avoided) to where the pick's retreat ended, then
+        the pick's straight moves backwards, in and down, open, and straight out along the
+        approach. The hand's poses are the pick's, moved as the tool moved in the hand since
+        (the in-hand measurement), so that the tool comes back to where it hung. ``ok``
+        once the hand is free; ``reason`` says so when the tool then fell off the rack."""
+        if self.held is None or self._taken is None:
+            return Outcome(False, "no tool in the hand to put back", "execution")
+        picker, taken, name = self.picker, self._taken, self.held
+        T_world_tcp = taken.T_world_body @ picker.in_hand(name).inverse()
+        grasp = taken.sequence.grasp.translation
+
+        def like(pose: SE3) -> SE3:  # the pick's pose moved as the tool moved in the hand
+            return SE3(T_world_tcp.rotation, T_world_tcp.translation + pose.translation - grasp)
+
+        lifted, retreated = like(taken.sequence.lifted), like(taken.sequence.retreated)
+        out = like(taken.sequence.pre_grasp)
+        pieces = perceived_tool_pieces(tool_points_in_plane(tool))
+        attachment = ToolAttachment(picker.tcp, self.in_hand(), pieces)
+        others = [s for s in taken.seen if s.label != tool.label]
+        world = [*self._rack_obstacles(others), *self._cylinders(obstacles)]
+        planner = picker.planner(attachment, [*world, self._object_cylinder(object_xy)])
+        speed = GraspParams().speed
+        inward = picker.straight_in(lifted, retreated, self.rng, speed, valid=planner.is_valid)
+        if inward is None:
+            return Outcome(False, "putting the tool back: no IK path in to the rack", "planning")
+        why = picker.move_to(inward.q[0], planner, allowed={name})
+        if not why:
+            result = picker.follow(inward, allowed={name})
+            why = "" if result.success else f"execution: {result.message}"
+        why = why or picker.move_by(T_world_tcp.translation - lifted.translation, {name})
+        if why:
+            return Outcome(False, f"putting the tool back: {why}", _stage(why))
+        picker.io.open_gripper()
+        picker.io.wait(SETTLE_S)
+        self.held, self._planned, self._taken = None, None, None
+        why = picker.move_by(out.translation - T_world_tcp.translation, {name})
+        if why:
+            return Outcome(False, f"backing out of the rack: {why}", _stage(why))
+        drop = taken.T_world_body.translation[2] - picker.io.object_pose(name).translation[2]
+        return Outcome(True, f"the tool fell {drop:.2f} m off the rack" if drop > FELL else "")
 
     def push_with_tool(
         self,
@@ -189,12 +264,7 @@ class TaskActions:
         held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
         # The object is an obstacle of the move to the push's start (not of the push): the
         # tool carried over the table would sweep it away.
-        the_object = Cylinder(
-            "seen_object",
-            OBJECT_RADIUS,
-            OBJECT_HEIGHT,
-            SE3.from_translation([*object_xy, self.layout.table_z + OBJECT_HEIGHT / 2]),
-        )
+        the_object = self._object_cylinder(object_xy)
         report = picker.push(
             self.held,
             held,
