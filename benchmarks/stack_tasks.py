@@ -208,7 +208,7 @@ def main() -> None:
     print(f"stack:      {ok}/{len(stack)} succeeded; lost plans {sum(r['lost_plans'] for r in stack)}, "
           f"lost statuses {sum(r['lost_status'] for r in stack)}, restarts {stack[-1]['restarts']}")  # fmt: skip
     switched = [r for r in stack if r["tool_switches"]]
-    print(f"            a tool hung back for another in {len(switched)} tasks, "
+    print(f"            a tool put back for another in {len(switched)} tasks, "
           f"{sum(r['success'] for r in switched)} of them succeeded")  # fmt: skip
     if local:
         ok_local = sum(r["success"] for r in local)

@@ -2,10 +2,9 @@
 run by the sim's robot over the bus.
 
 Input (queryable): ``…/executor/do``, an :class:`~toolcog.messages.executor.ExecutorAction`
-(by hand, grasp, push with the held tool, hang the held tool back on the rack, rise out
-of the camera's view), answered with an
-:class:`~toolcog.messages.executor.ExecutorOutcome` holding the action's
-:class:`~toolcog.tooluse.pipeline.Outcome`. One action at a time: another that comes
+(by hand, grasp, push with the held tool, put the held tool back on the rack, rise out of
+the camera's view), answered with an :class:`~toolcog.messages.executor.ExecutorOutcome`
+holding the action's :class:`~toolcog.tooluse.pipeline.Outcome`. One action at a time: another that comes
 meanwhile is refused (the asker waits for its answer).
 
 Output: ``…/executor/status`` (:class:`~toolcog.messages.executor.ExecutorStatus`): the

@@ -1,4 +1,4 @@
-"""A tool taken from the rack and hung back: after the pick, the held tool goes back onto its
+"""A tool taken from the rack and put back: after the pick, the held tool goes back onto its
 pegs where it hung, the hand lets go and backs out, and the tool stays there (SAPIEN)."""
 
 from __future__ import annotations

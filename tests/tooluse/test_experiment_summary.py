@@ -41,9 +41,9 @@ def test_switches_and_replans_are_counted_per_group_and_named_in_the_table() -> 
     assert summary["all"]["scenes"] == 4
     rows = markdown_table(results, summary).splitlines()
     header = rows[0].split("|")
-    assert "tools hung back" in rows[0]
+    assert "tools put back" in rows[0]
     row = next(r for r in rows if r.startswith("| random_23_1 "))
-    assert row.split("|")[header.index(" tools hung back ")].strip() == "bottle"
+    assert row.split("|")[header.index(" tools put back ")].strip() == "bottle"
     # an older result without the field reads as no switch
     del results[2]["tool_switches"]
     assert summarise(results)["random"]["switched_tool"] == 2

@@ -357,9 +357,9 @@ class FirstToolStuck(ScriptedWorld):
         return super().push_with_tool(tool, plan, push, object_xy, obstacles)
 
 
-def test_a_tool_that_cannot_go_on_is_hung_back_for_another(robot: ToolUseRobot) -> None:
+def test_a_tool_that_cannot_go_on_is_put_back_for_another(robot: ToolUseRobot) -> None:
     """Two L tools on the rack; with the first one taken no push can be started and no
-    re-plan helps: it is hung back and the other one does the task. Without switches (or
+    re-plan helps: it is put back and the other one does the task. Without switches (or
     open loop) the task ends where the first tool got stuck."""
     sc = scene(*S2_TRIAL1, ("mug", "l_tool", "l_tool"))
     world = FirstToolStuck(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)

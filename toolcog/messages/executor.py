@@ -56,7 +56,7 @@ class ExecutorAction(Message):
     ``by_hand``: the bare hand's pushes of ``hand_plan`` among ``obstacles``; ``grasp``:
     take ``tool`` from the rack with ``tool_plan``'s grasp, every object ``seen`` on the
     rack an obstacle of the way there; ``push``: one ``push`` of ``tool_plan`` with the held
-    tool among ``obstacles``, the object seen at ``object_xy``; ``put_back``: hang the held
+    tool among ``obstacles``, the object seen at ``object_xy``; ``put_back``: put the held
     ``tool`` back on the rack where it was taken from, clear of the object seen at
     ``object_xy`` and the ``obstacles``; ``rise``: the hand (and the held tool) straight up
     by ``height_m`` (e.g. out of the table camera's view).

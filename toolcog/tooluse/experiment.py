@@ -62,7 +62,7 @@ def markdown_table(results: Sequence[dict[str, Any]], summary: dict[str, Any]) -
     """One row per scene, then one per group."""
     lines = [
         "| scene | success | tool | motion | failure stage | final distance [m] | re-plans "
-        "| tools hung back | time [s] |",
+        "| tools put back | time [s] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:

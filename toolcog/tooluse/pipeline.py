@@ -2,7 +2,7 @@
 rack, choose a tool by utility, grasp it and do the task with it, re-planning when what is
 seen after a push differs from what the plan expected (closed loop, beyond the paper). A
 held tool that can no longer do the task from where things are (no motion to its next push,
-and no new plan with it in the hand) is hung back on the rack and the best of the other
+and no new plan with it in the hand) is put back on the rack and the best of the other
 tools is taken instead.
 
 The sequence runs against a :class:`TaskWorld`: what the robot can see and do. SAPIEN
@@ -93,7 +93,7 @@ class TaskWorld(Protocol):
     def put_back(
         self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
     ) -> Outcome:
-        """Hang the held ``tool`` back on the rack where it was taken from and let go,
+        """Put the held ``tool`` back on the rack where it was taken from and let go,
         keeping clear of the object seen at ``object_xy`` (2,) [m] and the ``obstacles``."""
         ...
 
@@ -127,7 +127,7 @@ class TaskOptions:
             tool use where the hand could do the task).
         max_push_m: a planned push longer than this is done in equal pieces, each looked
             at and aimed from where the object is seen (closed loop only; None: whole) [m].
-        tool_switches: how many times a held tool that cannot go on is hung back for the
+        tool_switches: how many times a held tool that cannot go on is put back for the
             best of the others (closed loop only).
     """
 
@@ -332,7 +332,7 @@ def _run(
         if stuck is None:
             break
         # The held tool cannot go on: the best of the others from where the object is now,
-        # if one can do it, and only then is the held one hung back.
+        # if one can do it, and only then is the held one put back.
         tools = [t for t in tools if t.label != tool.label]
         if len(report.tool_switches) >= options.tool_switches or not tools:
             report.fail(stuck.stage, stuck.reason)

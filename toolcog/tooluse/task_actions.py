@@ -1,5 +1,5 @@
 """The doing half of the Sec. 4.6 task: push by hand, take a tool from the rack, push with
-it, hang it back, through a :class:`~toolcog.motion.picker.Picker` over any
+it, put it back, through a :class:`~toolcog.motion.picker.Picker` over any
 :class:`~toolcog.motion.robot_io.RobotIO`.
 
 Free moves are planned (OMPL) among the known fixtures, the perceived obstacles (standing
