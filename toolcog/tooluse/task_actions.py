@@ -201,13 +201,13 @@ class TaskActions:
         self, tool: PerceivedTool, object_xy: FloatArray, obstacles: Sequence[Circle]
     ) -> Outcome:
         """Put the held ``tool`` back where it was taken from (its pegs or the rack's shelf)
-        and let go: a planned move
-        (the tool attached; the object seen at ``object_xy`` (2,) [m], the ``obstacles``,
-        the other rack objects and the pegs avoided) to where the pick's retreat ended, then
-        the pick's straight moves backwards, in and down, open, and straight out along the
-        approach. The hand's poses are the pick's, moved as the tool moved in the hand since
-        (the in-hand measurement), so that the tool comes back to where it hung. ``ok``
-        once the hand is free; ``reason`` says so when the tool then fell off the rack."""
+        and let go: a planned move (the tool attached; the object seen at ``object_xy`` (2,)
+        [m], the ``obstacles``, the other rack objects and the pegs avoided) to where the
+        pick's retreat ended, then the pick's straight moves backwards, in and down, open,
+        and straight out along the approach. The hand's poses are the pick's, moved as the
+        tool moved in the hand since (the in-hand measurement), so that the tool comes back
+        to where it was. ``ok`` once the hand is free; ``reason`` says so when the tool then
+        fell off the rack."""
         if self.held is None or self._taken is None:
             return Outcome(False, "no tool in the hand to put back", "execution")
         picker, taken, name = self.picker, self._taken, self.held
