@@ -13,6 +13,7 @@ from toolcog.objects.sampling import cast_view, look_at_camera
 from toolcog.perception.matching import FunctionalityCandidate
 from toolcog.perception.template import example_template_sets
 from toolcog.tooluse.perceive_tools import (
+    PUSH_SPACING,
     BackingRule,
     NotATool,
     SeenObject,
@@ -21,6 +22,8 @@ from toolcog.tooluse.perceive_tools import (
     perceive_rack,
     perceive_table,
     perceive_tool,
+    seen_thickness,
+    widest_section,
 )
 
 #: An object hung with its flat side towards the robot (+y), as on the rack board.
@@ -89,6 +92,22 @@ def test_the_plane_faces_the_viewer_and_holds_the_outline(l_tool) -> None:
     local = tool.T_world_plane.inverse().apply(tool.points)
     assert np.percentile(local[:, 2], 98) == pytest.approx(0.0, abs=1e-6)
     assert 0.01 <= tool.thickness <= 0.08
+
+
+@pytest.mark.parametrize("name", ["bottle", "umbrella", "l_tool"])
+def test_thickness_is_no_more_than_the_widest_section(name: str, templates) -> None:
+    """Two views round a section see more than its front half: twice the seen depth is
+    1.4 times a bottle's. Capped by the widest section, a round tool's thickness comes
+    within 15% of the truth (held too high, it would tip the object over), and never below
+    it (the tool's underside would hit the table)."""
+    points, normals, viewpoint, obj = hung_views(name)
+    tool = perceive_tool(points, normals, viewpoint, templates, "rack0")
+    true_depth = float(obj.mesh.extents.min())
+    doubled = seen_thickness(tool.points, tool.T_world_plane)
+    assert tool.thickness == pytest.approx(min(doubled, widest_section(tool.tool2d)))
+    assert tool.thickness >= 0.97 * true_depth
+    if name != "l_tool":  # a flat bar is wider than deep: only the cap is checked there
+        assert tool.thickness <= 1.15 * true_depth < doubled
 
 
 def test_l_tool_pushes_at_its_end_and_pulls_at_its_hook(l_tool) -> None:
@@ -175,10 +194,13 @@ def test_umbrella_crook_pulls(templates) -> None:
     crook = obj.regions_for("pull")[0]
     point = T_WORLD_HUNG.apply(crook.position)
     normal = T_WORLD_HUNG.apply_direction(crook.normal)
-    # push points lie every 2 cm on the outline's edges: round a 3 cm crook the nearest to
-    # its deepest point can face 50° away from it
+    # push points lie on the outline's straight edges (every PUSH_SPACING): round a 3 cm
+    # crook the nearest to its deepest point can face 50° away from it
     assert functional_near(tool, "pull", point, normal, angle=60.0)
-    assert tool.usable("pull").sum() <= 6
+    # the crook's inside (about 17 cm of outline), not the whole tool's 1.3 m
+    usable = tool.tool2d.push_points[tool.usable("pull")]
+    assert len(usable) * PUSH_SPACING <= 0.2 + 1e-9
+    assert np.ptp(usable[:, 0]) < 0.12
 
 
 def test_a_ball_is_no_pushing_tool_and_nothing_crashes(templates) -> None:

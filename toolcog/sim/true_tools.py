@@ -27,7 +27,7 @@ from toolcog.sim.object_scene import rack_cameras
 from toolcog.sim.tool_rack import PegParams, peg_pose
 from toolcog.sim.tooluse_world import HANG_GAP, peg_primitives, plan_rack
 from toolcog.tooluse.grasp_balance import holdable_grasps
-from toolcog.tooluse.perceive_tools import NotATool, perceive_tool
+from toolcog.tooluse.perceive_tools import NotATool, perceive_tool, seen_thickness
 from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
 from toolcog.tooluse.robot_solve import choose_tool
 from toolcog.tooluse.scene import Scene
@@ -37,6 +37,12 @@ BoolArray = NDArray[np.bool_]
 
 #: Surface samples per tool before the hidden side is dropped.
 SAMPLES = 20000
+
+#: Push points of a true tool [m]: the paper's planar 0.02, as when the placements were
+#: first drawn, so a seed keeps drawing the same placements (the robot's perceived tools
+#: are finer: toolcog.tooluse.perceive_tools.PUSH_SPACING). For the same reason a true
+#: tool's thickness stays twice its seen extent, not capped by its widest section.
+PUSH_SPACING = 0.02
 
 
 def visible_surface(
@@ -89,13 +95,16 @@ def true_rack_tools(
         model = next(m for m in models if m.name == name)
         points, normals = visible_surface(model.mesh, pose, viewpoint)
         try:
-            tool = perceive_tool(points, normals, viewpoint, {}, f"true_{name}", name)
+            tool = perceive_tool(
+                points, normals, viewpoint, {}, f"true_{name}", name, push_spacing=PUSH_SPACING
+            )
         except NotATool:
             continue
+        thickness = seen_thickness(tool.points, tool.T_world_plane)
         anywhere: dict[str, BoolArray] = {
             motion: np.ones(tool.tool2d.n_push, dtype=bool) for motion in MOTIONS
         }
-        tool = dataclasses.replace(tool, functional=anywhere)
+        tool = dataclasses.replace(tool, functional=anywhere, thickness=thickness)
         tools.append(holdable_grasps(tool, gripper_force))
     return tools
 

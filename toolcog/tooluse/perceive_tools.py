@@ -34,6 +34,13 @@ from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
 #: about 150 to the table camera at 640x480).
 MIN_OBSTACLE_POINTS = 40
 
+#: Push points of a perceived tool lie this far apart along its outline [m]. Half the
+#: paper's planar 0.02: a tool's marginal plans use the few centimetres at the end of a
+#: shaft or a crook, where a push point 1-2 cm off the one the true tool uses fails IK or
+#: hits the object (seed-23 placements "no tool can do this" in process: 3 of 13 found a
+#: plan at 0.01).
+PUSH_SPACING = 0.01
+
 #: Template names per motion: push forward and sideways use the same flat contact
 #: (the learnt ``push-forward`` and ``push-sideways``); pulling uses the hooks.
 MOTION_TEMPLATES: dict[str, tuple[str, ...]] = {
@@ -115,14 +122,37 @@ def facing_plane_frame(points: FloatArray, viewpoint: ArrayLike) -> SE3:
     return SE3(frame.rotation, centroid + front * frame.rotation[:, 2])
 
 
-def seen_thickness(points: FloatArray, T_cloud_plane: SE3, floor: float = 0.01) -> float:
+def seen_thickness(
+    points: FloatArray, T_cloud_plane: SE3, tool2d: Tool2D | None = None, floor: float = 0.01
+) -> float:
     """The tool's depth behind its seen surface [m]: twice the seen points' extent along
     the plane normal (2nd to 98th percentile; a round section shows the front half of its
-    depth, a flat one its face and edges), at least ``floor``. An over-estimate keeps the
-    held tool clear of the table."""
+    depth, a flat one its face and edges), at most the widest section of ``tool2d`` (its
+    2D outline in that plane) and at least ``floor``.
+
+    Twice the extent over-estimates what several views see round a section (1.4 times a
+    bottle's 7 cm); held that much too high, a round tool touches the object near its top
+    and tips it over. The plane is the cloud's thinnest direction, so no section is deeper
+    than the tool is wide."""
     local = T_cloud_plane.inverse().apply(points)
     lo, hi = np.percentile(local[:, 2], [2.0, 98.0])
-    return max(floor, 2.0 * float(hi - lo))
+    depth = 2.0 * float(hi - lo)
+    if tool2d is not None:
+        depth = min(depth, widest_section(tool2d))
+    return max(floor, depth)
+
+
+def widest_section(tool2d: Tool2D) -> float:
+    """The widest the 2D tool is across [m]: twice the largest distance from a point of its
+    medial axis (its grasp candidates, kept or rejected) to its outline; infinite when it
+    has none."""
+    from shapely.geometry import Point, Polygon
+
+    axis = np.vstack([tool2d.grasp_points.reshape(-1, 2), tool2d.rejected_grasps.reshape(-1, 2)])
+    if len(axis) == 0:
+        return float("inf")
+    boundary = Polygon(tool2d.outline).exterior
+    return 2.0 * max(boundary.distance(Point(float(x), float(y))) for x, y in axis)
 
 
 def backed_push_points(
@@ -185,6 +215,7 @@ def perceive_tool(
     label: str,
     truth_name: str | None = None,
     rule: BackingRule | None = None,
+    push_spacing: float = PUSH_SPACING,
 ) -> PerceivedTool:
     """One rack object's cloud (world frame [m], normals facing the cameras or None,
     seen from ``viewpoint`` (3,)) as a :class:`PerceivedTool`.
@@ -194,7 +225,7 @@ def perceive_tool(
     (:func:`facing_plane_frame`); ``functional[motion]`` marks the push points a candidate
     of that motion backs (``rule``, or the motion's rule of :data:`MOTION_BACKING` when
     None). A motion without templates gets an
-    all-False mask. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
+    all-False mask. The 2D tool's push points lie ``push_spacing`` [m] apart. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
     for a bad cloud or an unknown motion.
     """
     unknown = sorted(set(templates_by_motion) - set(MOTIONS))
@@ -204,7 +235,7 @@ def perceive_tool(
     view = np.asarray(viewpoint, dtype=float).reshape(3)
     n = None if normals is None else np.asarray(normals, dtype=float)
     frame = facing_plane_frame(p, view)
-    params = DetectParams(T_cloud_plane=frame, viewpoint=view)
+    params = DetectParams(T_cloud_plane=frame, viewpoint=view, push_spacing=push_spacing)
     results: dict[str, DetectionResult] = {}
     try:
         for motion, templates in templates_by_motion.items():
@@ -233,7 +264,7 @@ def perceive_tool(
         T_world_plane=frame,
         tool2d=first.tool2d,
         functional=functional,
-        thickness=seen_thickness(p, frame),
+        thickness=seen_thickness(p, frame, first.tool2d),
         truth_name=truth_name,
     )
 
