@@ -13,7 +13,6 @@ from toolcog.objects.sampling import cast_view, look_at_camera
 from toolcog.perception.matching import FunctionalityCandidate
 from toolcog.perception.template import example_template_sets
 from toolcog.tooluse.perceive_tools import (
-    PUSH_SPACING,
     BackingRule,
     NotATool,
     SeenObject,
@@ -194,13 +193,10 @@ def test_umbrella_crook_pulls(templates) -> None:
     crook = obj.regions_for("pull")[0]
     point = T_WORLD_HUNG.apply(crook.position)
     normal = T_WORLD_HUNG.apply_direction(crook.normal)
-    # push points lie on the outline's straight edges (every PUSH_SPACING): round a 3 cm
-    # crook the nearest to its deepest point can face 50° away from it
+    # push points lie every 2 cm on the outline's edges: round a 3 cm crook the nearest to
+    # its deepest point can face 50° away from it
     assert functional_near(tool, "pull", point, normal, angle=60.0)
-    # the crook's inside (about 17 cm of outline), not the whole tool's 1.3 m
-    usable = tool.tool2d.push_points[tool.usable("pull")]
-    assert len(usable) * PUSH_SPACING <= 0.2 + 1e-9
-    assert np.ptp(usable[:, 0]) < 0.12
+    assert tool.usable("pull").sum() <= 6
 
 
 def test_a_ball_is_no_pushing_tool_and_nothing_crashes(templates) -> None:

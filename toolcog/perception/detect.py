@@ -38,8 +38,6 @@ class DetectParams:
     match: PPF matching parameters for every template (None: those tuned for each
     template's name, see :func:`toolcog.perception.match_params.params_for_template`).
     grasp_spacing: medial-axis grasp interval [m] (0.03 as in Sec. 4.6).
-    push_spacing: interval of the 2D tool's push points along its outline [m] (0.02 as in
-    the paper's planar study).
     T_cloud_plane: the plane of the 2D tool (z its normal), e.g. the table for a tool lying
     on it; the tool's own dominant plane when None.
     outline_resolution: raster cell of the outline [m].
@@ -53,7 +51,6 @@ class DetectParams:
 
     match: MatchParams | None = None
     grasp_spacing: float = 0.03
-    push_spacing: float = 0.02
     T_cloud_plane: SE3 | None = None
     outline_resolution: float = 0.002
     viewpoint: FloatArray | None = None
@@ -165,9 +162,7 @@ def detect(
         else []
     )
     try:
-        tool = Tool2D.from_outline(
-            outline, name, push_spacing=params.push_spacing, grasp_spacing=params.grasp_spacing
-        )
+        tool = Tool2D.from_outline(outline, name, grasp_spacing=params.grasp_spacing)
     except ToolcogError as exc:
         raise ToolcogError(f"{name}: its outline gives no 2D tool ({exc})") from exc
     grasps = grasps_from_tool2d(

@@ -38,12 +38,6 @@ BoolArray = NDArray[np.bool_]
 #: Surface samples per tool before the hidden side is dropped.
 SAMPLES = 20000
 
-#: Push points of a true tool [m]: the paper's planar 0.02, as when the placements were
-#: first drawn, so a seed keeps drawing the same placements (the robot's perceived tools
-#: are finer: toolcog.tooluse.perceive_tools.PUSH_SPACING). For the same reason a true
-#: tool's thickness stays twice its seen extent, not capped by its widest section.
-PUSH_SPACING = 0.02
-
 
 def visible_surface(
     mesh: trimesh.Trimesh, T_world_object: SE3, viewpoint: FloatArray, n: int = SAMPLES
@@ -95,11 +89,11 @@ def true_rack_tools(
         model = next(m for m in models if m.name == name)
         points, normals = visible_surface(model.mesh, pose, viewpoint)
         try:
-            tool = perceive_tool(
-                points, normals, viewpoint, {}, f"true_{name}", name, push_spacing=PUSH_SPACING
-            )
+            tool = perceive_tool(points, normals, viewpoint, {}, f"true_{name}", name)
         except NotATool:
             continue
+        # twice the seen depth, uncapped, as when the placements were first drawn: a seed
+        # keeps drawing the same placements
         thickness = seen_thickness(tool.points, tool.T_world_plane)
         anywhere: dict[str, BoolArray] = {
             motion: np.ones(tool.tool2d.n_push, dtype=bool) for motion in MOTIONS

@@ -34,13 +34,6 @@ from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
 #: about 150 to the table camera at 640x480).
 MIN_OBSTACLE_POINTS = 40
 
-#: Push points of a perceived tool lie this far apart along its outline [m]. Half the
-#: paper's planar 0.02: a tool's marginal plans use the few centimetres at the end of a
-#: shaft or a crook, where a push point 1-2 cm off the one the true tool uses fails IK or
-#: hits the object (seed-23 placements "no tool can do this" in process: 3 of 13 found a
-#: plan at 0.01).
-PUSH_SPACING = 0.01
-
 #: Template names per motion: push forward and sideways use the same flat contact
 #: (the learnt ``push-forward`` and ``push-sideways``); pulling uses the hooks.
 MOTION_TEMPLATES: dict[str, tuple[str, ...]] = {
@@ -215,7 +208,6 @@ def perceive_tool(
     label: str,
     truth_name: str | None = None,
     rule: BackingRule | None = None,
-    push_spacing: float = PUSH_SPACING,
 ) -> PerceivedTool:
     """One rack object's cloud (world frame [m], normals facing the cameras or None,
     seen from ``viewpoint`` (3,)) as a :class:`PerceivedTool`.
@@ -225,7 +217,7 @@ def perceive_tool(
     (:func:`facing_plane_frame`); ``functional[motion]`` marks the push points a candidate
     of that motion backs (``rule``, or the motion's rule of :data:`MOTION_BACKING` when
     None). A motion without templates gets an
-    all-False mask. The 2D tool's push points lie ``push_spacing`` [m] apart. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
+    all-False mask. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
     for a bad cloud or an unknown motion.
     """
     unknown = sorted(set(templates_by_motion) - set(MOTIONS))
@@ -235,7 +227,7 @@ def perceive_tool(
     view = np.asarray(viewpoint, dtype=float).reshape(3)
     n = None if normals is None else np.asarray(normals, dtype=float)
     frame = facing_plane_frame(p, view)
-    params = DetectParams(T_cloud_plane=frame, viewpoint=view, push_spacing=push_spacing)
+    params = DetectParams(T_cloud_plane=frame, viewpoint=view)
     results: dict[str, DetectionResult] = {}
     try:
         for motion, templates in templates_by_motion.items():
