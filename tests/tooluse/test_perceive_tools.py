@@ -96,9 +96,9 @@ def test_the_plane_faces_the_viewer_and_holds_the_outline(l_tool) -> None:
 @pytest.mark.parametrize("name", ["bottle", "umbrella", "l_tool"])
 def test_thickness_is_no_more_than_the_widest_section(name: str, templates) -> None:
     """Two views round a section see more than its front half: twice the seen depth is
-    1.4 times a bottle's. Capped by the widest section, a round tool's thickness comes
-    within 15% of the truth (held too high, it would tip the object over), and never below
-    it (the tool's underside would hit the table)."""
+    1.8 times a bottle's here. Capped by the widest section, a round tool's thickness comes
+    within 15% of the truth (held too high, it would tip the object over), and at most 3%
+    under it (the tool's underside would come down onto the table)."""
     points, normals, viewpoint, obj = hung_views(name)
     tool = perceive_tool(points, normals, viewpoint, templates, "rack0")
     true_depth = float(obj.mesh.extents.min())
