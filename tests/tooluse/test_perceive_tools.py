@@ -119,8 +119,9 @@ def test_l_tool_pushes_at_its_end_and_pulls_at_its_hook(l_tool) -> None:
     hook = obj.regions_for("pull")[0]
     point, normal = T_WORLD_HUNG.apply(hook.position), T_WORLD_HUNG.apply_direction(hook.normal)
     assert functional_near(tool, "pull", point, normal)
-    # candidates back some push points, not all: the hook's inside is no pushing face
-    assert 0 < tool.usable("pull").sum() < 0.25 * tool.tool2d.n_push
+    # candidates back some push points, not all: the hook's inside is no pushing face; the
+    # pull's backing spreads over the bay's two faces (15 cm), not round the outside
+    assert 0 < tool.usable("pull").sum() < 0.4 * tool.tool2d.n_push
     assert tool.usable("push").sum() < tool.tool2d.n_push
 
 
@@ -184,7 +185,8 @@ def test_a_pull_backs_the_whole_face_its_candidate_is_on() -> None:
     # within the reach of the points the candidate backs
     near = backed_push_points(bar, frame, [near_corner], BackingRule(along_face=0.4))
     assert near[side].any() and not near[side].all()
-    assert bar.push_points[near, 1].max() <= bar.push_points[only_near, 1].max() + 0.06 + 1e-9
+    reach = BackingRule().face_reach
+    assert bar.push_points[near, 1].max() <= bar.push_points[only_near, 1].max() + reach + 1e-9
 
 
 def test_umbrella_crook_pulls(templates) -> None:
@@ -196,7 +198,8 @@ def test_umbrella_crook_pulls(templates) -> None:
     # push points lie every 2 cm on the outline's edges: round a 3 cm crook the nearest to
     # its deepest point can face 50° away from it
     assert functional_near(tool, "pull", point, normal, angle=60.0)
-    assert tool.usable("pull").sum() <= 6
+    # the crook's inside and the shaft's face beside it, within the backing's 15 cm
+    assert tool.usable("pull").sum() <= 12
 
 
 def test_a_ball_is_no_pushing_tool_and_nothing_crashes(templates) -> None:

@@ -296,6 +296,31 @@ def test_a_failed_replan_after_the_last_push_leaves_the_outcome_to_the_object(
 
 
 @dataclass
+class SeenOff(ScriptedWorld):
+    """A scripted world whose table camera sees the object ``off`` [m] (+x) its true place."""
+
+    off: float = 0.0
+
+    def see_object(self) -> FloatArray:
+        return self.object_xy + np.array([self.off, 0.0])
+
+
+def test_an_object_seen_near_the_edge_of_the_radius_is_aimed_again(robot: ToolUseRobot) -> None:
+    """The last push ends at the target and the camera sees the object 1.7 cm off: inside
+    the 2 cm, but within the camera's error of its edge, so a re-plan is asked for; 1 cm off
+    is close enough."""
+    sc = scene(*S2_TRIAL1, ("mug", "l_tool"))
+    reports = {}
+    for off in (0.017, 0.01):
+        world = SeenOff(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack, off=off)
+        reports[off] = run_task(sc, world, NoReplans(robot, TEMPLATES), OPTIONS)
+        assert reports[off].success, reports[off].reason  # the object is at the target
+    assert reports[0.017].replans == 1
+    assert reports[0.017].replan_reasons[0].startswith("object 0.017 m from the target")
+    assert reports[0.01].replans == 0
+
+
+@dataclass
 class FirstPushUnreachable(ScriptedWorld):
     """Finds no motion to the start of its first push; then pushes as told."""
 

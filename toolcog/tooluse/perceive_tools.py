@@ -59,9 +59,10 @@ class BackingRule:
     #: ways, while their normals stay within this of its own and they lie within
     #: ``face_reach`` [m] of it (the rest of the face a candidate found: a hook's template
     #: lies at a fixed distance from the bay's wall, but the object may touch the face
-    #: farther out, and a wide one must)
+    #: farther out, and a wide one must: an 8 cm object pulled by the L touches its foot
+    #: 4-10 cm from the shaft, the reach covering the whole foot)
     along_face: float | None = None
-    face_reach: float = 0.06
+    face_reach: float = 0.15
 
 
 #: How a candidate backs push points, per motion: a pull's template marks where a hook's

@@ -118,6 +118,9 @@ class TaskOptions:
         nsim: MCTS simulations per tool.
         seed: MCTS seed (the same seed gives the same plan).
         success_radius: the object within this distance of the target is a success [m].
+        aim_margin: after the plan's last push, the object seen farther than
+            ``success_radius`` less this from the target asks for a re-plan (the table
+            camera's distance errs by up to 5 mm) [m].
         replan_distance: after a push, the object farther than this from where the plan
             expected it triggers a re-plan [m].
         replan_slip_mm: a tool slip in the hand beyond this triggers a re-plan [mm].
@@ -134,6 +137,7 @@ class TaskOptions:
     nsim: int = 800
     seed: int = 0
     success_radius: float = 0.02
+    aim_margin: float = 0.005
     replan_distance: float = 0.02
     replan_slip_mm: float = 5.0
     max_replans: int = 2
@@ -418,7 +422,10 @@ def _use_tool(
                 return None
             why = _why_replan(push, object_xy, done, options, report, last)
             at_target = float(np.linalg.norm(object_xy - task.target))
-            if not why or (at_target <= options.success_radius and not pushes):
+            close_enough = options.success_radius - options.aim_margin
+            if not pushes and not why and at_target > close_enough:
+                why = f"object {at_target:.3f} m from the target"
+            if not why or (at_target <= close_enough and not pushes):
                 continue
             if replans >= options.max_replans:
                 return None  # the outcome tells how far it got
