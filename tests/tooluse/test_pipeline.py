@@ -318,6 +318,8 @@ def test_an_object_seen_near_the_edge_of_the_radius_is_aimed_again(robot: ToolUs
     assert reports[0.017].replans == 1
     assert reports[0.017].replan_reasons[0].startswith("object 0.017 m from the target")
     assert reports[0.01].replans == 0
+    with pytest.raises(ToolcogError, match="aim_margin must lie in"):
+        TaskOptions(aim_margin=0.02)
 
 
 @dataclass

@@ -146,6 +146,18 @@ class TaskOptions:
     max_push_m: float | None = 0.12
     tool_switches: int = 1
 
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.aim_margin < self.success_radius:
+            raise ToolcogError(
+                f"aim_margin must lie in [0, success_radius = {self.success_radius}) m, "
+                f"got {self.aim_margin}"
+            )
+
+    @property
+    def close_enough(self) -> float:
+        """[m] how near the target the object must be seen after the last push."""
+        return self.success_radius - self.aim_margin
+
 
 @dataclass
 class TaskReport:
@@ -420,12 +432,10 @@ def _use_tool(
             except ToolcogError as error:
                 report.fail("perception", f"table after a push: {error}")
                 return None
-            why = _why_replan(push, object_xy, done, options, report, last)
+            target = None if pushes else task.target
+            why = _why_replan(push, object_xy, done, options, report, last, target)
             at_target = float(np.linalg.norm(object_xy - task.target))
-            close_enough = options.success_radius - options.aim_margin
-            if not pushes and not why and at_target > close_enough:
-                why = f"object {at_target:.3f} m from the target"
-            if not why or (at_target <= close_enough and not pushes):
+            if not why or (at_target <= options.close_enough and not pushes):
                 continue
             if replans >= options.max_replans:
                 return None  # the outcome tells how far it got
@@ -473,11 +483,13 @@ def _why_replan(
     options: TaskOptions,
     report: TaskReport,
     last: bool = True,
+    target: FloatArray | None = None,
 ) -> str:
     """Why the plan must be made again after ``push`` (the object seen at ``object_xy``), ""
     when it need not; records what was seen in ``report.pushes``. Short of the ``last``
     piece of a planned push, the next piece aims from where the object is: only a slip of
-    the tool asks for a new plan."""
+    the tool asks for a new plan. After the plan's last push (``target`` given), the object
+    farther than ``options.close_enough`` from the target does too."""
     off = float(np.linalg.norm(object_xy - push.object_to))
     report.pushes.append(
         {
@@ -491,6 +503,10 @@ def _why_replan(
         return f"object {off:.3f} m from where the plan expected it"
     if done.slip_mm > options.replan_slip_mm:
         return f"the tool slipped {done.slip_mm:.1f} mm in the hand"
+    if target is not None:
+        at_target = float(np.linalg.norm(object_xy - target))
+        if at_target > options.close_enough:
+            return f"object {at_target:.3f} m from the target"
     return ""
 
 
