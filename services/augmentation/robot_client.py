@@ -38,6 +38,7 @@ from toolcog_services.bus import Bus
 
 if TYPE_CHECKING:  # the answers' classes need the sim and motion extras: imported on use
     from toolcog.tooluse.hand_check import HandPlan
+    from toolcog.tooluse.rack_bodies import RackBody
     from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice
 
 T = TypeVar("T")
@@ -90,6 +91,7 @@ class ServicePlanner:
         motion: Motion,
         nsim: int,
         seed: int,
+        rack: Sequence[RackBody] = (),
     ) -> ToolChoice:
         request = self._request(
             RobotSolveRequest,
@@ -99,6 +101,7 @@ class ServicePlanner:
             nsim=nsim,
             seed=seed,
             split=self.split,
+            rack=[to_tree(b) for b in rack],
         )
         reply = self._ask(self.keys.augmentation_robot_solve, request, RobotChoiceReply)
         self.last_choice = reply

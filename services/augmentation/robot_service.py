@@ -50,6 +50,7 @@ from toolcog_services.augmentation.robot_solver import (
     RobotCache,
     RobotWorld,
     parse_joints,
+    parse_rack,
     parse_task,
     search_tool,
     world_of,
@@ -178,6 +179,7 @@ class RobotAugmentation:
 
         def search(checkpoint: Callable[[int], None]) -> RobotToolResult:
             tool = self.cache.tool(request.tools[position], f"tools[{position}]")
+            rack = parse_rack(request.rack)
             return search_tool(
                 asked.task,
                 index,
@@ -189,6 +191,7 @@ class RobotAugmentation:
                 seed=request.seed,
                 instance=self.service.instance,
                 progress=checkpoint,
+                rack=rack,
             )
 
         return asked.deadline.in_turn(self._turns, search)

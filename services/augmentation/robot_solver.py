@@ -37,6 +37,7 @@ from toolcog.planar.task import PlanarTask
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 
 if TYPE_CHECKING:  # the robot's modules need the sim and motion extras: imported on use
+    from toolcog.tooluse.rack_bodies import RackBody
     from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
 K = TypeVar("K", bound=Hashable)
@@ -225,6 +226,24 @@ def parse_tool(tree: dict[str, Any], where: str = "tool") -> PerceivedTool:
     return tool
 
 
+def parse_rack(trees: Sequence[dict[str, Any]]) -> tuple[RackBody, ...]:
+    """The rack bodies of a request; raises ToolcogError naming the bad one."""
+    from toolcog.tooluse.rack_bodies import RackBody
+
+    bodies = []
+    for i, tree in enumerate(trees):
+        where = f"rack[{i}]"
+        body: RackBody = from_tree(RackBody, tree, where)
+        _shape(np.asarray(body.points), (None, 3), f"{where}.points")
+        if len(body.points) > MAX_CLOUD_POINTS:
+            raise ToolcogError(
+                f"{where}.points: at most {MAX_CLOUD_POINTS} points, got {len(body.points)}"
+            )
+        check_cloud_extent(f"{where}.points", body.points)
+        bodies.append(body)
+    return tuple(bodies)
+
+
 def parse_joints(tree: dict[str, Any], n: int, where: str = "q_grasp") -> FloatArray:
     """(n,) planning joints of a request."""
     q: np.ndarray = from_tree(np.ndarray, tree, where)
@@ -247,13 +266,14 @@ def search_tool(
     seed: int,
     instance: str,
     progress: Callable[[int], None] | None = None,
+    rack: Sequence[RackBody] = (),
 ) -> RobotToolResult:
-    """One tool's :func:`~toolcog.tooluse.robot_solve.solve_tool` as a result message;
-    ``instance`` labels who searched it."""
+    """One tool's :func:`~toolcog.tooluse.robot_solve.solve_tool` as a result message
+    (its pick clear of the other ``rack`` bodies); ``instance`` labels who searched it."""
     from toolcog.tooluse.robot_solve import solve_tool
 
     start = time.perf_counter()
-    found = solve_tool(task, tool, robot, motion, method, nsim, seed, progress=progress)
+    found = solve_tool(task, tool, robot, motion, method, nsim, seed, progress=progress, rack=rack)
     return RobotToolResult(
         index=index,
         tool=tool.label,

@@ -33,6 +33,7 @@ from toolcog.tooluse.hand_check import HandPlan
 from toolcog.tooluse.perceive_tools import RackPerception, TablePerception
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.pipeline import Outcome
+from toolcog.tooluse.rack_bodies import RackBody
 from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice, ToolPlan, ToolPush
 from toolcog.tooluse.task_actions import CLEAR_VIEW
 from toolcog_services.ask import ServiceError, ask
@@ -168,10 +169,16 @@ class StackPlanner:
         return self.augmentation.by_hand(task, motion)
 
     def choose(
-        self, task: PlanarTask, tools: Sequence[PerceivedTool], motion: Motion, nsim: int, seed: int
+        self,
+        task: PlanarTask,
+        tools: Sequence[PerceivedTool],
+        motion: Motion,
+        nsim: int,
+        seed: int,
+        rack: Sequence[RackBody] = (),
     ) -> ToolChoice:
         self._count("choice")
-        return self.augmentation.choose(task, tools, motion, nsim, seed)
+        return self.augmentation.choose(task, tools, motion, nsim, seed, rack)
 
     def replan(
         self,

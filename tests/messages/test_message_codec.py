@@ -288,3 +288,18 @@ def test_array_spec_wildcards() -> None:
         spec.check("rgb", np.zeros((2, 7, 4), np.uint8))
     with pytest.raises(ArrayCodecError, match="dtype"):
         spec.check("rgb", np.zeros((2, 7, 3), np.float32))
+
+
+def test_a_version_1_robot_solve_request_is_read_without_rack_bodies() -> None:
+    from toolcog.messages.tooluse import RobotSolveRequest
+
+    body = {"label": "rack1", "points": [[0.0, 0.0, 0.0]] * 10}
+    new = RobotSolveRequest(task={}, tools=[{"label": "rack0"}], motion="push", rack=[body])
+    assert peek_type(encode(new)) == ("RobotSolveRequest", 2)
+    assert decode(encode(new), RobotSolveRequest).rack == [body]
+    header, data = split(encode(new))
+    header["version"] = 1
+    with pytest.raises(MessageError, match="version 1 has no field rack"):
+        decode(join(header, data), RobotSolveRequest)
+    del header["body"]["rack"]
+    assert decode(join(header, data), RobotSolveRequest).rack == []

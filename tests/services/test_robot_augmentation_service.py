@@ -21,7 +21,9 @@ from toolcog.messages.tooluse import HandRequest, RobotPlan, RobotSolveRequest
 from toolcog.messages.tree import to_tree
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import plan_by_hand
+from toolcog.tooluse.rack_bodies import RackBody
 from toolcog.tooluse.replan import replan_held
+from toolcog.tooluse.robot_problem import FAIL_NEIGHBOUR
 from toolcog.tooluse.robot_solve import ToolChoice, choose_tool
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
 from toolcog_services.augmentation.robot_client import ServicePlanner
@@ -85,6 +87,18 @@ def test_choice_through_the_service_is_the_librarys(one: Stack, direct: ToolChoi
     assert one.services[0].robot.cache.builds == 1
 
 
+def test_the_rack_bodies_reach_the_search(one: Stack, robot: ToolUseRobot) -> None:
+    # Every seen rack object travels with the request: a slab 3 cm above the hung L (rack0)
+    # leaves its pick no room to lift, as in the library's search with the same bodies.
+    xs, ys = np.meshgrid(np.arange(-0.1, 0.4, 0.005), np.arange(-1.03, -1.0, 0.005))
+    slab = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, 1.23)])
+    rack = [RackBody(t.label, t.points) for t in TOOLS] + [RackBody("rack2", slab)]
+    choice = one.planner.choose(TASK, TOOLS[:1], "push", NSIM, 0, rack)
+    among = robot.with_obstacles(TASK.obstacles)
+    assert same_choice(choice, choose_tool(TASK, TOOLS[:1], among, "push", nsim=NSIM, rack=rack))
+    assert choice.best is None and FAIL_NEIGHBOUR in choice.reason
+
+
 def test_two_instances_give_the_choice_one_gives(direct: ToolChoice) -> None:
     stack = Stack("a", "b")
     try:
@@ -142,6 +156,10 @@ def _bad_tool_tree(**change: Any) -> dict[str, Any]:
         ),
         (_solve_request(tools=[_bad_tool_tree(points=np.zeros((4, 2)))]), "points"),
         (_solve_request(task={**to_tree(TASK), "target": [1.0]}), "task.target"),
+        (
+            _solve_request(rack=[{"label": "rack5", "points": to_tree(np.full((20, 3), np.nan))}]),
+            "rack[0]",
+        ),
     ],
 )
 def test_bad_input_is_refused_and_the_instance_serves_on(

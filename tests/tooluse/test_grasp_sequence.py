@@ -177,3 +177,10 @@ def test_a_round_tool_is_grasped_at_its_widest_chord_short_of_what_is_behind_it(
     raised = [(np.array([0.0, 0.0, 0.02]), np.array([0.0, 0.0, 1.0]))]
     short = fitted_grasp_pose(candidate, cloud, (0, 0, -1), params, raised)
     assert short.translation[2] == pytest.approx(0.02 + 0.025, abs=3e-3)
+
+
+def test_a_pick_tries_the_full_lift_then_the_least() -> None:
+    assert GraspParams().lifts == (0.05, 0.02)
+    assert GraspParams(lift=0.03, min_lift=0.03).lifts == (0.03,)
+    with pytest.raises(ToolcogError, match="min_lift"):
+        GraspParams(lift=0.02, min_lift=0.03)

@@ -3,6 +3,8 @@ hand it over (a cloud of its seen face, its plane frame, its 2D tool), no SAPIEN
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -13,7 +15,8 @@ from toolcog.planar.geometry2d import points_in_polygons
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.planar.tool2d import Tool2D
 from toolcog.tooluse.perceived_tool import PerceivedTool
-from toolcog.tooluse.robot_problem import RobotToolProblem
+from toolcog.tooluse.rack_bodies import RackBody, neighbour_shapes
+from toolcog.tooluse.robot_problem import FAIL_NEIGHBOUR, RobotToolProblem
 from toolcog.tooluse.robot_solve import NO_TOOL, choose_tool, solve_tool
 from toolcog.tooluse.robot_space import RobotToolSpace
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
@@ -203,16 +206,21 @@ def test_the_pick_lifts_with_the_fingers_closed_on_the_tool(robot: ToolUseRobot)
     from toolcog.motion.planning_scene import Box
 
     # A peg-like box behind the blade's grasp (orientation 0 of grasp 7, the fingers
-    # closing along x), 6 cm to its left and above it: the open fingers rising by the lift
-    # would meet it, the fingers closed on the 3 cm blade clear it.
-    problem = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push")
+    # closing along x), 6 cm to its left and above it: the open fingers rising by the full
+    # 5 cm lift (no lower one tried) would meet it, the fingers closed on the 3 cm blade
+    # clear it.
+    grasp = robot.params.grasp
+    params = dataclasses.replace(
+        robot.params, grasp=dataclasses.replace(grasp, min_lift=grasp.lift)
+    )
+    problem = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push", params)
     go = 14
     T = problem._world_tcp(go)
     assert abs(T.rotation[0, 1]) > 0.9  # the fingers close along world x
     assert problem._held_width(go // 2) == pytest.approx(0.04, abs=0.002)
     centre = T.translation + np.array([-0.06, -0.03, 0.035])
     peg = Box("peg", (0.02, 0.06, 0.02), SE3.from_translation(centre))
-    beside = ToolUseRobot(robot.config, robot.layout, (), robot.params, (peg,))
+    beside = ToolUseRobot(robot.config, robot.layout, (), params, (peg,))
     assert (
         RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), beside, "push").rack_grasp(go).q
         is not None
@@ -220,6 +228,45 @@ def test_the_pick_lifts_with_the_fingers_closed_on_the_tool(robot: ToolUseRobot)
     wide_open = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), beside, "push")
     wide_open._held_width = lambda g: robot.config.gripper.open_width  # type: ignore[method-assign]
     assert wide_open.rack_grasp(go).q is None
+
+
+def slab_above(gap: float, label: str = "above") -> RackBody:
+    """Another rack object as a cloud: a 1 cm slab along the whole board, its underside
+    ``gap`` [m] above the L's top edge (z = 1.2 m), as deep as the L's seen face."""
+    xs, ys = np.meshgrid(np.arange(-0.1, 0.4, 0.005), np.arange(-1.03, -1.0, 0.005))
+    underside = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, 1.2 + gap)])
+    return RackBody(label, np.vstack([underside, underside + np.array([0.0, 0.0, 0.01])]))
+
+
+def test_a_tool_hung_under_another_is_lifted_less_or_not_taken(robot: ToolUseRobot) -> None:
+    lift, low = robot.params.grasp.lift, robot.params.grasp.min_lift
+    t = task(S2_OBJECT, S2_TARGET)
+
+    def picks(neighbours: list[RackBody]) -> tuple[dict[int, float], RobotToolProblem]:
+        shapes = neighbour_shapes(neighbours, "rack0")
+        problem = RobotToolProblem(t, rack_tool(), robot, "push", neighbours=shapes)
+        grasps = {go: problem.rack_grasp(go) for go in range(problem.n_go)}
+        return {go: g.lift for go, g in grasps.items() if g.q is not None}, problem
+
+    free, _ = picks([])
+    assert free and set(free.values()) == {lift}
+    # 6 cm of room above: the same grasps, lifted only min_lift.
+    roomy, _ = picks([slab_above(0.06)])
+    assert set(roomy) == set(free) and set(roomy.values()) == {low}
+    # 3 cm: the tool rising even min_lift (or the hand round it) meets the slab.
+    tight, problem = picks([slab_above(0.03)])
+    assert not tight and problem.failures[FAIL_NEIGHBOUR] == len(free)
+    # A tool is never its own neighbour.
+    same, _ = picks([slab_above(0.03, label="rack0")])
+    assert same == free
+
+
+def test_the_plan_carries_the_pick_lift(robot: ToolUseRobot) -> None:
+    t = task(S2_OBJECT, S2_TARGET)
+    roomy = solve_tool(t, rack_tool(), robot, "push", nsim=60, rack=[slab_above(0.06)])
+    assert roomy.plan is not None and roomy.plan.lift == robot.params.grasp.min_lift
+    tight = solve_tool(t, rack_tool(), robot, "push", nsim=60, rack=[slab_above(0.03)])
+    assert not tight.feasible and FAIL_NEIGHBOUR in tight.reason
 
 
 def test_a_held_grasp_is_not_taken_from_the_rack_again(robot: ToolUseRobot) -> None:

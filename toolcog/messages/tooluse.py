@@ -34,6 +34,8 @@ ROBOT_NAME = r"^[A-Za-z0-9_][A-Za-z0-9_\-]*$"
 MAX_FIXTURES = 64
 #: Most tools in one request (RequestBounds.max_tools bounds it further per instance).
 MAX_ROBOT_TOOLS = 64
+#: The field version 2 of the robot solve messages added (a v1 request has no rack bodies).
+_RACK_ADDED = frozenset({"rack"})
 
 
 def _finite(values: list[float], what: str) -> list[float]:
@@ -90,6 +92,12 @@ class _Tools(_Search):
         description="to_tree(PerceivedTool) of each candidate tool, in order; labels unique.",
     )
     method: Literal["mcts", "exhaustive"] = Field(default="mcts", description="The search.")
+    rack: list[dict[str, Any]] = Field(
+        default_factory=list,
+        max_length=MAX_ROBOT_TOOLS,
+        description="to_tree(RackBody) of every object seen on the rack: each tool's pick "
+        "keeps clear of the others (v2; empty: none known).",
+    )
 
     @model_validator(mode="after")
     def _unique_labels(self) -> _Tools:
@@ -112,7 +120,8 @@ class RobotSolveRequest(_Tools):
     """
 
     MESSAGE_TYPE: ClassVar[str] = "RobotSolveRequest"
-    MESSAGE_VERSION: ClassVar[int] = 1
+    MESSAGE_VERSION: ClassVar[int] = 2
+    READS_OLDER: ClassVar[dict[int, frozenset[str]]] = {1: _RACK_ADDED}
 
     split: bool = Field(default=True, description="Whether tools may go to other instances.")
 
@@ -122,7 +131,8 @@ class RobotSolvePart(_Tools):
     """Query on ``…/augmentation/robot/part/<instance>``: a share of a split solve."""
 
     MESSAGE_TYPE: ClassVar[str] = "RobotSolvePart"
-    MESSAGE_VERSION: ClassVar[int] = 1
+    MESSAGE_VERSION: ClassVar[int] = 2
+    READS_OLDER: ClassVar[dict[int, frozenset[str]]] = {1: _RACK_ADDED}
 
     indices: list[int] = Field(description="Position of each tool in the original request.")
 

@@ -39,6 +39,9 @@ class GraspParams:
         pre_grasp: stand-off of the pre-grasp pose before the grasp, along the approach [m].
         depth: how far the TCP goes past the tool's seen surface along the approach [m].
         lift: lift distance after closing [m].
+        min_lift: the least lift that takes a hung tool off its pegs (a peg is a 2 cm box
+            under the hook's bay), for where a neighbour above leaves no room for ``lift``
+            [m].
         retreat: distance moved away after the lift [m].
         speed: mean speed of the straight Cartesian moves [m/s].
         neighbourhood: radius of the tool points that give a candidate's surface [m].
@@ -48,6 +51,7 @@ class GraspParams:
     pre_grasp: float = 0.10
     depth: float = 0.012
     lift: float = 0.05
+    min_lift: float = 0.02
     retreat: float = 0.15
     speed: float = 0.08
     neighbourhood: float = 0.015
@@ -62,7 +66,16 @@ class GraspParams:
             neighbourhood=self.neighbourhood,
             opening=self.opening,
         )
-        require_non_negative("grasp", lift=self.lift, retreat=self.retreat)
+        require_non_negative("grasp", lift=self.lift, min_lift=self.min_lift, retreat=self.retreat)
+        if self.min_lift > self.lift:
+            raise ToolcogError(
+                f"grasp min_lift ({self.min_lift}) must not exceed lift ({self.lift})"
+            )
+
+    @property
+    def lifts(self) -> tuple[float, ...]:
+        """The lifts a pick tries, highest first: ``lift``, then ``min_lift`` [m]."""
+        return (self.lift,) if self.min_lift == self.lift else (self.lift, self.min_lift)
 
 
 def depth_for_thickness(

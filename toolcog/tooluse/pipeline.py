@@ -31,6 +31,7 @@ from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.planner import TaskPlanner
 from toolcog.tooluse.push_segments import split_pushes
+from toolcog.tooluse.rack_bodies import rack_bodies
 from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush
 from toolcog.tooluse.scene import OBJECT_RADIUS, Scene, default_motion
 
@@ -327,8 +328,9 @@ def _run(
     tools = list(rack.tools)
     report.tools = tuple(tools)
     world.snapshot("rack")
+    bodies = rack_bodies(seen)
     choice: ToolChoice = stages.run(
-        "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed
+        "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
     )
     report.choice = choice
     if choice.best is None or choice.best.plan is None:
@@ -357,7 +359,7 @@ def _run(
             task.name, Circle(stuck.object_xy, OBJECT_RADIUS), task.target, task.obstacles
         )
         other = stages.run(
-            "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed
+            "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
         )
         if other.best is None or other.best.plan is None:
             report.fail(stuck.stage, f"{stuck.reason}; no other tool can do it from here")

@@ -20,6 +20,7 @@ from toolcog.tooluse.grasp_balance import holdable_grasps
 from toolcog.tooluse.hand_check import HandPlan, plan_by_hand
 from toolcog.tooluse.perceive_tools import RackPerception, perceive_rack
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
+from toolcog.tooluse.rack_bodies import RackBody
 from toolcog.tooluse.replan import replan_held
 from toolcog.tooluse.robot_solve import ToolAugmentation, ToolChoice, choose_tool
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
@@ -43,8 +44,10 @@ class TaskPlanner(Protocol):
         motion: Motion,
         nsim: int,
         seed: int,
+        rack: Sequence[RackBody] = (),
     ) -> ToolChoice:
-        """Every tool's augmentation for ``task``, and the best by utility."""
+        """Every tool's augmentation for ``task``, and the best by utility; each pick keeps
+        clear of the other ``rack`` bodies (every object seen on the rack)."""
         ...
 
     def replan(
@@ -87,9 +90,10 @@ class LocalPlanner:
         motion: Motion,
         nsim: int,
         seed: int,
+        rack: Sequence[RackBody] = (),
     ) -> ToolChoice:
         among = self.robot.with_obstacles(task.obstacles)
-        return choose_tool(task, tools, among, motion, nsim=nsim, seed=seed)
+        return choose_tool(task, tools, among, motion, nsim=nsim, seed=seed, rack=rack)
 
     def replan(
         self,

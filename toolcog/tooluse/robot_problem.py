@@ -19,8 +19,8 @@ tool's outline on the table plane, :mod:`toolcog.planar.sweep`) and the real rob
 5. The reward of Alg. 4: ``min(1, c1 L_min) + c2`` with L_min the smallest det(JJ^T) of the
    6 x n TCP Jacobian along the sweep; two legs through a via point as eq. 23.
 
-The rack grasp itself is checked first (IK at the grasp and pre-grasp, collision-free): a
-grasp the robot cannot take from the rack scores 0. Actions are index tuples as in
+The rack grasp itself is checked first (IK along the whole pick, collision-free, the other
+objects on the rack included): a grasp the robot cannot take from the rack scores 0. Actions are index tuples as in
 :class:`~toolcog.planar.problem.PlanarProblem`: ``go = 2 g + o``, push point ``p``; with
 via points ``(go, v, p1, p2)``. Each push is checked once and cached per (go, leg), so an
 MCTS revisit is a look-up; the cheap stages (2D geometry, reach) are vectorised per leg.
@@ -30,7 +30,7 @@ World frame: x towards the table, y left, z up; metres, radians.
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import coal
 import numpy as np
@@ -44,15 +44,16 @@ from toolcog.planar.routes import plan_routes
 from toolcog.planar.sweep import ToolSweep, outline_clear_of_object, tool_hits_task, tool_sweep
 from toolcog.planar.task import PlanarTask
 from toolcog.planar.tool2d import chord_across
-from toolcog.tooluse.grasp_sequence import fitted_grasp_pose, plan_grasp_sequence
+from toolcog.tooluse.grasp_sequence import GraspParams, fitted_grasp_pose, plan_grasp_sequence
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.robot_params import ToolUseParams
-from toolcog.tooluse.tooluse_robot import RigidShapes, ToolUseRobot, shapes_overlap
+from toolcog.tooluse.tooluse_robot import RigidShapes, Shapes, ToolUseRobot, shapes_overlap
 
 BoolArray = NDArray[np.bool_]
 
 #: Why a push or a grasp is infeasible (keys of ``RobotToolProblem.failures``).
 FAIL_RACK = "rack grasp out of reach or in collision"
+FAIL_NEIGHBOUR = "rack grasp touches another rack object"
 FAIL_2D = "tool outline hits the object or an obstacle"
 FAIL_REACH = "hand beyond the arm's reach"
 FAIL_TOOL_WORLD = "tool hits the rack"
@@ -61,8 +62,6 @@ FAIL_JUMP = "IK jumps between branches along the push"
 FAIL_COLLISION = "robot collides with the world or itself"
 FAIL_TOOL_ARM = "held tool hits the arm"
 FAIL_OBJECT = "robot hits the pushed object"
-#: Index of the grasp among :meth:`RobotToolProblem._pick_poses`.
-PICK_GRASP_SAMPLE = 3
 #: Opening [m] left beyond the tool's width by the fingers closed on it, in the pick's
 #: checks after the grasp (they close on the tool before it is lifted off the pegs).
 HELD_SLACK = 0.01
@@ -73,12 +72,14 @@ class RackGrasp:
     """Grasp ``go`` taken from the rack.
 
     T_world_tcp: TCP at the grasp; T_plane_tcp: the same in the tool's plane frame;
-    q: planning joints (n,) at the grasp, None when the robot cannot take it.
+    q: planning joints (n,) at the grasp, None when the robot cannot take it; lift: the
+    pick's lift off the pegs [m] (0 when it cannot be taken).
     """
 
     T_world_tcp: SE3
     T_plane_tcp: SE3
     q: FloatArray | None
+    lift: float = GraspParams().lift
 
 
 @dataclass(frozen=True)
@@ -112,12 +113,14 @@ class RobotToolProblem:
         robot: ToolUseRobot,
         motion: Motion,
         params: ToolUseParams | None = None,
+        neighbours: Shapes | None = None,
     ):
         self.task = task
         self.tool = tool
         self.robot = robot
         self.motion = motion
         self.params = params or robot.params
+        self.neighbours = neighbours if neighbours is not None else Shapes.at_poses([])
         self.legs, self.routes = plan_routes(
             task, self.params.via_distance, self.params.farther_vias
         )
@@ -192,40 +195,82 @@ class RobotToolProblem:
         (from home, with seeded restarts), then warm-started in straight lines in to the
         grasp with the fingers open, up by the lift and out by the retreat with them closed
         on the tool (:func:`plan_grasp_sequence`; a hand as wide as olivia's, rising beside
-        a peg, hits it), collision-free throughout."""
+        a peg, hits it), collision-free throughout: the robot against the world and the
+        other rack objects (``neighbours``), the lifted tool against those objects. The
+        lift is the highest of ``params.grasp.lifts`` that passes (a tool hung under
+        another has little room above)."""
         grasp = self._rack.get(go)
         if grasp is not None:
             return grasp
-        robot, tool = self.robot, self.tool
         T_world_tcp = self._world_tcp(go)
-        T_plane_tcp = tool.T_world_plane.inverse() @ T_world_tcp
-        rng = np.random.default_rng(1000 + go)
-        start = robot.config.home.copy()
+        T_plane_tcp = self.tool.T_world_plane.inverse() @ T_world_tcp
+        q_grasp, lift = self._pick(go, T_world_tcp, T_plane_tcp)
+        planning = None if q_grasp is None else self.robot.config.planning_from_full(q_grasp)
+        grasp = RackGrasp(T_world_tcp, T_plane_tcp, planning, lift)
+        self._rack[go] = grasp
+        return grasp
+
+    def _pick(self, go: int, T_world_tcp: SE3, T_plane_tcp: SE3) -> tuple[FloatArray | None, float]:
+        """The full configuration at grasp ``go`` and the pick's lift [m], or (None, 0.0)
+        with the failure counted when no lift's pick passes."""
+        robot = self.robot
         gripper = robot.config.gripper
         fingers = np.asarray(gripper.q_indices, dtype=int)
+        start = robot.config.home.copy()
         start[fingers] = gripper.joint_positions(gripper.open_width)
-        q, q_grasp = start, None
-        for k, target in enumerate(self._pick_poses(T_world_tcp)):
-            if k == PICK_GRASP_SAMPLE + 1:
-                q = q.copy()
-                q[fingers] = gripper.joint_positions(self._held_width(go // 2))
-            found = robot.solve_tcp(target, q, rng, self.params.ik_restarts if k == 0 else 0)
+        rng = np.random.default_rng(1000 + go)
+        sequence = plan_grasp_sequence(T_world_tcp, self.params.grasp)
+        inward = [sequence.pre_grasp, *_between(sequence.pre_grasp, sequence.grasp, 3)]
+        q_grasp, why = self._walk(inward, start, rng, None)
+        if q_grasp is None:
+            self.failures[why] += 1
+            return None, 0.0
+        held = q_grasp.copy()
+        held[fingers] = gripper.joint_positions(self._held_width(go // 2))
+        for lift in self.params.grasp.lifts:
+            sequence = plan_grasp_sequence(T_world_tcp, replace(self.params.grasp, lift=lift))
+            outward = [
+                *_between(sequence.grasp, sequence.lifted, 2),
+                *_between(sequence.lifted, sequence.retreated, 2),
+            ]
+            out, why = self._walk(outward, held, rng, T_plane_tcp)
+            if out is not None:
+                return q_grasp, lift
+        self.failures[why] += 1
+        return None, 0.0
+
+    def _walk(
+        self,
+        poses: list[SE3],
+        q_start: FloatArray,
+        rng: np.random.Generator,
+        T_plane_tcp: SE3 | None,
+    ) -> tuple[FloatArray | None, str]:
+        """IK through the TCP ``poses`` in order from ``q_start`` (seeded restarts for the
+        first when it is the pre-grasp: ``T_plane_tcp`` None), each collision-free and no
+        branch jump; with ``T_plane_tcp`` the tool moves with the hand, clear of the other
+        rack objects. The last configuration and "", or None and the failure."""
+        robot, neighbours = self.robot, self.neighbours
+        margin = self.params.world_margin
+        q, first = q_start, T_plane_tcp is None
+        for k, target in enumerate(poses):
+            restarts = self.params.ik_restarts if first and k == 0 else 0
+            found = robot.solve_tcp(target, q, rng, restarts)
             if (
                 found is None
                 or robot.collides_with_world(found)
-                or (k > 0 and _jump(found, q, robot))
+                or ((k > 0 or not first) and _jump(found, q, robot))
             ):
-                q_grasp = None
-                break
+                return None, FAIL_RACK
+            if robot.hits(found, [(neighbours, False)]) is not None:
+                return None, FAIL_NEIGHBOUR
+            if T_plane_tcp is not None:
+                T_world_plane = target @ T_plane_tcp.inverse()
+                tool = self.pieces.placed(T_world_plane.rotation, T_world_plane.translation)
+                if shapes_overlap(tool, neighbours, margin):
+                    return None, FAIL_NEIGHBOUR
             q = found
-            if k == PICK_GRASP_SAMPLE:
-                q_grasp = q
-        if q_grasp is None:
-            self.failures[FAIL_RACK] += 1
-        planning = None if q_grasp is None else robot.config.planning_from_full(q_grasp)
-        grasp = RackGrasp(T_world_tcp, T_plane_tcp, planning)
-        self._rack[go] = grasp
-        return grasp
+        return q, ""
 
     def _held_width(self, g: int) -> float:
         """The fingers' opening [m] once closed on the tool at grasp candidate ``g``: its
@@ -234,21 +279,6 @@ class RobotToolProblem:
         reach = 0.5 * gripper.open_width
         width = chord_across(tool2d.outline, tool2d.grasp_points[g], tool2d.grasp_axes[g], reach)
         return min(gripper.open_width, width + HELD_SLACK)
-
-    def _pick_poses(self, T_world_tcp: SE3) -> list[SE3]:
-        """The TCP poses a pick passes, in order: the pre-grasp and 3 samples in to the
-        grasp (the grasp at PICK_GRASP_SAMPLE), 2 up the lift, 2 out along the retreat."""
-        sequence = plan_grasp_sequence(T_world_tcp, self.params.grasp)
-        legs = (
-            (sequence.pre_grasp, sequence.grasp, 3),
-            (sequence.grasp, sequence.lifted, 2),
-            (sequence.lifted, sequence.retreated, 2),
-        )
-        poses = [sequence.pre_grasp]
-        for a, b, samples in legs:
-            for s in np.arange(1, samples + 1) / samples:
-                poses.append(SE3(a.rotation, (1.0 - s) * a.translation + s * b.translation))
-        return poses
 
     # --- the cheap stages, per leg --------------------------------------------------------
     def leg_sweep(self, leg: int) -> tuple[ToolSweep, BoolArray]:
@@ -530,6 +560,15 @@ def _proper_pose(rotation: FloatArray, translation: FloatArray) -> SE3:
     object.__setattr__(pose, "rotation", rotation)
     object.__setattr__(pose, "translation", translation)
     return pose
+
+
+def _between(a: SE3, b: SE3, samples: int) -> list[SE3]:
+    """``samples`` poses evenly along the straight line from ``a`` (left out) to ``b``,
+    with ``a``'s rotation (the pick's straight moves keep the hand's)."""
+    return [
+        SE3(a.rotation, (1.0 - s) * a.translation + s * b.translation)
+        for s in np.arange(1, samples + 1) / samples
+    ]
 
 
 def _jump(q: FloatArray, previous: FloatArray, robot: ToolUseRobot) -> bool:

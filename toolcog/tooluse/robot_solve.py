@@ -20,7 +20,9 @@ from toolcog.augmentation.mcts import mcts
 from toolcog.errors import ToolcogError
 from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.planar.task import PlanarTask
+from toolcog.tooluse.grasp_sequence import GraspParams
 from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
+from toolcog.tooluse.rack_bodies import RackBody, neighbour_shapes
 from toolcog.tooluse.robot_params import ToolUseParams
 from toolcog.tooluse.robot_problem import FAIL_2D, FAIL_REACH, PushOutcome, RobotToolProblem
 from toolcog.tooluse.robot_space import DEFAULT_BOUNDS, RobotToolSpace
@@ -78,6 +80,7 @@ class ToolPlan:
         T_tcp_plane: the tool's plane frame in the TCP frame, as planned.
         q_grasp: (n,) planning joints at the rack grasp.
         pushes: the pushes in order.
+        lift: how far the pick lifts the tool off the rack before it backs out [m].
     """
 
     tool: str
@@ -91,6 +94,7 @@ class ToolPlan:
     T_tcp_plane: SE3
     q_grasp: FloatArray
     pushes: tuple[ToolPush, ...]
+    lift: float = GraspParams().lift
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -105,6 +109,7 @@ class ToolPlan:
             "T_tcp_plane": _pose(self.T_tcp_plane),
             "q_grasp": _floats(self.q_grasp),
             "pushes": [p.to_dict() for p in self.pushes],
+            "lift": self.lift,
         }
 
 
@@ -192,10 +197,13 @@ def solve_tool(
     bounds: Sequence[str] = DEFAULT_BOUNDS,
     prune_dominated: bool = True,
     greedy_rollouts: bool = True,
+    rack: Sequence[RackBody] = (),
 ) -> ToolAugmentation:
     """The best grasp, orientation and push points of ``tool`` for ``task`` on ``robot``.
 
     ``robot`` must be built with the task's obstacles (``ToolUseRobot.with_obstacles``).
+    ``rack``: every object seen on the rack (``tool`` among them or not); the pick keeps
+    clear of all but ``tool`` (:mod:`toolcog.tooluse.rack_bodies`).
     ``progress``: called after each MCTS simulation with their count; it may raise to stop
     the search. ``bounds``: which MCTS bounds to use (see :mod:`toolcog.tooluse.robot_space`);
     ``prune_dominated`` / ``greedy_rollouts``: see :func:`toolcog.augmentation.mcts.mcts`.
@@ -209,7 +217,8 @@ def solve_tool(
     if seed < 0:
         raise ToolcogError(f"seed must be a non-negative integer, got {seed}")
     started = time.perf_counter()
-    problem = RobotToolProblem(task, tool, robot, motion, params)
+    neighbours = neighbour_shapes(rack, tool.label)
+    problem = RobotToolProblem(task, tool, robot, motion, params, neighbours)
     if method == "mcts":
         utilities, evaluations, bounded = _search_mcts(
             problem, nsim, seed, progress, bounds, prune_dominated, greedy_rollouts
@@ -268,10 +277,15 @@ def choose_tool(
     seed: int = 0,
     params: ToolUseParams | None = None,
     progress: Callable[[int], None] | None = None,
+    rack: Sequence[RackBody] = (),
 ) -> ToolChoice:
-    """Search every tool; the highest utility wins (ties: the first in ``tools``)."""
+    """Search every tool; the highest utility wins (ties: the first in ``tools``).
+    ``rack``: every object seen on the rack, as in :func:`solve_tool`."""
     return choice_of(
-        [solve_tool(task, t, robot, motion, method, nsim, seed, params, progress) for t in tools]
+        [
+            solve_tool(task, t, robot, motion, method, nsim, seed, params, progress, rack=rack)
+            for t in tools
+        ]
     )
 
 
@@ -375,6 +389,7 @@ def describe_plan(problem: RobotToolProblem, action: tuple[int, ...], utility: f
         pushes=tuple(
             _describe_push(problem, problem.push(go, p, leg), p, leg) for p, leg in pushes
         ),
+        lift=rack.lift,
     )
 
 
