@@ -51,6 +51,12 @@ def test_the_cloud_may_come_in_any_frame(cloud: np.ndarray, planned) -> None:
     assert again.plan.utility == pytest.approx(planned.plan.utility, rel=0.05)
 
 
+def test_an_object_hung_in_front_of_the_tool_blocks_its_pick(cloud: np.ndarray) -> None:
+    in_front = cloud + np.array([0.0, 0.05, 0.0])  # another tool 5 cm nearer the robot
+    blocked = plan_tool_use(cloud, *S2_TRIAL1, viewpoint=VIEWPOINT, nsim=100, beside=[in_front])
+    assert not blocked.feasible and "another rack object" in blocked.reason
+
+
 def test_out_of_reach_is_infeasible_with_a_reason(cloud: np.ndarray) -> None:
     far = plan_tool_use(cloud, (1.25, 0.8), (1.3, 0.9), viewpoint=VIEWPOINT, nsim=100)
     assert not far.feasible and far.reason and far.trajectories == ()

@@ -34,6 +34,7 @@ from toolcog.planar.task import Circle, PlanarTask, check_task_geometry
 from toolcog.tooluse.grasp_balance import holdable_grasps
 from toolcog.tooluse.perceive_tools import perceive_tool
 from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
+from toolcog.tooluse.rack_bodies import RackBody
 from toolcog.tooluse.robot_solve import ToolAugmentation, ToolPlan, solve_tool
 from toolcog.tooluse.scene import OBJECT_RADIUS, OBSTACLE_RADIUS, default_motion
 from toolcog.tooluse.tool_motion import TOUCH_FRAME, held_tool, push_motion
@@ -85,6 +86,7 @@ def plan_tool_use(
     layout: WorldLayout | None = None,
     nsim: int = 800,
     seed: int = 0,
+    beside: Sequence[ArrayLike] = (),
 ) -> ToolUse:
     """Plan the task (push or pull the object from ``object_xy`` to ``target_xy`` round
     ``obstacles_xy``, world [m]) with the tool seen as ``points`` (N, 3).
@@ -95,8 +97,9 @@ def plan_tool_use(
     ``templates``: functionality templates per motion (default: the synthetic examples;
     learnt ones: ``toolcog learn`` then
     :func:`toolcog.perception.from_acquisition.load_surface_templates`). ``layout``: the
-    table and rack (their boxes are obstacles). Infeasible is an answer with a reason;
-    bad input raises :class:`~toolcog.errors.ToolcogError`.
+    table and rack (their boxes are obstacles). ``beside``: clouds (N_i, 3) of the other
+    objects on the rack, frame as ``points``; the pick keeps clear of them. Infeasible is
+    an answer with a reason; bad input raises :class:`~toolcog.errors.ToolcogError`.
     """
     T = T_world_cloud or SE3.identity()
     cloud = T.apply(np.asarray(points, dtype=float).reshape(-1, 3))
@@ -114,7 +117,11 @@ def plan_tool_use(
     tool = perceive_tool(cloud, world_normals, view, templates or _examples(), "tool")
     tool = holdable_grasps(tool, config.gripper.force)
     among = ToolUseRobot(config, layout or WorldLayout()).with_obstacles(task.obstacles)
-    result = solve_tool(task, tool, among, motion, nsim=nsim, seed=seed)
+    rack = [
+        RackBody(f"beside{i}", T.apply(np.asarray(c, dtype=float).reshape(-1, 3)))
+        for i, c in enumerate(beside)
+    ]
+    result = solve_tool(task, tool, among, motion, nsim=nsim, seed=seed, rack=rack)
     if result.plan is None:
         return ToolUse(False, result.reason, tool=tool, augmentation=result)
     return _timed(result.plan, tool, among, result)

@@ -188,7 +188,9 @@ class TaskActions:
             return Outcome(False, f"{tool.label} was not seen on the rack", "perception")
         picker = self.picker
         T_world_body_seen = picker.io.object_pose(name)  # the in-hand measurement's reference
-        sequence = plan_grasp_sequence(plan.T_world_tcp_grasp, GraspParams(lift=plan.lift))
+        # The plan's lift: the augmentation chose it clear of the tool's rack neighbours.
+        params = GraspParams(lift=plan.lift, min_lift=0.0)
+        sequence = plan_grasp_sequence(plan.T_world_tcp_grasp, params)
         report = picker.pick(name, sequence, self.rng, self._rack_obstacles(seen), hold=0.5)
         if not report.lifted:
             return Outcome(False, f"grasp: {report.reason}", _stage(report.reason))
