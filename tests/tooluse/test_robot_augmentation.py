@@ -3,8 +3,6 @@ hand it over (a cloud of its seen face, its plane frame, its 2D tool), no SAPIEN
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -206,21 +204,17 @@ def test_the_pick_lifts_with_the_fingers_closed_on_the_tool(robot: ToolUseRobot)
     from toolcog.motion.planning_scene import Box
 
     # A peg-like box behind the blade's grasp (orientation 0 of grasp 7, the fingers
-    # closing along x), 6 cm to its left and above it: the open fingers rising by the full
-    # 5 cm lift (no lower one tried) would meet it, the fingers closed on the 3 cm blade
-    # clear it.
-    grasp = robot.params.grasp
-    params = dataclasses.replace(
-        robot.params, grasp=dataclasses.replace(grasp, min_lift=grasp.lift)
-    )
-    problem = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push", params)
+    # closing along x), 6 cm to its left and above it: the open fingers rising by the lift
+    # would meet it, the fingers closed on the 3 cm blade clear it. (A peg, not a rack
+    # object: no lower lift is tried.)
+    problem = RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), robot, "push")
     go = 14
     T = problem._world_tcp(go)
     assert abs(T.rotation[0, 1]) > 0.9  # the fingers close along world x
     assert problem._held_width(go // 2) == pytest.approx(0.04, abs=0.002)
     centre = T.translation + np.array([-0.06, -0.03, 0.035])
     peg = Box("peg", (0.02, 0.06, 0.02), SE3.from_translation(centre))
-    beside = ToolUseRobot(robot.config, robot.layout, (), params, (peg,))
+    beside = ToolUseRobot(robot.config, robot.layout, (), robot.params, (peg,))
     assert (
         RobotToolProblem(task(S2_OBJECT, S2_TARGET), rack_tool(), beside, "push").rack_grasp(go).q
         is not None

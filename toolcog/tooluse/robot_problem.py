@@ -197,8 +197,9 @@ class RobotToolProblem:
         on the tool (:func:`plan_grasp_sequence`; a hand as wide as olivia's, rising beside
         a peg, hits it), collision-free throughout: the robot against the world and the
         other rack objects (``neighbours``), the lifted tool against those objects. The
-        lift is the highest of ``params.grasp.lifts`` that passes (a tool hung under
-        another has little room above)."""
+        lift is the highest of ``params.grasp.lifts`` that passes, a lower one tried only
+        when another rack object stops the higher (a tool hung under another has little
+        room above)."""
         grasp = self._rack.get(go)
         if grasp is not None:
             return grasp
@@ -236,6 +237,11 @@ class RobotToolProblem:
             out, why = self._walk(outward, held, rng, T_plane_tcp)
             if out is not None:
                 return q_grasp, lift
+            if why != FAIL_NEIGHBOUR:
+                # A lower lift is for the room under another tool. Where the world stops
+                # the full lift (a peg, the board), the lower one would leave a tool held
+                # far from its centre hanging on its other peg.
+                break
         self.failures[why] += 1
         return None, 0.0
 

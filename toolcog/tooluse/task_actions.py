@@ -72,9 +72,11 @@ def _stage(reason: str) -> str:
 
 @dataclass(frozen=True)
 class Taken:
-    """Where a held tool came from: its body's pose on the rack before the pick
-    (``T_world_body``, world frame), the pick's key poses, and every rack object seen then."""
+    """Where a held tool came from: its label (as seen on the rack), its body's pose on the
+    rack before the pick (``T_world_body``, world frame), the pick's key poses, and every
+    rack object seen then."""
 
+    label: str
     T_world_body: SE3
     sequence: GraspSequence
     seen: tuple[SeenObject, ...]
@@ -180,6 +182,13 @@ class TaskActions:
                 cells.append(ConvexMesh(f"seen_{s.label}_{i}", v, SE3.identity()))
         return self.fixtures + cells
 
+    def _others(self) -> list[SeenObject]:
+        """The rack objects seen when the held tool was taken, but the held tool."""
+        if self._taken is None:
+            return []
+        held = self._taken.label
+        return [s for s in self._taken.seen if s.label != held]
+
     def grasp(self, tool: PerceivedTool, plan: ToolPlan, seen: Sequence[SeenObject]) -> Outcome:
         """Take ``tool`` from the rack with the plan's grasp, every object ``seen`` on the
         rack (the tool included) an obstacle of the way there, and hold it."""
@@ -195,7 +204,7 @@ class TaskActions:
         if not report.lifted:
             return Outcome(False, f"grasp: {report.reason}", _stage(report.reason))
         self._planned = (plan.T_tcp_plane, plan.T_world_tcp_grasp.inverse() @ T_world_body_seen)
-        self._taken = Taken(T_world_body_seen, sequence, tuple(seen))
+        self._taken = Taken(tool.label, T_world_body_seen, sequence, tuple(seen))
         self.held = name
         return Outcome(True, slip_mm=report.slip_carry.mm)
 
@@ -223,8 +232,7 @@ class TaskActions:
         out = like(taken.sequence.pre_grasp)
         pieces = perceived_tool_pieces(tool_points_in_plane(tool))
         attachment = ToolAttachment(picker.tcp, self.in_hand(), pieces)
-        others = [s for s in taken.seen if s.label != tool.label]
-        world = [*self._rack_obstacles(others), *self._cylinders(obstacles)]
+        world = [*self._rack_obstacles(self._others()), *self._cylinders(obstacles)]
         planner = picker.planner(attachment, [*world, self._object_cylinder(object_xy)])
         speed = GraspParams().speed
         inward = picker.straight_in(lifted, retreated, self.rng, speed, valid=planner.is_valid)
@@ -265,7 +273,8 @@ class TaskActions:
         direction = motion.rotation[:, 2]
         held, attachment = held_tool(picker.robot, picker.tcp, self.in_hand(), tool, push)
         # The object is an obstacle of the move to the push's start (not of the push): the
-        # tool carried over the table would sweep it away.
+        # tool carried over the table would sweep it away. So are the pegs and the other
+        # rack objects: the first move starts beside them, where the pick's retreat ended.
         the_object = self._object_cylinder(object_xy)
         report = picker.push(
             self.held,
@@ -275,7 +284,7 @@ class TaskActions:
             motion,
             self.rng,
             OBJECT,
-            [*self._cylinders(obstacles), the_object],
+            [*self._cylinders(obstacles), the_object, *self._rack_obstacles(self._others())],
             q_seed=self._seed(push.q_start),
         )
         slip = max(report.slip.mm, report.slip_carry.mm)
