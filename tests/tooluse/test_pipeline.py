@@ -295,6 +295,22 @@ def test_a_failed_replan_after_the_last_push_leaves_the_outcome_to_the_object(
     assert "away" in report.reason
 
 
+def test_an_object_seen_off_the_target_after_the_last_push_is_given_to_another_tool(
+    robot: ToolUseRobot,
+) -> None:
+    """Two L tools; the camera sees the object 2.5 cm off after every push, and no re-plan
+    helps: the first L is put back and the other one takes the object on from where it is
+    seen. With no other tool left, the object's true place decides the outcome."""
+    sc = scene(*S2_TRIAL1, ("mug", "l_tool", "l_tool"))
+    world = OffsetCamera(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+    whole = TaskOptions(nsim=200, seed=0, max_push_m=None)
+    report = run_task(sc, world, NoReplans(robot, TEMPLATES), whole)
+    (switch,) = report.tool_switches
+    assert "seen 0.025 m from the target, no new plan" in switch["why"]
+    assert report.tool_label != switch["label"] and report.replans == 2
+    assert report.failure_stage in (None, "execution"), report.reason
+
+
 @dataclass
 class SeenOff(ScriptedWorld):
     """A scripted world whose table camera sees the object ``off`` [m] (+x) its true place."""

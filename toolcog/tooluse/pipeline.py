@@ -353,8 +353,10 @@ def _run(
         # if one can do it, and only then is the held one put back.
         tools = [t for t in tools if t.label != tool.label]
         if len(report.tool_switches) >= options.tool_switches or not tools:
-            report.fail(stuck.stage, stuck.reason)
-            return
+            if stuck.fatal:
+                report.fail(stuck.stage, stuck.reason)
+                return
+            break
         task = PlanarTask(
             task.name, Circle(stuck.object_xy, OBJECT_RADIUS), task.target, task.obstacles
         )
@@ -362,8 +364,10 @@ def _run(
             "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
         )
         if other.best is None or other.best.plan is None:
-            report.fail(stuck.stage, f"{stuck.reason}; no other tool can do it from here")
-            return
+            if stuck.fatal:
+                report.fail(stuck.stage, f"{stuck.reason}; no other tool can do it from here")
+                return
+            break
         back = stages.run("grasp", world.put_back, tool, stuck.object_xy, task.obstacles)
         report.tool_switches.append(
             {"tool": report.tool, "label": tool.label, "why": stuck.reason, "put_back": back.reason}
@@ -378,11 +382,13 @@ def _run(
 @dataclass(frozen=True)
 class _Stuck:
     """A held tool that cannot go on: why (and the stage that is), and where the object was
-    seen last (2,) [m]."""
+    seen last (2,) [m]. Not ``fatal``: its pushes are done but left the object seen off
+    the target; without another tool the object's true place decides the outcome."""
 
     stage: str
     reason: str
     object_xy: FloatArray
+    fatal: bool = True
 
 
 def _use_tool(
@@ -464,10 +470,15 @@ def _use_tool(
             if not done.ok:
                 return _Stuck("augmentation", f"re-plan after '{why}': {again.reason}", object_xy)
             if not pushes:
-                # nothing left to push with: the object's true place decides the outcome
-                # (the camera's few millimetres may have put it just over the radius)
+                # Nothing left to push with. Seen beyond the radius, another tool may do
+                # the rest; else the object's true place decides the outcome (the camera's
+                # few millimetres may have put it just over the radius).
                 report.replan_reasons[-1] += f" (no new plan: {again.reason})"
-                return None
+                off = float(np.linalg.norm(object_xy - task.target))
+                if off <= options.success_radius:
+                    return None
+                why = f"object seen {off:.3f} m from the target, no new plan: {again.reason}"
+                return _Stuck("execution", why, object_xy, fatal=False)
             # The rest of the plan still pushes on from where the object is seen (each push
             # aims from the seen position at its planned end): carry on with it.
             report.replan_reasons[-1] += f" (no new plan: {again.reason}; the old one goes on)"

@@ -20,8 +20,8 @@ tool's outline on the table plane, :mod:`toolcog.planar.sweep`) and the real rob
    6 x n TCP Jacobian along the sweep; two legs through a via point as eq. 23.
 
 The rack grasp itself is checked first (IK along the whole pick, collision-free, the other
-objects on the rack included): a grasp the robot cannot take from the rack scores 0. Actions are index tuples as in
-:class:`~toolcog.planar.problem.PlanarProblem`: ``go = 2 g + o``, push point ``p``; with
+objects on the rack included): a grasp the robot cannot take from the rack scores 0.
+Actions are index tuples as in :class:`~toolcog.planar.problem.PlanarProblem`: ``go = 2 g + o``, push point ``p``; with
 via points ``(go, v, p1, p2)``. Each push is checked once and cached per (go, leg), so an
 MCTS revisit is a look-up; the cheap stages (2D geometry, reach) are vectorised per leg.
 World frame: x towards the table, y left, z up; metres, radians.
@@ -222,7 +222,7 @@ class RobotToolProblem:
         rng = np.random.default_rng(1000 + go)
         sequence = plan_grasp_sequence(T_world_tcp, self.params.grasp)
         inward = [sequence.pre_grasp, *_between(sequence.pre_grasp, sequence.grasp, 3)]
-        q_grasp, why = self._walk(inward, start, rng, None)
+        q_grasp, why = self._walk(inward, start, rng, free_start=True)
         if q_grasp is None:
             self.failures[why] += 1
             return None, 0.0
@@ -234,7 +234,7 @@ class RobotToolProblem:
                 *_between(sequence.grasp, sequence.lifted, 2),
                 *_between(sequence.lifted, sequence.retreated, 2),
             ]
-            out, why = self._walk(outward, held, rng, T_plane_tcp)
+            out, why = self._walk(outward, held, rng, T_plane_tcp=T_plane_tcp)
             if out is not None:
                 return q_grasp, lift
             if why != FAIL_NEIGHBOUR:
@@ -250,22 +250,23 @@ class RobotToolProblem:
         poses: list[SE3],
         q_start: FloatArray,
         rng: np.random.Generator,
-        T_plane_tcp: SE3 | None,
+        free_start: bool = False,
+        T_plane_tcp: SE3 | None = None,
     ) -> tuple[FloatArray | None, str]:
-        """IK through the TCP ``poses`` in order from ``q_start`` (seeded restarts for the
-        first when it is the pre-grasp: ``T_plane_tcp`` None), each collision-free and no
-        branch jump; with ``T_plane_tcp`` the tool moves with the hand, clear of the other
-        rack objects. The last configuration and "", or None and the failure."""
+        """IK through the TCP ``poses`` in order from ``q_start``, each collision-free (the
+        world, the other rack objects) and no branch jump from the one before; with
+        ``free_start`` the first is reached by a planned move (IK restarts, no jump
+        check); with ``T_plane_tcp`` the tool moves with the hand, clear of the other rack
+        objects. The last configuration and "", or None and the failure."""
         robot, neighbours = self.robot, self.neighbours
-        margin = self.params.world_margin
-        q, first = q_start, T_plane_tcp is None
+        q = q_start
         for k, target in enumerate(poses):
-            restarts = self.params.ik_restarts if first and k == 0 else 0
-            found = robot.solve_tcp(target, q, rng, restarts)
+            free = free_start and k == 0
+            found = robot.solve_tcp(target, q, rng, self.params.ik_restarts if free else 0)
             if (
                 found is None
                 or robot.collides_with_world(found)
-                or ((k > 0 or not first) and _jump(found, q, robot))
+                or (not free and _jump(found, q, robot))
             ):
                 return None, FAIL_RACK
             if robot.hits(found, [(neighbours, False)]) is not None:
@@ -273,7 +274,7 @@ class RobotToolProblem:
             if T_plane_tcp is not None:
                 T_world_plane = target @ T_plane_tcp.inverse()
                 tool = self.pieces.placed(T_world_plane.rotation, T_world_plane.translation)
-                if shapes_overlap(tool, neighbours, margin):
+                if shapes_overlap(tool, neighbours, self.params.world_margin):
                     return None, FAIL_NEIGHBOUR
             q = found
         return q, ""
