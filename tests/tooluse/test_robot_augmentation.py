@@ -277,3 +277,14 @@ def test_a_held_grasp_is_not_taken_from_the_rack_again(robot: ToolUseRobot) -> N
     space.bound((grasp,))
     assert set(problem._rack) == {go}  # the other orientation's pick was never checked
     assert not problem.failures
+
+
+def test_a_plan_with_a_lift_beyond_reason_is_refused(s2_result) -> None:
+    import dataclasses
+
+    from toolcog.errors import ToolcogError
+
+    plan = s2_result.plan
+    for bad in (-0.01, float("nan"), float("inf"), 1.0):
+        with pytest.raises(ToolcogError, match="plan lift"):
+            dataclasses.replace(plan, lift=bad)

@@ -67,6 +67,11 @@ class ToolPush:
         }
 
 
+#: The highest pick lift a plan may ask for [m]: a tool comes off its pegs by centimetres,
+#: and the hand must stay in front of the rack board.
+MAX_PICK_LIFT = 0.15
+
+
 @dataclass(frozen=True)
 class ToolPlan:
     """The chosen way to use one tool.
@@ -95,6 +100,11 @@ class ToolPlan:
     q_grasp: FloatArray
     pushes: tuple[ToolPush, ...]
     lift: float = GraspParams().lift
+
+    def __post_init__(self) -> None:
+        # A plan may come over the wire to an executor that moves a robot.
+        if not 0.0 <= self.lift <= MAX_PICK_LIFT:
+            raise ToolcogError(f"plan lift must lie in [0, {MAX_PICK_LIFT}] m, got {self.lift}")
 
     def to_dict(self) -> dict[str, Any]:
         return {
