@@ -72,6 +72,14 @@ MOTION_BACKING: dict[str, BackingRule] = {
     "pull": BackingRule(along_face=np.deg2rad(25.0)),
 }
 
+#: Motions whose functional faces another motion's candidates also back. A face that pushes
+#: an object (a narrow end: the learnt push templates) pulls it too where the tool's shape
+#: puts that face beyond the object, facing back: a crook's tip, bent back towards the
+#: handle, drags an object too wide for the crook's mouth. The face moves along its own
+#: normal either way; whether the tool's shape allows it is the augmentation's to decide
+#: (its check of the tool's outline against the object).
+ALSO_BACKED_BY: dict[str, tuple[str, ...]] = {"pull": ("push",)}
+
 
 class NotATool(ToolcogError):
     """A rack object whose cloud gives no 2D tool (e.g. a round ball seen from the front)."""
@@ -201,6 +209,17 @@ def spread_along_face(
     return grown
 
 
+def with_shared_faces(functional: Mapping[str, NDArray[np.bool_]]) -> dict[str, NDArray[np.bool_]]:
+    """Each motion's push-point mask (P,) of ``functional`` together with the masks of its
+    motions in :data:`ALSO_BACKED_BY` (those present)."""
+    return {
+        motion: np.logical_or.reduce(
+            [mask, *(functional[o] for o in ALSO_BACKED_BY.get(motion, ()) if o in functional)]
+        )
+        for motion, mask in functional.items()
+    }
+
+
 def perceive_tool(
     points: ArrayLike,
     normals: ArrayLike | None,
@@ -217,9 +236,10 @@ def perceive_tool(
     and push-sideways; ``pull``: pull-back), all in the tool's plane facing the viewpoint
     (:func:`facing_plane_frame`); ``functional[motion]`` marks the push points a candidate
     of that motion backs (``rule``, or the motion's rule of :data:`MOTION_BACKING` when
-    None). A motion without templates gets an
-    all-False mask. Raises :class:`NotATool` when the cloud gives no 2D tool, ToolcogError
-    for a bad cloud or an unknown motion.
+    None), together with those its motions of :data:`ALSO_BACKED_BY` mark (a pull's include
+    the push's). A motion without templates gets an all-False mask of its own. Raises
+    :class:`NotATool` when the cloud gives no 2D tool, ToolcogError for a bad cloud or an
+    unknown motion.
     """
     unknown = sorted(set(templates_by_motion) - set(MOTIONS))
     if unknown:
@@ -256,7 +276,7 @@ def perceive_tool(
         points=p,
         T_world_plane=frame,
         tool2d=first.tool2d,
-        functional=functional,
+        functional=with_shared_faces(functional),
         thickness=seen_thickness(p, frame, first.tool2d),
         truth_name=truth_name,
     )
