@@ -23,6 +23,7 @@ from toolcog.tooluse.perceive_tools import (
     perceive_tool,
     seen_thickness,
     widest_section,
+    with_shared_faces,
 )
 
 #: An object hung with its flat side towards the robot (+y), as on the rack board.
@@ -119,20 +120,10 @@ def test_l_tool_pushes_at_its_end_and_pulls_at_its_hook(l_tool) -> None:
     hook = obj.regions_for("pull")[0]
     point, normal = T_WORLD_HUNG.apply(hook.position), T_WORLD_HUNG.apply_direction(hook.normal)
     assert functional_near(tool, "pull", point, normal)
-    assert tool.usable("push").sum() < tool.tool2d.n_push
-    # every pushing face may pull too (the augmentation decides where the shape allows it)
-    assert np.all(tool.usable("pull") >= tool.usable("push"))
-
-
-def test_a_hook_template_backs_the_bay_and_not_round_the_outside(templates) -> None:
-    points, normals, viewpoint, obj = hung_views("l_tool")
-    tool = perceive_tool(points, normals, viewpoint, {"pull": templates["pull"]}, "rack0")
-    hook = obj.regions_for("pull")[0]
-    point, normal = T_WORLD_HUNG.apply(hook.position), T_WORLD_HUNG.apply_direction(hook.normal)
-    assert functional_near(tool, "pull", point, normal)
-    # candidates back some push points, not all: the pull's backing spreads over the bay's
-    # two faces (15 cm), not round the outside
+    # candidates back some push points, not all: the hook's inside is no pushing face; the
+    # pull's backing spreads over the bay's two faces (15 cm), not round the outside
     assert 0 < tool.usable("pull").sum() < 0.4 * tool.tool2d.n_push
+    assert tool.usable("push").sum() < tool.tool2d.n_push
 
 
 def test_a_viewpoint_behind_flips_the_frame_and_keeps_the_outline(l_tool) -> None:
@@ -201,7 +192,7 @@ def test_a_pull_backs_the_whole_face_its_candidate_is_on() -> None:
 
 def test_umbrella_crook_pulls(templates) -> None:
     points, normals, viewpoint, obj = hung_views("umbrella")
-    tool = perceive_tool(points, normals, viewpoint, {"pull": templates["pull"]}, "rack1")
+    tool = perceive_tool(points, normals, viewpoint, templates, "rack1")
     crook = obj.regions_for("pull")[0]
     point = T_WORLD_HUNG.apply(crook.position)
     normal = T_WORLD_HUNG.apply_direction(crook.normal)
@@ -212,20 +203,26 @@ def test_umbrella_crook_pulls(templates) -> None:
     assert tool.usable("pull").sum() <= 12
 
 
-def test_a_crook_pulls_with_its_tip_when_its_end_is_a_pushing_face(templates) -> None:
+def test_a_crook_pulls_with_its_tip_when_its_own_faces_cannot(templates) -> None:
     """An object too wide for the crook's mouth is dragged by the tip, bent back towards
-    the handle: its end face, which the push template finds, backs a pull; the hook
-    templates alone do not put a candidate there."""
+    the handle: its end face, which the push template finds, is a pull's second choice;
+    the hook templates do not put a candidate there."""
     points, normals, viewpoint, obj = hung_views("umbrella")
     p = obj.params
-    tip = np.array([p["shaft_length"] - p["handle_tip"], 2 * p["handle_bend_radius"], 0.0])
-    tip[2] = p["canopy_radius"]
-    point, normal = T_WORLD_HUNG.apply(tip), T_WORLD_HUNG.apply_direction([-1.0, 0.0, 0.0])
-    both = perceive_tool(points, normals, viewpoint, templates, "rack1")
-    hooks_only = perceive_tool(points, normals, viewpoint, {"pull": templates["pull"]}, "rack1")
-    assert functional_near(both, "push", point, normal, angle=30.0)
-    assert functional_near(both, "pull", point, normal, angle=30.0)
-    assert not functional_near(hooks_only, "pull", point, normal, angle=30.0)
+    tip = [p["shaft_length"] - p["handle_tip"], 2 * p["handle_bend_radius"], p["canopy_radius"]]
+    point = T_WORLD_HUNG.apply(np.array(tip))
+    normal = T_WORLD_HUNG.apply_direction([-1.0, 0.0, 0.0])
+    tool = perceive_tool(points, normals, viewpoint, templates, "rack1")
+    assert functional_near(tool, "push", point, normal, angle=30.0)
+    assert not functional_near(tool, "pull", point, normal, angle=30.0)
+    wider = with_shared_faces(tool, "pull")
+    assert wider is not None
+    assert functional_near(wider, "pull", point, normal, angle=30.0)
+    assert np.all(wider.usable("pull") == (tool.usable("pull") | tool.usable("push")))
+    assert np.array_equal(wider.usable("push"), tool.usable("push"))
+    # nothing to add: no second choice
+    assert with_shared_faces(wider, "pull") is None
+    assert with_shared_faces(tool, "push") is None
 
 
 def test_a_ball_is_no_pushing_tool_and_nothing_crashes(templates) -> None:

@@ -25,7 +25,7 @@ from toolcog.tooluse.perceive_tools import TablePerception
 from toolcog.tooluse.perceived_tool import PerceivedTool
 from toolcog.tooluse.pipeline import Outcome, TaskOptions, TaskReport, run_task
 from toolcog.tooluse.planner import LocalPlanner
-from toolcog.tooluse.robot_solve import ToolPlan, ToolPush
+from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush
 from toolcog.tooluse.scene import Scene
 from toolcog.tooluse.tooluse_robot import ToolUseRobot
 
@@ -430,3 +430,36 @@ def test_a_tool_that_cannot_go_on_is_put_back_for_another(robot: ToolUseRobot) -
         assert not any(entry.startswith("put back") for entry in world.log)
         expected = "augmentation" if options.closed_loop else "planning"
         assert report.failure_stage == expected, report.reason
+
+
+class OwnFacesCannot(LocalPlanner):
+    """Plans as LocalPlanner, but finds nothing while a tool's pull faces lack its push
+    faces (the hooks alone); records the pull masks of each search."""
+
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(*args, **kwargs)
+        self.searched: list[list[np.ndarray]] = []
+
+    def choose(self, task, tools, motion, nsim, seed, rack=()):  # type: ignore[no-untyped-def, override]
+        self.searched.append([t.usable("pull").copy() for t in tools])
+        if any((t.usable("push") & ~t.usable("pull")).any() for t in tools):
+            return ToolChoice((), None, "no tool can do this (own faces, test)")
+        return super().choose(task, tools, motion, nsim, seed, rack)
+
+
+def test_a_pull_no_tool_can_do_with_its_own_faces_tries_its_push_faces(
+    robot: ToolUseRobot,
+) -> None:
+    sc = scene((0.90, -0.16), (0.76, -0.15), ("umbrella",))
+    world = ScriptedWorld(sc.object_xy.copy(), sc.target_xy.copy(), sc.rack)
+    planner = OwnFacesCannot(robot, TEMPLATES)
+    report = run_task(sc, world, planner, OPTIONS)
+    assert report.motion == "pull" and report.success, report.reason
+    assert report.own_faces_reason == "no tool can do this (own faces, test)"
+    assert report.to_json()["own_faces_reason"] == report.own_faces_reason
+    first, second = planner.searched[:2]
+    (tool,) = report.tools
+    assert np.array_equal(first[0], tool.usable("pull"))
+    assert np.array_equal(second[0], tool.usable("pull") | tool.usable("push"))
+    # the re-plans, if any, hold the tool with the faces it was chosen with
+    assert world.log[0] == "grasp rack0"

@@ -32,7 +32,7 @@ from toolcog.motion.trajectory import TimedTrajectory, robot_limits
 from toolcog.perception.template import SurfaceTemplate, example_template_sets
 from toolcog.planar.task import Circle, PlanarTask, check_task_geometry
 from toolcog.tooluse.grasp_balance import holdable_grasps
-from toolcog.tooluse.perceive_tools import perceive_tool
+from toolcog.tooluse.perceive_tools import perceive_tool, with_shared_faces
 from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
 from toolcog.tooluse.rack_bodies import RackBody
 from toolcog.tooluse.robot_solve import ToolAugmentation, ToolPlan, solve_tool
@@ -122,6 +122,12 @@ def plan_tool_use(
         for i, c in enumerate(beside)
     ]
     result = solve_tool(task, tool, among, motion, nsim=nsim, seed=seed, rack=rack)
+    # as the pipeline: the faces another motion found only where the tool's own cannot
+    wider = with_shared_faces(tool, motion) if result.plan is None else None
+    if wider is not None:
+        second = solve_tool(task, wider, among, motion, nsim=nsim, seed=seed, rack=rack)
+        if second.plan is not None:
+            tool, result = wider, second
     if result.plan is None:
         return ToolUse(False, result.reason, tool=tool, augmentation=result)
     return _timed(result.plan, tool, among, result)

@@ -12,6 +12,7 @@ Pure: plain arrays in, plain data out; no simulator.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -28,7 +29,7 @@ from toolcog.perception.rack import SeenObject as SeenObject  # what perceive_ra
 from toolcog.perception.segmentation import colour_match, euclidean_clusters, segment_table_scene
 from toolcog.perception.template import SurfaceTemplate
 from toolcog.planar.tool2d import Tool2D
-from toolcog.tooluse.perceived_tool import MOTIONS, PerceivedTool
+from toolcog.tooluse.perceived_tool import MOTIONS, Motion, PerceivedTool
 
 #: A table cluster of fewer points is noise, not an obstacle (a 4 cm obstacle shows
 #: about 150 to the table camera at 640x480).
@@ -72,13 +73,14 @@ MOTION_BACKING: dict[str, BackingRule] = {
     "pull": BackingRule(along_face=np.deg2rad(25.0)),
 }
 
-#: Motions whose functional faces another motion's candidates also back. A face that pushes
-#: an object (a narrow end: the learnt push templates) pulls it too where the tool's shape
-#: puts that face beyond the object, facing back: a crook's tip, bent back towards the
+#: Faces a motion may use where no tool can do the task with its own: a face that pushes an
+#: object (a narrow end, found by the push templates) pulls it too where the tool's shape
+#: puts that face beyond the object, facing back; a crook's tip, bent back towards the
 #: handle, drags an object too wide for the crook's mouth. The face moves along its own
 #: normal either way; whether the tool's shape allows it is the augmentation's to decide
-#: (its check of the tool's outline against the object).
-ALSO_BACKED_BY: dict[str, tuple[str, ...]] = {"pull": ("push",)}
+#: (its check of the tool's outline against the object). Only a second choice: an object
+#: dragged on a narrow end slides off it more often than from a hook's bay.
+SHARED_FACES: dict[Motion, tuple[Motion, ...]] = {"pull": ("push",)}
 
 
 class NotATool(ToolcogError):
@@ -209,15 +211,14 @@ def spread_along_face(
     return grown
 
 
-def with_shared_faces(functional: Mapping[str, NDArray[np.bool_]]) -> dict[str, NDArray[np.bool_]]:
-    """Each motion's push-point mask (P,) of ``functional`` together with the masks of its
-    motions in :data:`ALSO_BACKED_BY` (those present)."""
-    return {
-        motion: np.logical_or.reduce(
-            [mask, *(functional[o] for o in ALSO_BACKED_BY.get(motion, ()) if o in functional)]
-        )
-        for motion, mask in functional.items()
-    }
+def with_shared_faces(tool: PerceivedTool, motion: Motion) -> PerceivedTool | None:
+    """``tool`` whose push points usable for ``motion`` include those of its motions in
+    :data:`SHARED_FACES`, or None when they add none."""
+    mask = tool.usable(motion)
+    wider = np.logical_or.reduce([mask, *(tool.usable(o) for o in SHARED_FACES.get(motion, ()))])
+    if np.array_equal(wider, mask):
+        return None
+    return dataclasses.replace(tool, functional={**tool.functional, motion: wider})
 
 
 def perceive_tool(
@@ -236,10 +237,8 @@ def perceive_tool(
     and push-sideways; ``pull``: pull-back), all in the tool's plane facing the viewpoint
     (:func:`facing_plane_frame`); ``functional[motion]`` marks the push points a candidate
     of that motion backs (``rule``, or the motion's rule of :data:`MOTION_BACKING` when
-    None), together with those its motions of :data:`ALSO_BACKED_BY` mark (a pull's include
-    the push's). A motion without templates gets an all-False mask of its own. Raises
-    :class:`NotATool` when the cloud gives no 2D tool, ToolcogError for a bad cloud or an
-    unknown motion.
+    None). A motion without templates gets an all-False mask. Raises :class:`NotATool` when
+    the cloud gives no 2D tool, ToolcogError for a bad cloud or an unknown motion.
     """
     unknown = sorted(set(templates_by_motion) - set(MOTIONS))
     if unknown:
@@ -276,7 +275,7 @@ def perceive_tool(
         points=p,
         T_world_plane=frame,
         tool2d=first.tool2d,
-        functional=with_shared_faces(functional),
+        functional=functional,
         thickness=seen_thickness(p, frame, first.tool2d),
         truth_name=truth_name,
     )

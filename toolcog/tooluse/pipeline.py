@@ -27,11 +27,11 @@ from toolcog.kinematics.poses import SE3, FloatArray
 from toolcog.perception.rack import SeenObject
 from toolcog.planar.task import Circle, PlanarTask
 from toolcog.tooluse.hand_check import HandPlan
-from toolcog.tooluse.perceive_tools import TablePerception
+from toolcog.tooluse.perceive_tools import TablePerception, with_shared_faces
 from toolcog.tooluse.perceived_tool import Motion, PerceivedTool
 from toolcog.tooluse.planner import TaskPlanner
 from toolcog.tooluse.push_segments import split_pushes
-from toolcog.tooluse.rack_bodies import rack_bodies
+from toolcog.tooluse.rack_bodies import RackBody, rack_bodies
 from toolcog.tooluse.robot_solve import ToolChoice, ToolPlan, ToolPush
 from toolcog.tooluse.scene import OBJECT_RADIUS, Scene, default_motion
 
@@ -179,6 +179,8 @@ class TaskReport:
     replans: int = 0
     replan_reasons: list[str] = field(default_factory=list)
     tool_switches: list[dict[str, Any]] = field(default_factory=list)
+    #: why no tool could do it with its own faces, when the shared ones were searched too
+    own_faces_reason: str = ""
     pushes: list[dict[str, Any]] = field(default_factory=list)
     perceived: dict[str, Any] = field(default_factory=dict)
     choice: ToolChoice | None = None
@@ -207,6 +209,7 @@ class TaskReport:
             "replans": self.replans,
             "replan_reasons": list(self.replan_reasons),
             "tool_switches": list(self.tool_switches),
+            "own_faces_reason": self.own_faces_reason,
             "pushes": list(self.pushes),
             "perceived": self.perceived,
             "augmentation": self.choice.to_dict() if self.choice is not None else None,
@@ -329,9 +332,7 @@ def _run(
     report.tools = tuple(tools)
     world.snapshot("rack")
     bodies = rack_bodies(seen)
-    choice: ToolChoice = stages.run(
-        "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
-    )
+    choice, tools = _choose(planner, stages, report, task, tools, motion, options, bodies)
     report.choice = choice
     if choice.best is None or choice.best.plan is None:
         report.fail("augmentation", choice.reason or "no tool can do this")
@@ -360,9 +361,7 @@ def _run(
         task = PlanarTask(
             task.name, Circle(stuck.object_xy, OBJECT_RADIUS), task.target, task.obstacles
         )
-        other = stages.run(
-            "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
-        )
+        other, tools = _choose(planner, stages, report, task, tools, motion, options, bodies)
         if other.best is None or other.best.plan is None:
             if stuck.fatal:
                 report.fail(stuck.stage, f"{stuck.reason}; no other tool can do it from here")
@@ -377,6 +376,36 @@ def _run(
             return
         plan = other.best.plan
     world.snapshot("end")
+
+
+def _choose(
+    planner: TaskPlanner,
+    stages: _Stages,
+    report: TaskReport,
+    task: PlanarTask,
+    tools: list[PerceivedTool],
+    motion: Motion,
+    options: TaskOptions,
+    bodies: Sequence[RackBody],
+) -> tuple[ToolChoice, list[PerceivedTool]]:
+    """The best tool for ``task`` with each tool's own faces for ``motion``; where none can
+    do it, the best with the faces of :data:`~toolcog.tooluse.perceive_tools.SHARED_FACES`
+    too (a pull by a crook's tip), the first search's reason kept in ``report``. Returns the
+    choice and the tools as it searched them."""
+    choice: ToolChoice = stages.run(
+        "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
+    )
+    if choice.best is not None and choice.best.plan is not None:
+        return choice, tools
+    wider = [with_shared_faces(t, motion) for t in tools]
+    if all(w is None for w in wider):
+        return choice, tools
+    tools = [t if w is None else w for t, w in zip(tools, wider, strict=True)]
+    report.own_faces_reason = choice.reason
+    second: ToolChoice = stages.run(
+        "augmentation", planner.choose, task, tools, motion, options.nsim, options.seed, bodies
+    )
+    return second, tools
 
 
 @dataclass(frozen=True)
