@@ -71,3 +71,20 @@ def test_bad_input_names_the_problem(cloud: np.ndarray) -> None:
         plan_tool_use(cloud, (1e6, 0.0), S2_TRIAL1[1], viewpoint=VIEWPOINT)
     with pytest.raises(ToolcogError, match="motion"):
         plan_tool_use(cloud, *S2_TRIAL1, viewpoint=VIEWPOINT, motion="lift")  # type: ignore[arg-type]
+
+
+def test_a_pull_without_hook_faces_is_planned_with_the_push_faces() -> None:
+    """No pull template finds anything, so the umbrella's own pull faces are none; the
+    faces the push template found are the second choice (as in the pipeline)."""
+    from toolcog.perception.template import example_template_sets
+
+    umbrella = rack_cloud("umbrella", (0.15, -1.04, 1.3), np.random.default_rng(0))
+    push_only = {"push": list(example_template_sets()["push-forward"]), "pull": []}
+    pull = ((0.90, -0.16), (0.76, -0.15))  # Table S2 trial 3
+    planned = plan_tool_use(
+        umbrella, *pull, viewpoint=VIEWPOINT, templates=push_only, motion="pull", nsim=200
+    )
+    assert planned.feasible, planned.reason
+    assert not planned.tool.functional["pull"].all()
+    assert np.array_equal(planned.tool.usable("pull"), planned.tool.usable("push"))
+    assert all(planned.tool.usable("pull")[p] for p in planned.plan.points)

@@ -125,9 +125,8 @@ def plan_tool_use(
     # as the pipeline: the faces another motion found only where the tool's own cannot
     wider = with_shared_faces(tool, motion) if result.plan is None else None
     if wider is not None:
-        second = solve_tool(task, wider, among, motion, nsim=nsim, seed=seed, rack=rack)
-        if second.plan is not None:
-            tool, result = wider, second
+        tool = wider
+        result = solve_tool(task, wider, among, motion, nsim=nsim, seed=seed, rack=rack)
     if result.plan is None:
         return ToolUse(False, result.reason, tool=tool, augmentation=result)
     return _timed(result.plan, tool, among, result)
