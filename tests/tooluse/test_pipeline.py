@@ -461,5 +461,6 @@ def test_a_pull_no_tool_can_do_with_its_own_faces_tries_its_push_faces(
     (tool,) = report.tools
     assert np.array_equal(first[0], tool.usable("pull"))
     assert np.array_equal(second[0], tool.usable("pull") | tool.usable("push"))
-    # the re-plans, if any, hold the tool with the faces it was chosen with
+    # the plan taken was found with the push faces
     assert world.log[0] == "grasp rack0"
+    assert report.plan is not None and all(second[0][p] for p in report.plan.points)
